@@ -1,0 +1,32 @@
+"""gsp_jax: differentiable, batched kinematics and dynamics of the Gough–Stewart platform."""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from ._jaccheck import JacobianCheckReport as JacobianCheckReport
+from ._jaccheck import check_jacobian as check_jacobian
+from ._kinematics import NEAR_SINGULAR_CONDITION as NEAR_SINGULAR_CONDITION
+from ._kinematics import ForwardKinematicsResult as ForwardKinematicsResult
+from ._kinematics import SingularityMeasures as SingularityMeasures
+from ._kinematics import analytic_jacobian as analytic_jacobian
+from ._kinematics import characteristic_length as characteristic_length
+from ._kinematics import forward_kinematics as forward_kinematics
+from ._kinematics import jacobians as jacobians
+from ._kinematics import leg_lengths as leg_lengths
+from ._kinematics import leg_vectors as leg_vectors
+from ._kinematics import psi as psi
+from ._kinematics import sample_poses as sample_poses
+from ._kinematics import singularity_measures as singularity_measures
+from ._kinematics import twist_jacobian as twist_jacobian
+from ._platform import Platform as Platform
+from ._platform import paper_platform as paper_platform
+from ._platform import paper_poses as paper_poses
+from ._platform import semi_regular_platform as semi_regular_platform
+from ._rotations import euler_angles as euler_angles
+from ._rotations import euler_rate_matrix as euler_rate_matrix
+from ._rotations import rotation_matrix as rotation_matrix
+from ._rotations import so3_exp as so3_exp
+
+try:
+    __version__ = version("gsp_jax")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0.0.0"

@@ -1,0 +1,307 @@
+"""Position equation Ψ (1), its Jacobians, inverse and forward kinematics, singularity measures.
+
+Frames and units: the pose ``rho = (x, y, z, psi, theta, phi)`` gives the platform origin P in
+the world frame (metres) and ``R_world_platform = Rz(psi) Rx(theta) Rz(phi)`` (radians); leg
+lengths ``q`` in metres. A *twist* coordinate ``dx = (dp_world, dtheta_body)`` is a small
+translation of P in the world frame followed by a small rotation in the platform frame:
+``p -> p + dp_world``, ``R -> R @ exp(hat(dtheta_body))``. Every function acts on one example;
+batch with :func:`jax.vmap`.
+"""
+
+from functools import partial
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+from jax import Array
+from jaxtyping import ArrayLike, Float
+
+from ._checks import check_array
+from ._platform import Platform
+from ._rotations import euler_angles, hat, rotation_matrix, so3_exp
+
+#: Near-singular threshold on the homogenised condition number (see singularity_measures).
+NEAR_SINGULAR_CONDITION = 1e3
+
+
+def _leg_vectors_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
+    """l_i = r0 + R01 r_Bi - r_Ai, world frame, shape (6, 3)."""
+    return p_world[None, :] + platform.platform_anchors @ R_world_platform.T - platform.base_anchors
+
+
+def _psi_pose(platform: Platform, q: Array, p_world: Array, R_world_platform: Array) -> Array:
+    """Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i², the paper's eq. (1) expanded, at a pose (p, R)."""
+    legs_world = _leg_vectors_pose(platform, p_world, R_world_platform)
+    return jnp.sum(legs_world**2, axis=-1) - q**2
+
+
+def _check_pose(rho) -> None:
+    check_array("rho", rho, (6,))
+
+
+def psi(
+    platform: Platform, q: Float[ArrayLike, "6"], rho: Float[ArrayLike, "6"]
+) -> Float[Array, "6"]:
+    """The position equation Ψ(q, ρ) of the paper's eq. (1); zero where q and ρ agree.
+
+    Args:
+        platform: the manipulator.
+        q: leg lengths, metres, shape ``(6,)``.
+        rho: pose ``(x, y, z, psi, theta, phi)``, metres and radians, shape ``(6,)``.
+
+    Returns:
+        ``Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i²`` in m², shape ``(6,)``.
+    """
+    check_array("q", q, (6,))
+    _check_pose(rho)
+    rho = jnp.asarray(rho)
+    return _psi_pose(platform, jnp.asarray(q), rho[:3], rotation_matrix(rho[3:]))
+
+
+def jacobians(
+    platform: Platform, q: Float[ArrayLike, "6"], rho: Float[ArrayLike, "6"]
+) -> tuple[Float[Array, "6 6"], Float[Array, "6 6"]]:
+    """``(dpsi_dq, dpsi_drho)`` of Ψ, both by :func:`jax.jacfwd`.
+
+    ``dpsi_dq = diag(-2 q)``: Ψ holds ``-q_i²`` (the paper prints ``diag(2 q_i)``, dropping the
+    sign; its eq. (15) is right with the true derivative). ``dpsi_drho`` is singular at
+    ``theta = 0`` (Euler-angle degeneracy) and at true singularities of the mechanism.
+    """
+    return jax.jacfwd(psi, argnums=(1, 2))(platform, jnp.asarray(q), jnp.asarray(rho))
+
+
+def leg_vectors(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 3"]:
+    """Inverse kinematics: the leg vectors ``l_i = B_i - A_i`` in the world frame, metres."""
+    _check_pose(rho)
+    rho = jnp.asarray(rho)
+    return _leg_vectors_pose(platform, rho[:3], rotation_matrix(rho[3:]))
+
+
+def leg_lengths(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6"]:
+    """Inverse kinematics: the leg lengths ``q_i = |l_i|``, metres, shape ``(6,)``."""
+    return jnp.linalg.norm(leg_vectors(platform, rho), axis=-1)
+
+
+def _twist_jacobian_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
+    def perturbed(dx):
+        return _psi_pose(
+            platform, jnp.zeros(6, dx.dtype), p_world + dx[:3], R_world_platform @ so3_exp(dx[3:])
+        )
+
+    return jax.jacfwd(perturbed)(jnp.zeros(6, p_world.dtype))
+
+
+def twist_jacobian(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 6"]:
+    """∂Ψ/∂(dp_world, dtheta_body) at the pose: Ψ's Jacobian in twist coordinates (jacfwd at 0).
+
+    Row i is ``2 (l_i, r_Bi × R^T l_i)``. Regular at ``theta = 0``; singular only where the
+    mechanism is. ``dpsi_drho = twist_jacobian @ blockdiag(I3, Γ1)`` (Γ1 of eq. (10)).
+
+    Returns:
+        shape ``(6, 6)``: rows m², translational columns per metre, rotational per radian.
+    """
+    _check_pose(rho)
+    rho = jnp.asarray(rho)
+    return _twist_jacobian_pose(platform, rho[:3], rotation_matrix(rho[3:]))
+
+
+def analytic_jacobian(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 6"]:
+    """The classic hand-derived Jacobian, kept only to cross-check autodiff.
+
+    ``q_dot = J @ (v_world, omega_world)``: row i is ``(u_i, (R b_i) × u_i)`` with ``u_i`` the
+    unit leg vector. Relation: ``twist_jacobian = diag(2q) @ J @ blockdiag(I3, R)``.
+    """
+    _check_pose(rho)
+    rho = jnp.asarray(rho)
+    R = rotation_matrix(rho[3:])
+    legs_world = _leg_vectors_pose(platform, rho[:3], R)
+    u_world = legs_world / jnp.linalg.norm(legs_world, axis=-1, keepdims=True)
+    arms_world = platform.platform_anchors @ R.T
+    return jnp.concatenate([u_world, jnp.cross(arms_world, u_world)], axis=-1)
+
+
+def characteristic_length(platform: Platform) -> Array:
+    """RMS distance of the platform anchors from the plate centre, metres."""
+    return jnp.sqrt(jnp.mean(jnp.sum(platform.platform_anchors**2, axis=-1)))
+
+
+class SingularityMeasures(NamedTuple):
+    """Distance to singularity of one pose.
+
+    ``condition_number`` (recommended) and ``min_singular_value`` are of the homogenised
+    Jacobian ``diag(1/(2q)) @ twist_jacobian @ blockdiag(I3, I3/L)``: rows are unit leg
+    directions and moment arms divided by L, all dimensionless, so the number does not change
+    with the choice of units or with the leg lengths. ``raw_*`` are of ``twist_jacobian`` as
+    it is, whose entries mix m and m² and whose scale grows with the legs.
+    ``near_singular`` is ``condition_number > threshold`` or a non-finite value.
+    """
+
+    condition_number: Array
+    min_singular_value: Array
+    raw_condition_number: Array
+    raw_min_singular_value: Array
+    near_singular: Array
+
+
+def _measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures:
+    def cond_and_min(A):
+        s = jnp.linalg.svd(A, compute_uv=False)
+        return s[0] / s[-1], s[-1]
+
+    scale = jnp.concatenate([jnp.ones(3, J.dtype), jnp.full(3, 1 / length, J.dtype)])
+    H = J / (2 * q)[:, None] * scale[None, :]
+    cond, smin = cond_and_min(H)
+    raw_cond, raw_smin = cond_and_min(J)
+    near = ~(cond <= threshold)
+    return SingularityMeasures(cond, smin, raw_cond, raw_smin, near)
+
+
+def singularity_measures(
+    platform: Platform,
+    rho: Float[ArrayLike, "6"],
+    *,
+    length_scale: float | None = None,
+    threshold: float = NEAR_SINGULAR_CONDITION,
+) -> SingularityMeasures:
+    """Condition numbers and smallest singular values of the twist Jacobian at a pose.
+
+    Args:
+        platform: the manipulator.
+        rho: pose, metres and radians, shape ``(6,)``.
+        length_scale: L in metres for the homogenised measures (default: RMS radius
+            of the platform anchors, :func:`characteristic_length`).
+        threshold: homogenised condition number above which the pose is flagged near-singular
+            (default ``NEAR_SINGULAR_CONDITION = 1e3``: leg forces then amplify the load on the
+            platform a thousandfold).
+    """
+    _check_pose(rho)
+    length = characteristic_length(platform) if length_scale is None else length_scale
+    rho = jnp.asarray(rho)
+    J = twist_jacobian(platform, rho)
+    return _measures_from_twist_jacobian(J, leg_lengths(platform, rho), length, threshold)
+
+
+class ForwardKinematicsResult(NamedTuple):
+    """Result of :func:`forward_kinematics`.
+
+    Attributes:
+        rho: pose ``(x, y, z, psi, theta, phi)``, metres and radians; its Euler angles are on
+            the branch nearest ``rho0`` (see :func:`gsp_jax.euler_angles`).
+        position: platform origin in the world frame, metres, shape ``(3,)``.
+        rotation: ``R_world_platform``, shape ``(3, 3)`` (regular where ``rho`` is not: θ = 0).
+        converged: whether ``max |leg_lengths - q| <= tol`` was reached.
+        residual: ``max |leg_lengths - q|`` at the returned pose, metres.
+        iterations: Newton steps taken.
+    """
+
+    rho: Array
+    position: Array
+    rotation: Array
+    converged: Array
+    residual: Array
+    iterations: Array
+
+
+@partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _newton(max_iter, tol, platform, q, p0, R0):
+    def residual(p, R):
+        return jnp.max(jnp.abs(jnp.linalg.norm(_leg_vectors_pose(platform, p, R), axis=-1) - q))
+
+    def cond(state):
+        p, R, it, res = state
+        return (it < max_iter) & (res > tol)
+
+    def body(state):
+        p, R, it, _ = state
+        J = _twist_jacobian_pose(platform, p, R)
+        dx = -jnp.linalg.solve(J, _psi_pose(platform, q, p, R))
+        p, R = p + dx[:3], R @ so3_exp(dx[3:])
+        return p, R, it + 1, residual(p, R)
+
+    p, R, it, _ = jax.lax.while_loop(cond, body, (p0, R0, jnp.int32(0), residual(p0, R0)))
+    return p, R, it
+
+
+@_newton.defjvp
+def _newton_jvp(max_iter, primals, tangents):
+    # Implicit function theorem at Ψ(q, p, R) = 0: J_twist dx = -(∂Ψ/∂platform dP + ∂Ψ/∂q dq).
+    tol, platform, q, p0, R0 = primals
+    _, d_platform, d_q, _, _ = tangents
+    p, R, it = _newton(max_iter, tol, platform, q, p0, R0)
+    _, d_psi = jax.jvp(lambda pl, qq: _psi_pose(pl, qq, p, R), (platform, q), (d_platform, d_q))
+    dx = -jnp.linalg.solve(_twist_jacobian_pose(platform, p, R), d_psi)
+    d_it = jnp.zeros((), dtype=jax.dtypes.float0)
+    return (p, R, it), (dx[:3], R @ hat(dx[3:]), d_it)
+
+
+def forward_kinematics(
+    platform: Platform,
+    q: Float[ArrayLike, "6"],
+    rho0: Float[ArrayLike, "6"],
+    *,
+    tol: float | None = None,
+    max_iter: int = 50,
+) -> ForwardKinematicsResult:
+    """The pose whose leg lengths are ``q``, by Newton–Raphson on Ψ from the guess ``rho0``.
+
+    Steps are taken in twist coordinates (:func:`twist_jacobian`), so θ = 0 is a regular point.
+    Differentiable in ``q`` and ``platform`` by implicit differentiation (the loop is not
+    unrolled); the derivatives of ``position`` and ``rotation`` exist wherever the mechanism is
+    regular, those of ``rho``'s Euler angles only away from θ = 0.
+
+    Args:
+        platform: the manipulator.
+        q: leg lengths, metres, shape ``(6,)``, all > 0.
+        rho0: initial guess, metres and radians, shape ``(6,)``. FK has several solutions
+            (assembly modes) and Newton finds the one whose basin holds ``rho0``; near a
+            singularity two modes lie close together, and a guess a few centimetres off may
+            converge to the neighbouring one (a valid solution, flagged converged).
+        tol: convergence tolerance on ``max |leg_lengths - q|``, metres (default
+            ``1e3 · eps · max(q)`` of the dtype: ~2e-13 m per metre of leg in float64).
+        max_iter: Newton step limit.
+
+    Returns:
+        a :class:`ForwardKinematicsResult`; an unreachable leg set gives ``converged = False``.
+    """
+    check_array("q", q, (6,), positive=True)
+    check_array("rho0", rho0, (6,))
+    q = jnp.asarray(q)
+    rho0 = jnp.asarray(rho0, dtype=q.dtype)
+    tol = 1e3 * jnp.finfo(q.dtype).eps * jnp.max(q) if tol is None else tol
+    return _forward_kinematics(platform, q, rho0, jnp.asarray(tol, q.dtype), max_iter)
+
+
+@partial(jax.jit, static_argnums=(4,))
+def _forward_kinematics(platform, q, rho0, tol, max_iter) -> ForwardKinematicsResult:
+    p, R, it = _newton(max_iter, tol, platform, q, rho0[:3], rotation_matrix(rho0[3:]))
+    residual = jnp.max(jnp.abs(jnp.linalg.norm(_leg_vectors_pose(platform, p, R), axis=-1) - q))
+    converged = residual <= tol
+    rho = jnp.concatenate([p, euler_angles(R, rho0[3:])])
+    return ForwardKinematicsResult(rho, p, R, converged, residual, it)
+
+
+def sample_poses(
+    key: Array,
+    num: int,
+    center: Float[ArrayLike, "6"],
+    *,
+    translation: float = 0.2,
+    rotation: float = 0.3,
+) -> Float[Array, "num 6"]:
+    """Poses drawn uniformly in a box around ``center``.
+
+    Args:
+        key: a ``jax.random`` key.
+        num: how many poses.
+        center: pose ``(x, y, z, psi, theta, phi)``, metres and radians.
+        translation: half-width of the box in x, y, z, metres.
+        rotation: half-width in each Euler angle, radians.
+
+    Returns:
+        shape ``(num, 6)``, dtype of ``center``. Not checked against stroke limits: see
+        :func:`leg_lengths`.
+    """
+    check_array("center", center, (6,))
+    center = jnp.asarray(center)
+    half = jnp.asarray([translation] * 3 + [rotation] * 3, center.dtype)
+    return center[None, :] + half[None, :] * jax.random.uniform(key, (num, 6), center.dtype, -1, 1)

@@ -1,0 +1,237 @@
+"""The Platform pytree, its validation, and the paper's example (§7, Table 1).
+
+Frames: ``world`` is the base frame (z up, gravity along -z); ``platform`` is the frame fixed to
+the moving plate, origin at the plate centre P. Lengths in metres, masses in kilograms.
+"""
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+
+_FIELDS = ("base_anchors", "platform_anchors", "mass", "inertia", "com", "leg_min", "leg_max")
+_SHAPES = {
+    "base_anchors": (6, 3),
+    "platform_anchors": (6, 3),
+    "mass": (),
+    "inertia": (3, 3),
+    "com": (3,),
+    "leg_min": (6,),
+    "leg_max": (6,),
+}
+
+
+def _is_concrete(x) -> bool:
+    return not isinstance(x, jax.core.Tracer)
+
+
+@jax.tree_util.register_pytree_node_class
+@dataclass(frozen=True, init=False, repr=False, eq=False)
+class Platform:
+    """A Gough–Stewart platform: six legs from base anchors A_i to platform anchors B_i.
+
+    An immutable JAX pytree (every field is an array leaf), so it can be passed through
+    ``jit``, ``vmap`` and ``grad``. Constructed from concrete values it is validated once, in
+    Python; a bad value raises ``ValueError`` naming the field.
+
+    Attributes:
+        base_anchors: A_i in the world frame, metres, shape ``(6, 3)``.
+        platform_anchors: B_i in the platform frame, metres, shape ``(6, 3)``.
+        mass: platform mass, kg, shape ``()``.
+        inertia: inertia tensor about the centre of mass, in the platform frame, kg m²,
+            shape ``(3, 3)``: symmetric positive-definite, principal moments obeying the
+            triangle inequality.
+        com: centre of mass in the platform frame, metres, shape ``(3,)``.
+        leg_min, leg_max: stroke limits of each leg, metres, shape ``(6,)`` (a scalar is
+            broadcast), ``0 < leg_min < leg_max``.
+    """
+
+    base_anchors: Array
+    platform_anchors: Array
+    mass: Array
+    inertia: Array
+    com: Array
+    leg_min: Array
+    leg_max: Array
+
+    def __init__(
+        self,
+        base_anchors,
+        platform_anchors,
+        *,
+        mass=1.0,
+        inertia=None,
+        com=None,
+        leg_min=1e-3,
+        leg_max=1e3,
+    ):
+        values = dict(
+            base_anchors=base_anchors,
+            platform_anchors=platform_anchors,
+            mass=mass,
+            inertia=np.eye(3) if inertia is None else inertia,
+            com=np.zeros(3) if com is None else com,
+            leg_min=leg_min,
+            leg_max=leg_max,
+        )
+        for name in ("leg_min", "leg_max"):
+            if jnp.ndim(values[name]) == 0:
+                values[name] = jnp.full((6,), values[name])
+        for name, value in values.items():
+            if _is_concrete(value):
+                _check_array(name, value)
+            object.__setattr__(self, name, jnp.asarray(value))
+        if all(_is_concrete(v) for v in values.values()):
+            _check_physics(values)
+
+    def tree_flatten(self):
+        return tuple(getattr(self, f) for f in _FIELDS), None
+
+    @classmethod
+    def tree_unflatten(cls, aux, children):
+        # Bypasses __init__: jax transformations rebuild platforms from tracers or placeholders.
+        obj = object.__new__(cls)
+        for name, child in zip(_FIELDS, children, strict=True):
+            object.__setattr__(obj, name, child)
+        return obj
+
+    def replace(self, **changes) -> "Platform":
+        """A copy with some fields changed (validated like a new platform)."""
+        values = {f: getattr(self, f) for f in _FIELDS} | changes
+        return Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
+
+    def __repr__(self) -> str:
+        shapes = ", ".join(f"{f}={getattr(self, f).shape}" for f in _FIELDS)
+        return f"Platform({shapes})"
+
+
+def _check_array(name: str, value) -> None:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"Platform.{name}: not a numeric array ({err})") from None
+    if arr.shape != _SHAPES[name]:
+        raise ValueError(f"Platform.{name}: expected shape {_SHAPES[name]}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"Platform.{name}: contains NaN or inf")
+
+
+def _check_physics(values: dict) -> None:
+    mass = float(np.asarray(values["mass"]))
+    if mass <= 0:
+        raise ValueError(f"Platform.mass: must be > 0, got {mass}")
+    inertia = np.asarray(values["inertia"], dtype=float)
+    scale = max(np.abs(inertia).max(), np.finfo(float).tiny)
+    if not np.allclose(inertia, inertia.T, rtol=0, atol=1e-9 * scale):
+        raise ValueError("Platform.inertia: not symmetric")
+    moments = np.linalg.eigvalsh(inertia)
+    if moments[0] <= 0:
+        raise ValueError(f"Platform.inertia: not positive-definite (principal moments {moments})")
+    if moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+        raise ValueError(
+            f"Platform.inertia: principal moments {moments} violate the triangle inequality "
+            "I1 + I2 >= I3 (no rigid body has them)"
+        )
+    leg_min = np.asarray(values["leg_min"], dtype=float)
+    leg_max = np.asarray(values["leg_max"], dtype=float)
+    if np.any(leg_min <= 0):
+        raise ValueError(f"Platform.leg_min: must be > 0, got {leg_min}")
+    if np.any(leg_min >= leg_max):
+        raise ValueError(f"Platform.leg_max: must exceed leg_min, got {leg_min} and {leg_max}")
+
+
+def _ring(radius: float, degrees) -> np.ndarray:
+    angles = np.deg2rad(np.asarray(degrees, dtype=float))
+    return np.stack([radius * np.cos(angles), radius * np.sin(angles), 0 * angles], axis=1)
+
+
+def paper_platform(dtype=None) -> Platform:
+    """The example manipulator of the paper's §7.
+
+    Anchors are the first six columns of the printed r_A and r_B matrices (see the project's
+    notes on the garbled extraction), as printed (3 decimals): A_i on a circle of radius 2 at
+    0°, 45°, ..., 225°; B_i on a circle of radius 1.6. m = 15 kg, J = 0.1·I kg m², centre of
+    mass at the plate centre. The paper gives no stroke limits; ``leg_min = 1.5 m`` and
+    ``leg_max = 6 m`` are assumed here (its Table 2 spans 2.03 m to 5.29 m).
+
+    Args:
+        dtype: dtype of the arrays (default: JAX's default float, float64 under x64).
+    """
+    base = np.array(
+        [[2, 0], [1.414, 1.414], [0, 2], [-1.414, 1.414], [-2, 0], [-1.414, -1.414]], float
+    )
+    plat = np.array(
+        [
+            [1.6, 0],
+            [1.45, 0.676],
+            [-0.278, 1.575],
+            [-0.917, 1.31],
+            [-1.575, -0.278],
+            [-1.31, -0.917],
+        ],
+        float,
+    )
+    z = np.zeros((6, 1))
+
+    def arr(x):
+        return jnp.asarray(x, dtype=dtype)
+
+    return Platform(
+        arr(np.hstack([base, z])),
+        arr(np.hstack([plat, z])),
+        mass=arr(15.0),
+        inertia=arr(0.1 * np.eye(3)),
+        com=arr(np.zeros(3)),
+        leg_min=arr(1.5),
+        leg_max=arr(6.0),
+    )
+
+
+def paper_poses(dtype=None) -> Array:
+    """Table 1 of the paper: the six track points, one row ``(x, y, z, psi, theta, phi)`` each.
+
+    Returns:
+        shape ``(6, 6)``; metres and radians (the table prints degrees).
+    """
+    table = np.array(
+        [
+            [0.25, -0.2, 2.2, -10, 12, 8],
+            [0.5, -0.45, 2.35, -20, 18, 15],
+            [0.85, -0.8, 2.7, -30, 35, 26],
+            [1.0, -1.0, 3.0, -30, 30, 31.95832],
+            [1.2, -1.3, 3.2, -40, 35, 35],
+            [1.4, -1.5, 3.5, -45, 40, 40],
+        ]
+    )
+    table[:, 3:] = np.deg2rad(table[:, 3:])
+    return jnp.asarray(table, dtype=dtype)
+
+
+def semi_regular_platform(
+    base_radius: float,
+    platform_radius: float,
+    base_half_angle: float,
+    platform_half_angle: float,
+    **kwargs,
+) -> Platform:
+    """The classic semi-regular hexapod: anchor pairs at 120° spacing on two circles.
+
+    Base pairs sit at ``120° k ± base_half_angle`` and platform pairs at
+    ``60° + 120° k ± platform_half_angle`` (radians given), legs crossing between neighbouring
+    pairs. Extra keyword arguments are passed to :class:`Platform`.
+    """
+    k = np.arange(3) * 2 * np.pi / 3
+    base_ang = np.stack([k - base_half_angle, k + base_half_angle], axis=1).ravel()
+    plat_ang = np.roll(
+        np.stack(
+            [k + np.pi / 3 - platform_half_angle, k + np.pi / 3 + platform_half_angle], 1
+        ).ravel(),
+        1,
+    )
+    return Platform(
+        _ring(base_radius, np.rad2deg(base_ang)),
+        _ring(platform_radius, np.rad2deg(plat_ang)),
+        **kwargs,
+    )

@@ -1,0 +1,86 @@
+"""Platform construction and validation."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import gsp_jax
+from gsp_jax import Platform
+
+
+def _anchors():
+    p = gsp_jax.paper_platform()
+    return np.asarray(p.base_anchors), np.asarray(p.platform_anchors)
+
+
+def test_paper_platform_fields(paper):
+    assert paper.base_anchors.shape == (6, 3)
+    assert float(paper.mass) == 15.0
+    np.testing.assert_allclose(paper.inertia, 0.1 * np.eye(3))
+    # The paper prints 1.414 for 2 cos 45°: radii 2 or 1.9997.
+    np.testing.assert_allclose(np.linalg.norm(paper.base_anchors[:, :2], axis=1), 2.0, atol=3.1e-4)
+    np.testing.assert_allclose(
+        np.linalg.norm(paper.platform_anchors[:, :2], axis=1), 1.6, atol=1.5e-3
+    )
+    assert paper.leg_min.shape == (6,)
+
+
+def test_paper_poses_in_radians():
+    poses = gsp_jax.paper_poses()
+    assert poses.shape == (6, 6)
+    np.testing.assert_allclose(np.rad2deg(poses[3, 5]), 31.95832)
+
+
+def test_platform_is_a_pytree(paper):
+    leaves, tree = jax.tree_util.tree_flatten(paper)
+    assert len(leaves) == 7
+    doubled = jax.tree_util.tree_unflatten(tree, [2 * x for x in leaves])
+    assert float(doubled.mass) == 30.0
+    stacked = jax.tree_util.tree_map(lambda *x: jnp.stack(x), paper, paper)
+    assert stacked.base_anchors.shape == (2, 6, 3)
+    lengths = jax.vmap(gsp_jax.leg_lengths, (0, None))(stacked, gsp_jax.paper_poses()[0])
+    assert lengths.shape == (2, 6)
+
+
+def test_replace_validates(paper):
+    assert float(paper.replace(mass=2.0).mass) == 2.0
+    with pytest.raises(ValueError, match="Platform.mass"):
+        paper.replace(mass=-1.0)
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"base_anchors": np.zeros((5, 3))}, r"Platform.base_anchors: expected shape \(6, 3\)"),
+        ({"platform_anchors": np.full((6, 3), np.nan)}, "Platform.platform_anchors: contains NaN"),
+        ({"mass": 0.0}, "Platform.mass: must be > 0"),
+        ({"mass": np.ones(2)}, "Platform.mass: expected shape"),
+        ({"inertia": np.diag([1.0, -1.0, 1.0])}, "Platform.inertia: not positive-definite"),
+        (
+            {"inertia": np.array([[1.0, 0.5, 0], [0, 1, 0], [0, 0, 1]])},
+            "Platform.inertia: not symmetric",
+        ),
+        ({"inertia": np.diag([0.1, 0.1, 1.0])}, "triangle inequality"),
+        ({"com": np.zeros(2)}, "Platform.com: expected shape"),
+        ({"leg_min": 2.0, "leg_max": 1.0}, "Platform.leg_max: must exceed leg_min"),
+        ({"leg_min": -1.0}, "Platform.leg_min: must be > 0"),
+        ({"leg_min": np.ones(5)}, "Platform.leg_min: expected shape"),
+        ({"mass": "heavy"}, "Platform.mass: not a numeric array"),
+    ],
+)
+def test_malformed_platform_raises(changes, message):
+    base, plat = _anchors()
+    values = {"base_anchors": base, "platform_anchors": plat} | changes
+    with pytest.raises(ValueError, match=message):
+        Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
+
+
+def test_semi_regular_layout_is_regular_at_home():
+    platform = gsp_jax.semi_regular_platform(2.0, 1.0, 0.2, 0.3)
+    home = jnp.array([0.0, 0.0, 1.5, 0.0, 0.0, 0.0])
+    measures = gsp_jax.singularity_measures(platform, home)
+    assert measures.condition_number < 20
+    np.testing.assert_allclose(
+        np.ptp(np.asarray(gsp_jax.leg_lengths(platform, home))), 0.0, atol=1e-12
+    )
