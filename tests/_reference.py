@@ -40,7 +40,7 @@ def random_platform(seed: int) -> gsp_jax.Platform:
     base = gsp_jax.semi_regular_platform(
         rng.uniform(1.5, 2.5), rng.uniform(0.8, 1.4), rng.uniform(0.1, 0.5), rng.uniform(0.1, 0.5)
     )
-    principal = rng.uniform(0.2, 1.0, 3)
+    principal = np.sort(rng.uniform(0.2, 1.0, 3))
     principal[2] = min(principal[2], principal[0] + principal[1] - 0.05)
     Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     return gsp_jax.Platform(

@@ -2,6 +2,17 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
+from ._dynamics import STANDARD_GRAVITY as STANDARD_GRAVITY
+from ._dynamics import ForceAnalysis as ForceAnalysis
+from ._dynamics import NearSingularWarning as NearSingularWarning
+from ._dynamics import RigidMotion as RigidMotion
+from ._dynamics import actuator_forces as actuator_forces
+from ._dynamics import actuator_forces_batch as actuator_forces_batch
+from ._dynamics import actuator_forces_twist as actuator_forces_twist
+from ._dynamics import force_analysis as force_analysis
+from ._dynamics import k1_matrix as k1_matrix
+from ._dynamics import motion_from_euler as motion_from_euler
+from ._dynamics import platform_wrench as platform_wrench
 from ._jaccheck import JacobianCheckReport as JacobianCheckReport
 from ._jaccheck import check_jacobian as check_jacobian
 from ._kinematics import NEAR_SINGULAR_CONDITION as NEAR_SINGULAR_CONDITION

@@ -4,12 +4,18 @@ import jax
 import numpy as np
 
 
-def check_array(name: str, x, shape: tuple[int, ...], *, positive: bool = False):
-    """Raise ``ValueError`` naming ``name`` for a wrong shape, or (if concrete) NaN/inf/<= 0."""
+def check_array(
+    name: str, x, shape: tuple[int, ...], *, positive: bool = False, finite: bool = True
+):
+    """Raise ``ValueError`` naming ``name`` for a wrong shape, or (if concrete) NaN/inf/<= 0.
+
+    A ``-1`` in ``shape`` matches any size; ``finite=False`` leaves values unchecked.
+    """
     got = np.shape(x)
-    if got != shape:
-        raise ValueError(f"{name}: expected shape {shape}, got {got}")
-    if isinstance(x, jax.core.Tracer):
+    if len(got) != len(shape) or any(s not in (-1, g) for s, g in zip(shape, got, strict=True)):
+        expected = tuple("N" if s == -1 else s for s in shape)
+        raise ValueError(f"{name}: expected shape {expected}, got {got}")
+    if isinstance(x, jax.core.Tracer) or not finite:
         return
     values = np.asarray(x)
     if not np.all(np.isfinite(values)):

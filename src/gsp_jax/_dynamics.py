@@ -1,0 +1,413 @@
+"""Inverse dynamics by virtual work: gravity (2), working and inertia forces (3)-(7), F1 and K1
+(12), and the actuator forces Q of eq. (15).
+
+Conventions:
+
+* ``Q_i`` is the force that actuator i exerts on the platform along the leg, from A_i towards
+  B_i, positive when it pushes; a level platform at rest needs positive Q to hold its weight.
+* Gravity acts along -z of the world frame.
+* ``external_wrench = (f_world, m_world)``: the working force P_H acting at the platform origin
+  P, in the world frame (N), and its moment about P, in the world frame (N m).
+* Body (platform-frame) angular velocity and acceleration unless a name says ``_world``.
+* Pose rates ``rho_dot``, ``rho_ddot`` are time derivatives of ``(x, y, z, psi, theta, phi)``.
+
+The virtual work of everything but the actuators is ``δA1 = F1ᵀ δx`` with ``δx = (δp_world,
+δγ_body)`` and ``F1 = (P1_world, M01_body)`` (6), (7); in Euler coordinates ``δx = K1 δρ``,
+``K1 = blockdiag(I3, Γ1)`` (12). d'Alembert's principle ``δA1 + Qᵀ δq = 0`` with the
+constraint ``Ψ(q, ρ) = 0`` gives (15). With ``∂Ψ/∂ρ = J K1`` (J: the twist Jacobian) and
+``∂Ψ/∂q = diag(-2q)`` it reads ``Q = -2q ⊙ solve(Jᵀ, F1)``: one 6x6 system, one right-hand
+side, regular at θ = 0 (``method="twist"``, the default).
+"""
+
+import warnings
+from functools import partial
+from typing import Literal, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+from jaxtyping import ArrayLike, Float
+
+from ._checks import check_array
+from ._kinematics import (
+    NEAR_SINGULAR_CONDITION,
+    _leg_vectors_pose,
+    _measures_from_twist_jacobian,
+    _twist_jacobian_pose,
+    characteristic_length,
+    jacobians,
+)
+from ._platform import Platform
+from ._rotations import euler_rate_matrix, rotation_matrix
+
+#: Standard gravity, m/s².
+STANDARD_GRAVITY = 9.80665
+
+
+class NearSingularWarning(UserWarning):
+    """Forces computed at a pose whose twist Jacobian is near-singular."""
+
+
+class RigidMotion(NamedTuple):
+    """The platform's motion at one instant, in twist form.
+
+    Attributes:
+        position: platform origin P in the world frame, m, ``(3,)``.
+        rotation: ``R_world_platform``, ``(3, 3)``.
+        velocity: velocity of P in the world frame, m/s, ``(3,)``.
+        acceleration: acceleration of P in the world frame, m/s², ``(3,)``.
+        omega_body: angular velocity in the platform frame, rad/s, ``(3,)``.
+        epsilon_body: angular acceleration in the platform frame, rad/s², ``(3,)``.
+    """
+
+    position: Array
+    rotation: Array
+    velocity: Array
+    acceleration: Array
+    omega_body: Array
+    epsilon_body: Array
+
+
+def motion_from_euler(rho, rho_dot, rho_ddot) -> RigidMotion:
+    """Twist form of a motion given by pose rates.
+
+    ``omega = Γ1 Δ̇`` and ``epsilon = Γ1 Δ̈ + Γ̇1 Δ̇`` (Δ = Euler angles), Γ̇1 by ``jax.jvp``.
+    """
+    rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
+    angles, rates, accels = rho[3:], rho_dot[3:], rho_ddot[3:]
+    Gamma1, Gamma1_dot = jax.jvp(euler_rate_matrix, (angles,), (rates,))
+    return RigidMotion(
+        position=rho[:3],
+        rotation=rotation_matrix(angles),
+        velocity=rho_dot[:3],
+        acceleration=rho_ddot[:3],
+        omega_body=Gamma1 @ rates,
+        epsilon_body=Gamma1 @ accels + Gamma1_dot @ rates,
+    )
+
+
+def k1_matrix(angles: Float[ArrayLike, "3"]) -> Float[Array, "6 6"]:
+    """K1 of eq. (12): ``blockdiag(I3, Γ1)``, the map from pose rates to the twist."""
+    Gamma1 = euler_rate_matrix(angles)
+    zero = jnp.zeros_like(Gamma1)
+    return jnp.block([[jnp.eye(3, dtype=Gamma1.dtype), zero], [zero, Gamma1]])
+
+
+def platform_wrench(
+    platform: Platform,
+    motion: RigidMotion,
+    *,
+    external_wrench: Float[ArrayLike, "6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+) -> Float[Array, "6"]:
+    """F1 of eq. (12): the platform's gravity, working and inertia wrench.
+
+    ``P1 = G1 + P_H + Φ1`` (6) in the world frame, with ``Φ1 = -m a_C`` (3) and
+    ``a_C = a_P + R (ε × c + ω × (ω × c))``; ``M01 = c × G1 + M_H + L01`` (2), (7) in the
+    platform frame about P, with ``L01 = -J ε - ω × J ω + c × Φ1`` (4), (5).
+
+    Returns:
+        ``(P1_world [N], M01_body [N m])``, shape ``(6,)``.
+    """
+    R = motion.rotation
+    dtype = R.dtype
+    omega, epsilon, com = motion.omega_body, motion.epsilon_body, platform.com
+    J = platform.inertia
+    a_com_world = motion.acceleration + R @ (
+        jnp.cross(epsilon, com) + jnp.cross(omega, jnp.cross(omega, com))
+    )
+    gravity_world = jnp.stack([0.0, 0.0, -gravity]).astype(dtype) * platform.mass
+    inertia_world = -platform.mass * a_com_world
+    if external_wrench is None:
+        external_wrench = jnp.zeros(6, dtype)
+    external_wrench = jnp.asarray(external_wrench, dtype)
+    force_world = gravity_world + external_wrench[:3] + inertia_world
+    moment_body = (
+        jnp.cross(com, R.T @ (gravity_world + inertia_world))
+        + R.T @ external_wrench[3:]
+        - J @ epsilon
+        - jnp.cross(omega, J @ omega)
+    )
+    return jnp.concatenate([force_world, moment_body])
+
+
+Method = Literal["twist", "paper"]
+
+
+def _forces(platform, motion, rho, external_wrench, gravity, method) -> Array:
+    F1 = platform_wrench(platform, motion, external_wrench=external_wrench, gravity=gravity)
+    q = jnp.linalg.norm(_leg_vectors_pose(platform, motion.position, motion.rotation), axis=-1)
+    if method == "twist":
+        J = _twist_jacobian_pose(platform, motion.position, motion.rotation)
+        return -2 * q * jnp.linalg.solve(J.T, F1)
+    # eq. (15) literally: Q = [(∂Ψ/∂ρ)⁻¹ (∂Ψ/∂q)]ᵀ K1ᵀ F1.
+    dpsi_dq, dpsi_drho = jacobians(platform, q, rho)
+    return jnp.linalg.solve(dpsi_drho, dpsi_dq).T @ k1_matrix(rho[3:]).T @ F1
+
+
+def _check_options(method, gravity) -> None:
+    if method not in ("twist", "paper"):
+        raise ValueError(f"method: expected 'twist' or 'paper', got {method!r}")
+    check_array("gravity", gravity, ())
+
+
+def _check_state(rho, rho_dot, rho_ddot, external_wrench, *, finite=True) -> tuple[int, ...]:
+    """Shapes ``(..., 6)`` alike for the three rates; the wrench one or one per state."""
+    shape = np.shape(rho)
+    if shape[-1:] != (6,):
+        raise ValueError(f"rho: expected shape (..., 6), got {shape}")
+    for name, value in [("rho", rho), ("rho_dot", rho_dot), ("rho_ddot", rho_ddot)]:
+        check_array(name, value, shape, finite=finite)
+    if external_wrench is not None:
+        wrench_shape = np.shape(external_wrench)
+        if wrench_shape[-1:] != (6,) or len(wrench_shape) > len(shape):
+            raise ValueError(
+                "external_wrench: expected (force_world, moment_world) of shape (6,) or "
+                f"{shape}, got {wrench_shape}"
+            )
+        check_array("external_wrench", external_wrench, wrench_shape, finite=finite)
+    return shape[:-1]
+
+
+def _warn_if_eager_and_unsafe(platform, motion, forces) -> None:
+    """Eager calls only: out-of-stroke poses raise, near-singular ones warn with the number."""
+    if isinstance(forces, jax.core.Tracer) or any(
+        isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(platform)
+    ):
+        return
+    legs = _leg_vectors_pose(platform, motion.position, motion.rotation)
+    q = np.asarray(jnp.linalg.norm(legs, axis=-1))
+    low, high = np.asarray(platform.leg_min), np.asarray(platform.leg_max)
+    if np.any((q < low) | (q > high)):
+        raise ValueError(
+            f"pose outside the stroke limits: leg lengths {np.round(q, 4)} m, "
+            f"limits [{low.min():g}, {high.max():g}] m"
+        )
+    J = _twist_jacobian_pose(platform, motion.position, motion.rotation)
+    measures = _measures_from_twist_jacobian(
+        J, jnp.asarray(q), characteristic_length(platform), NEAR_SINGULAR_CONDITION
+    )
+    if bool(measures.near_singular):
+        warnings.warn(
+            f"near-singular pose: condition number {float(measures.condition_number):.3g} "
+            f"(threshold {NEAR_SINGULAR_CONDITION:g}); forces up to "
+            f"{float(np.max(np.abs(np.asarray(forces)))):.3g} N are amplified by it",
+            NearSingularWarning,
+            stacklevel=3,
+        )
+
+
+def actuator_forces(
+    platform: Platform,
+    rho: Float[ArrayLike, "6"],
+    rho_dot: Float[ArrayLike, "6"],
+    rho_ddot: Float[ArrayLike, "6"],
+    *,
+    external_wrench: Float[ArrayLike, "6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+    method: Method = "twist",
+) -> Float[Array, "6"]:
+    """The six actuator forces Q (15) that make the platform follow a motion.
+
+    Single state; jit-able and differentiable in every argument, the platform included; batch
+    with ``jax.vmap`` or :func:`actuator_forces_batch`. Called eagerly (outside ``jit``) it
+    raises ``ValueError`` for NaN/inf inputs or a pose outside the stroke limits, and warns
+    :class:`NearSingularWarning` with the condition number at a near-singular pose; inside
+    ``jit`` use :func:`force_analysis` for those flags.
+
+    Args:
+        platform: the manipulator.
+        rho: pose ``(x, y, z, psi, theta, phi)``, m and rad, shape ``(6,)``.
+        rho_dot: its time derivative, m/s and rad/s.
+        rho_ddot: its second time derivative, m/s² and rad/s².
+        external_wrench: working wrench ``(f_world, m_world)`` at P, N and N m (default 0).
+        gravity: m/s² along -z of the world (0 switches gravity off).
+        method: ``"twist"`` (default): one 6x6 solve with the twist Jacobian, regular at
+            θ = 0. ``"paper"``: eq. (15) literally with jacfwd's ∂Ψ/∂ρ and K1; singular at
+            θ = 0 where the Euler angles are.
+
+    Returns:
+        Q in N, shape ``(6,)``, positive when the actuator pushes the platform away from A_i.
+    """
+    _check_options(method, gravity)
+    if _check_state(rho, rho_dot, rho_ddot, external_wrench) != ():
+        raise ValueError(f"rho: expected shape (6,), got {np.shape(rho)}; batch with vmap")
+    motion = motion_from_euler(rho, rho_dot, rho_ddot)
+    forces = _forces(platform, motion, jnp.asarray(rho), external_wrench, gravity, method)
+    _warn_if_eager_and_unsafe(platform, motion, forces)
+    return forces
+
+
+def actuator_forces_twist(
+    platform: Platform,
+    position: Float[ArrayLike, "3"],
+    rotation: Float[ArrayLike, "3 3"],
+    acceleration: Float[ArrayLike, "3"],
+    angular_velocity: Float[ArrayLike, "3"],
+    angular_acceleration: Float[ArrayLike, "3"],
+    *,
+    frame: Literal["body", "world"] = "body",
+    external_wrench: Float[ArrayLike, "6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+) -> Float[Array, "6"]:
+    """Actuator forces Q for a motion given as a twist, no Euler angles involved.
+
+    The platform's inertia wrench depends on the acceleration of P, not on its velocity, so
+    the linear velocity is not an input here.
+
+    Args:
+        platform: the manipulator.
+        position: P in the world frame, m, ``(3,)``.
+        rotation: ``R_world_platform``, ``(3, 3)``.
+        acceleration: acceleration of P in the world frame, m/s², ``(3,)``.
+        angular_velocity: rad/s, ``(3,)``, in ``frame``.
+        angular_acceleration: rad/s², ``(3,)``, in ``frame`` (the world-frame derivative of
+            the world-frame angular velocity, or the body-frame one of the body-frame one;
+            both are the same vector).
+        frame: ``"body"`` (platform frame) or ``"world"`` for the two angular inputs.
+        external_wrench, gravity: as in :func:`actuator_forces`.
+
+    Returns:
+        Q in N, shape ``(6,)``.
+    """
+    if frame not in ("body", "world"):
+        raise ValueError(f"frame: expected 'body' or 'world', got {frame!r}")
+    _check_options("twist", gravity)
+    for name, value, shape in [
+        ("position", position, (3,)),
+        ("rotation", rotation, (3, 3)),
+        ("acceleration", acceleration, (3,)),
+        ("angular_velocity", angular_velocity, (3,)),
+        ("angular_acceleration", angular_acceleration, (3,)),
+    ]:
+        check_array(name, value, shape)
+    if external_wrench is not None:
+        check_array("external_wrench", external_wrench, (6,))
+    R = jnp.asarray(rotation)
+    omega, epsilon = jnp.asarray(angular_velocity), jnp.asarray(angular_acceleration)
+    if frame == "world":
+        omega, epsilon = R.T @ omega, R.T @ epsilon
+    p = jnp.asarray(position)
+    motion = RigidMotion(p, R, jnp.zeros_like(p), jnp.asarray(acceleration), omega, epsilon)
+    forces = _forces(platform, motion, None, external_wrench, gravity, "twist")
+    _warn_if_eager_and_unsafe(platform, motion, forces)
+    return forces
+
+
+class ForceAnalysis(NamedTuple):
+    """Actuator forces with what is needed to trust them, per state.
+
+    Attributes:
+        forces: Q in N, ``(..., 6)``.
+        condition_number: homogenised condition number of the twist Jacobian (see
+            :func:`gsp_jax.singularity_measures`), ``(...)``.
+        near_singular: ``condition_number > threshold`` or non-finite, ``(...)``.
+        within_stroke: every leg within ``[leg_min, leg_max]``, ``(...)``.
+        finite: every input and force finite, ``(...)``.
+        leg_lengths: q in m, ``(..., 6)``.
+        leg_velocities: q̇ in m/s, ``(..., 6)``.
+        power: mechanical power of each actuator ``Q_i q̇_i`` in W, ``(..., 6)``.
+    """
+
+    forces: Array
+    condition_number: Array
+    near_singular: Array
+    within_stroke: Array
+    finite: Array
+    leg_lengths: Array
+    leg_velocities: Array
+    power: Array
+
+    @property
+    def ok(self) -> Array:
+        """Finite, within stroke and not near-singular."""
+        return self.finite & self.within_stroke & ~self.near_singular
+
+
+def _analysis_one(platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, threshold):
+    motion = motion_from_euler(rho, rho_dot, rho_ddot)
+    forces = _forces(platform, motion, rho, external_wrench, gravity, method)
+    legs = _leg_vectors_pose(platform, motion.position, motion.rotation)
+    q = jnp.linalg.norm(legs, axis=-1)
+    J = _twist_jacobian_pose(platform, motion.position, motion.rotation)
+    measures = _measures_from_twist_jacobian(J, q, characteristic_length(platform), threshold)
+    # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
+    q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
+    within = jnp.all((q >= platform.leg_min) & (q <= platform.leg_max))
+    inputs = jnp.concatenate([rho, rho_dot, rho_ddot, external_wrench])
+    finite = jnp.all(jnp.isfinite(forces)) & jnp.all(jnp.isfinite(inputs))
+    return ForceAnalysis(
+        forces,
+        measures.condition_number,
+        measures.near_singular,
+        within,
+        finite,
+        q,
+        q_dot,
+        forces * q_dot,
+    )
+
+
+@partial(jax.jit, static_argnames=("method", "analysis"))
+def _batched(
+    platform, rho, rho_dot, rho_ddot, external_wrench, gravity, threshold, *, method, analysis
+):
+    batch_shape = rho.shape[:-1]
+
+    def flat(x):
+        return jnp.broadcast_to(x, (*batch_shape, 6)).reshape(-1, 6)
+
+    def one(r, rd, rdd, w):
+        result = _analysis_one(platform, r, rd, rdd, w, gravity, method, threshold)
+        return result if analysis else result.forces
+
+    out = jax.vmap(one)(flat(rho), flat(rho_dot), flat(rho_ddot), flat(external_wrench))
+    return jax.tree_util.tree_map(lambda x: x.reshape(*batch_shape, *x.shape[1:]), out)
+
+
+def _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, *, finite):
+    _check_options(method, gravity)
+    _check_state(rho, rho_dot, rho_ddot, external_wrench, finite=finite)
+    rho = jnp.asarray(rho)
+    dtype = rho.dtype
+    wrench = jnp.zeros(6, dtype) if external_wrench is None else jnp.asarray(external_wrench, dtype)
+    return rho, jnp.asarray(rho_dot), jnp.asarray(rho_ddot), wrench, jnp.asarray(gravity, dtype)
+
+
+def actuator_forces_batch(
+    platform: Platform,
+    rho: Float[ArrayLike, "*batch 6"],
+    rho_dot: Float[ArrayLike, "*batch 6"],
+    rho_ddot: Float[ArrayLike, "*batch 6"],
+    *,
+    external_wrench: Float[ArrayLike, "*#batch 6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+    method: Method = "twist",
+) -> Float[Array, "*batch 6"]:
+    """:func:`actuator_forces` over states with any leading dimensions (vmap inside jit,
+    compiled once per shape). ``external_wrench`` may be one wrench or one per state."""
+    args = _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=True)
+    return _batched(platform, *args, NEAR_SINGULAR_CONDITION, method=method, analysis=False)
+
+
+def force_analysis(
+    platform: Platform,
+    rho: Float[ArrayLike, "*batch 6"],
+    rho_dot: Float[ArrayLike, "*batch 6"],
+    rho_ddot: Float[ArrayLike, "*batch 6"],
+    *,
+    external_wrench: Float[ArrayLike, "*#batch 6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+    method: Method = "twist",
+    threshold: float = NEAR_SINGULAR_CONDITION,
+) -> ForceAnalysis:
+    """Actuator forces with condition number and flags for each state (any leading dims).
+
+    Never raises on values: a NaN, an out-of-stroke pose or a singular one comes back as the
+    ``finite``, ``within_stroke`` and ``near_singular`` flags (``ok`` combines them).
+    Arguments as in :func:`actuator_forces`; ``threshold`` on the homogenised condition number.
+    """
+    args = _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=False)
+    threshold = jnp.asarray(threshold, args[0].dtype)
+    return _batched(platform, *args, threshold, method=method, analysis=True)

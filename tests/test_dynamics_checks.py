@@ -1,0 +1,191 @@
+"""Power balance, gradients, batch shapes, dtypes, flags and bad input of the force solve."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from _reference import CENTER, random_platform
+from jax.test_util import check_grads
+
+import gsp_jax
+from gsp_jax import actuator_forces, actuator_forces_batch, force_analysis
+
+G = gsp_jax.STANDARD_GRAVITY
+
+
+def smooth_trajectory(t):
+    """A smooth analytic motion around CENTER, crossing θ = 0."""
+    t = jnp.asarray(t)
+    amplitude = jnp.array([0.15, 0.1, 0.2, 0.4, 0.5, 0.3])
+    freq = jnp.array([1.1, 0.7, 1.3, 0.9, 0.6, 1.7])
+    center = jnp.asarray(CENTER).at[4].set(0.1)
+    return center + amplitude * jnp.sin(freq * t + jnp.arange(6.0))
+
+
+def _derivatives(t):
+    rho_dot = jax.jacfwd(smooth_trajectory)(t)
+    rho_ddot = jax.jacfwd(jax.jacfwd(smooth_trajectory))(t)
+    return smooth_trajectory(t), rho_dot, rho_ddot
+
+
+def test_power_balance_along_smooth_trajectory():
+    """Σ Q_i q̇_i = d/dt(kinetic + potential energy) - external power, to 1e-6 relative."""
+    platform = random_platform(7)
+    wrench = jnp.array([3.0, -2.0, 5.0, 1.0, -0.5, 2.0])
+
+    def energy(t):
+        rho = smooth_trajectory(t)
+        rho_dot = jax.jacfwd(smooth_trajectory)(t)
+        R, R_dot = jax.jvp(
+            lambda s: gsp_jax.rotation_matrix(smooth_trajectory(s)[3:]), (t,), (1.0,)
+        )
+        W = R.T @ R_dot
+        omega_body = jnp.array([W[2, 1], W[0, 2], W[1, 0]])
+        v_com = rho_dot[:3] + R @ jnp.cross(omega_body, platform.com)
+        z_com = rho[2] + (R @ platform.com)[2]
+        kinetic = (
+            0.5 * platform.mass * v_com @ v_com + 0.5 * omega_body @ platform.inertia @ omega_body
+        )
+        return kinetic + platform.mass * G * z_com, R @ omega_body, rho_dot[:3]
+
+    @jax.jit
+    @jax.vmap
+    def balance(t):
+        rho, rho_dot, rho_ddot = _derivatives(t)
+        Q = actuator_forces(platform, rho, rho_dot, rho_ddot, external_wrench=wrench)
+        _, q_dot = jax.jvp(
+            lambda s: gsp_jax.leg_lengths(platform, smooth_trajectory(s)), (t,), (1.0,)
+        )
+        (_, omega_world, v_p), (e_dot, _, _) = jax.jvp(energy, (t,), (1.0,))
+        external_power = wrench[:3] @ v_p + wrench[3:] @ omega_world
+        return Q @ q_dot, e_dot - external_power, jnp.abs(Q) @ jnp.abs(q_dot), rho[4]
+
+    actuator_power, energy_rate, scale, theta = balance(jnp.linspace(0.0, 6.0, 601))
+    assert np.min(theta) < 0 < np.max(theta)  # the motion crosses the level pose
+    np.testing.assert_array_less(np.abs(actuator_power - energy_rate), 1e-6 * scale)
+    assert np.max(np.abs(actuator_power)) > 10.0  # the check is not vacuous
+
+
+@pytest.mark.parametrize("theta", [0.35, 0.0])
+def test_gradients(theta):
+    platform = random_platform(8)
+    rho = jnp.asarray(CENTER).at[4].set(theta)
+    rho_dot = jnp.array([0.1, -0.2, 0.3, 0.5, -0.4, 0.6])
+    rho_ddot = jnp.array([1.0, 0.5, -0.3, 2.0, 1.0, -1.5])
+
+    @jax.jit
+    def f(r, rd, rdd, anchors):
+        return actuator_forces(platform.replace(base_anchors=anchors), r, rd, rdd)
+
+    check_grads(f, (rho, rho_dot, rho_ddot, platform.base_anchors), order=2, modes=("fwd", "rev"))
+
+    @jax.jit
+    def g(com, inertia_change, mass):
+        # A symmetric change of the inertia tensor, so every perturbed body is a valid one.
+        inertia = platform.inertia + 0.5 * (inertia_change + inertia_change.T)
+        moved = platform.replace(com=com, inertia=inertia, mass=mass)
+        return actuator_forces(moved, rho, rho_dot, rho_ddot)
+
+    check_grads(g, (platform.com, jnp.zeros((3, 3)), platform.mass), order=1, modes=("fwd", "rev"))
+
+
+@pytest.mark.parametrize("batch_shape", [(), (1,), (3, 1, 2)])
+def test_batch_shapes(paper, batch_shape):
+    rng = np.random.default_rng(0)
+    rho = CENTER + rng.uniform(-0.1, 0.1, (*batch_shape, 6))
+    rho_dot, rho_ddot = rng.normal(size=(2, *batch_shape, 6))
+    Q = actuator_forces_batch(paper, rho, rho_dot, rho_ddot)
+    result = force_analysis(paper, rho, rho_dot, rho_ddot)
+    assert Q.shape == (*batch_shape, 6)
+    assert result.condition_number.shape == batch_shape
+    assert result.power.shape == (*batch_shape, 6)
+    flat = [
+        actuator_forces(paper, r, rd, rdd)
+        for r, rd, rdd in zip(
+            rho.reshape(-1, 6), rho_dot.reshape(-1, 6), rho_ddot.reshape(-1, 6), strict=True
+        )
+    ]
+    np.testing.assert_allclose(np.asarray(Q).reshape(-1, 6), np.stack(flat), rtol=1e-12)
+
+
+def test_vmap_and_jit_agree_with_batch(paper):
+    rng = np.random.default_rng(1)
+    rho = jnp.asarray(CENTER + rng.uniform(-0.1, 0.1, (50, 6)))
+    rho_dot, rho_ddot = jnp.asarray(rng.normal(size=(2, 50, 6)))
+    user = jax.jit(jax.vmap(actuator_forces, (None, 0, 0, 0)))(paper, rho, rho_dot, rho_ddot)
+    np.testing.assert_allclose(
+        user, actuator_forces_batch(paper, rho, rho_dot, rho_ddot), rtol=1e-13
+    )
+
+
+def test_leg_velocities_and_power(paper):
+    t = jnp.asarray(0.4)
+    rho, rho_dot, rho_ddot = _derivatives(t)
+    result = force_analysis(paper, rho, rho_dot, rho_ddot)
+    _, q_dot = jax.jvp(lambda s: gsp_jax.leg_lengths(paper, smooth_trajectory(s)), (t,), (1.0,))
+    np.testing.assert_allclose(result.leg_velocities, q_dot, rtol=1e-12)
+    np.testing.assert_allclose(result.power, result.forces * q_dot, rtol=1e-12)
+    assert bool(result.ok)
+
+
+def test_float32_in_float32_out():
+    platform = gsp_jax.paper_platform(dtype=jnp.float32)
+    rho = jnp.asarray(CENTER, jnp.float32)
+    zeros = jnp.zeros(6, jnp.float32)
+    assert actuator_forces(platform, rho, zeros, zeros).dtype == jnp.float32
+    assert actuator_forces_batch(platform, rho[None], zeros[None], zeros[None]).dtype == jnp.float32
+    result = force_analysis(platform, rho, zeros, zeros)
+    assert result.forces.dtype == jnp.float32
+    assert result.condition_number.dtype == jnp.float32
+
+
+def test_singular_point_is_flagged_and_warned(paper):
+    point4 = gsp_jax.paper_poses()[3]
+    zeros = jnp.zeros(6)
+    result = force_analysis(paper, gsp_jax.paper_poses(), jnp.zeros((6, 6)), jnp.zeros((6, 6)))
+    np.testing.assert_array_equal(result.near_singular, [False, False, False, True, False, False])
+    assert result.condition_number[3] > 1e5
+    assert np.max(np.abs(np.asarray(result.forces[3]))) > 1e5
+    with pytest.warns(gsp_jax.NearSingularWarning, match="condition number"):
+        actuator_forces(paper, point4, zeros, zeros)
+
+
+def test_flags_inside_jit(paper):
+    rho = jnp.stack([jnp.asarray(CENTER), jnp.asarray(CENTER).at[2].set(8.0)])
+    rho = jnp.concatenate([rho, jnp.full((1, 6), jnp.nan)])
+    zeros = jnp.zeros((3, 6))
+    result = force_analysis(paper, rho, zeros, zeros)
+    np.testing.assert_array_equal(result.within_stroke, [True, False, False])
+    np.testing.assert_array_equal(result.finite, [True, True, False])
+    np.testing.assert_array_equal(result.ok, [True, False, False])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"rho": jnp.zeros(5)}, "rho: expected shape"),
+        ({"rho": jnp.asarray(CENTER).at[0].set(jnp.nan)}, "rho: contains NaN"),
+        ({"rho_dot": jnp.full(6, jnp.inf)}, "rho_dot: contains NaN or inf"),
+        ({"rho_ddot": jnp.zeros((2, 6))}, "rho_ddot: expected shape"),
+        ({"external_wrench": jnp.zeros(3)}, "external_wrench: expected"),
+        ({"method": "euler"}, "method: expected 'twist' or 'paper'"),
+        ({"rho": jnp.asarray(CENTER).at[2].set(9.0)}, "outside the stroke limits"),
+    ],
+)
+def test_bad_input_raises(paper, kwargs, message):
+    args = {"rho": jnp.asarray(CENTER), "rho_dot": jnp.zeros(6), "rho_ddot": jnp.zeros(6)} | kwargs
+    with pytest.raises(ValueError, match=message):
+        actuator_forces(paper, args.pop("rho"), args.pop("rho_dot"), args.pop("rho_ddot"), **args)
+
+
+def test_bad_batch_input_raises(paper):
+    with pytest.raises(ValueError, match="rho_dot: expected shape"):
+        actuator_forces_batch(paper, jnp.zeros((4, 6)), jnp.zeros((3, 6)), jnp.zeros((4, 6)))
+    with pytest.raises(ValueError, match="rho: contains NaN"):
+        actuator_forces_batch(
+            paper, jnp.full((4, 6), jnp.nan), jnp.zeros((4, 6)), jnp.zeros((4, 6))
+        )
+    with pytest.raises(ValueError, match="frame: expected"):
+        gsp_jax.actuator_forces_twist(
+            paper, jnp.zeros(3), jnp.eye(3), jnp.zeros(3), jnp.zeros(3), jnp.zeros(3), frame="local"
+        )
