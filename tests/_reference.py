@@ -6,18 +6,6 @@ import numpy as np
 
 import gsp_jax
 
-#: Table 2 of the paper, leg lengths in metres: rows are legs q1..q6, columns track points 1..6.
-TABLE2 = np.array(
-    [
-        [2.2664, 2.5530, 3.2884, 3.6198, 4.1003, 4.6117],
-        [2.6035, 3.0504, 3.9605, 4.2101, 4.7743, 5.2914],
-        [2.5986, 2.9654, 3.7631, 3.9677, 4.3756, 4.7763],
-        [2.5846, 2.9322, 3.5634, 3.7983, 4.1697, 4.5303],
-        [2.2393, 2.3956, 2.6738, 3.1315, 3.3431, 3.6687],
-        [2.0335, 2.0585, 2.1544, 2.6063, 2.7686, 3.0855],
-    ]
-)
-
 #: A pose of the paper's platform well inside its workspace (metres, radians).
 CENTER = np.array([0.3, -0.3, 2.5, -0.3, 0.4, 0.3])
 

@@ -4,7 +4,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _reference import CENTER, TABLE2, random_platform, random_poses
+from _reference import CENTER, random_platform, random_poses
 
 import gsp_jax
 from gsp_jax import (
@@ -38,7 +38,7 @@ def poses():
 
 def test_table2_reproduced(paper):
     q = jax.vmap(leg_lengths, (None, 0))(paper, gsp_jax.paper_poses())
-    np.testing.assert_allclose(np.asarray(q).T, TABLE2, rtol=0, atol=TABLE2_TOL)
+    np.testing.assert_allclose(np.asarray(q).T, gsp_jax.PAPER_TABLE2, rtol=0, atol=TABLE2_TOL)
 
 
 def test_point4_is_singular(paper):

@@ -28,6 +28,10 @@ from ._kinematics import psi as psi
 from ._kinematics import sample_poses as sample_poses
 from ._kinematics import singularity_measures as singularity_measures
 from ._kinematics import twist_jacobian as twist_jacobian
+from ._paper import PAPER_TABLE2 as PAPER_TABLE2
+from ._paper import PAPER_TABLE3 as PAPER_TABLE3
+from ._paper import PaperExample as PaperExample
+from ._paper import paper_example as paper_example
 from ._platform import Platform as Platform
 from ._platform import paper_platform as paper_platform
 from ._platform import paper_poses as paper_poses

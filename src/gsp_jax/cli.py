@@ -1,0 +1,194 @@
+"""The ``gsp-jax`` command line. Exit status: 0 success, 1 failure, 2 bad usage or input."""
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+CONVENTIONS = {
+    "frames": "world: base, z up, gravity along -z; platform: fixed to the plate, origin P",
+    "rotation": "R_world_platform = Rz(psi) Rx(theta) Rz(phi), radians inside",
+    "forces": "Q_i: force of actuator i on the platform along A_i -> B_i, positive pushing",
+    "external_wrench": "force at P in the world frame; moment about P in the world frame",
+    "motion_7f": (
+        "same at every point: acceleration of P (0.1, 0.01, 0.002) m/s^2 in the world frame; "
+        "angular velocity (0.8, 0.16, 0.01) deg/s and angular acceleration "
+        "(0.15, 0.1, 0.01) deg/s^2 in the platform frame"
+    ),
+    "paper_conventions": (
+        "gravity omitted, and the sign of (15) evaluated with dPsi/dq = +diag(2q) as printed "
+        "(the derivative of the paper's Psi is -diag(2q)): Q_paper = -Q"
+    ),
+    "condition_number": (
+        "homogenised twist-Jacobian condition number (unit leg directions, moment arms over "
+        "the RMS platform radius); near-singular above the threshold"
+    ),
+}
+
+
+def _paper_data(out_dir: Path, plot: bool) -> dict:
+    from . import NEAR_SINGULAR_CONDITION, plotting
+    from ._paper import SINGULAR_POINT, paper_example
+
+    r = paper_example()
+    variants = {}
+    for name, forces in [
+        ("full_physics", r.forces_full),
+        ("paper_conventions", r.forces_paper_conventions),
+    ]:
+        variants[name] = {
+            "forces": forces.tolist(),
+            "relative_difference_per_point": r.table3_relative_difference(forces).tolist(),
+            "overall_difference_regular_points": r.table3_overall_difference(forces),
+        }
+    data = {
+        "conventions": CONVENTIONS,
+        "poses_deg": np.column_stack([r.poses[:, :3], np.rad2deg(r.poses[:, 3:])]).tolist(),
+        "table2": {
+            "ours": r.leg_lengths.tolist(),
+            "paper": r.table2.tolist(),
+            "max_abs_difference": r.table2_max_error,
+            "tolerance": 2.5e-4,
+        },
+        "singularity": {
+            "cond_dpsi_drho": r.cond_dpsi_drho.tolist(),
+            "cond_twist_raw": r.cond_twist_raw.tolist(),
+            "cond_twist_homogenised": r.cond_twist_homogenised.tolist(),
+            "near_singular": r.near_singular.tolist(),
+            "threshold": NEAR_SINGULAR_CONDITION,
+            "singular_points": [int(i) + 1 for i in np.flatnonzero(r.near_singular)],
+            "expected_singular_point": SINGULAR_POINT + 1,
+        },
+        "table3": {"paper": r.table3.tolist(), **variants},
+        "track": {
+            "max_condition_number": float(r.track_condition.max()),
+            "max_abs_force": float(np.abs(r.track_forces).max()),
+            "near_singular_fraction": float(np.mean(r.track_condition > NEAR_SINGULAR_CONDITION)),
+            "near_singular_stretches": _stretches(
+                r.track_s, r.track_condition > NEAR_SINGULAR_CONDITION
+            ),
+        },
+        "plot": None,
+    }
+    if plot:
+        fig = plotting.plot_forces_and_condition(
+            r.track_s,
+            r.track_forces,
+            r.track_condition,
+            xlabel="track parameter (1-6 = Table 1 points)",
+            marks=np.arange(1, 7),
+            title="Paper §7 track, full physics: forces and condition number",
+        )
+        data["plot"] = str(plotting.save(fig, out_dir / "paper_track.png"))
+    return data
+
+
+def _stretches(x, mask) -> list[list[float]]:
+    """[start, end] of each run of True in mask, in units of x."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
+    return [[float(x[a]), float(x[b - 1])] for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def _row(label, values, fmt="{:>11.4f}"):
+    return f"  {label:<10}" + "".join(fmt.format(v) for v in values)
+
+
+def _force_fmt(v):
+    return f"{v:>11.3e}" if abs(v) >= 1e5 else f"{v:>11.3f}"
+
+
+def _print_paper(data: dict) -> None:
+    print("gsp-jax paper: the example of §7, recomputed\n")
+    print("Conventions:")
+    for key, text in data["conventions"].items():
+        print(f"  {key}: {text}")
+    t2 = data["table2"]
+    print(
+        f"\nTable 2, leg lengths [m]: ours / paper / difference (max {t2['max_abs_difference']:.2e}"
+        f", tolerance {t2['tolerance']:.1e}: anchors printed to 3 decimals)"
+    )
+    ours, paper = np.asarray(t2["ours"]), np.asarray(t2["paper"])
+    print("  " + " " * 10 + "".join(f"{'point ' + str(i + 1):>11}" for i in range(6)))
+    for leg in range(6):
+        print(_row(f"q{leg + 1} ours", ours[:, leg]))
+        print(_row("   paper", paper[:, leg]))
+        print(_row("   diff", ours[:, leg] - paper[:, leg], "{:>11.1e}"))
+    s = data["singularity"]
+    print(f"\nConditioning (near-singular above {s['threshold']:g}):")
+    print(_row("dPsi/drho", s["cond_dpsi_drho"], "{:>11.3g}"))
+    print(_row("twist raw", s["cond_twist_raw"], "{:>11.3g}"))
+    print(_row("twist hom.", s["cond_twist_homogenised"], "{:>11.3g}"))
+    flags = ["SINGULAR" if f else "ok" for f in s["near_singular"]]
+    print("  " + f"{'flag':<10}" + "".join(f"{f:>11}" for f in flags))
+    t3 = data["table3"]
+    paper3 = np.asarray(t3["paper"])
+    for name, title in [
+        ("paper_conventions", "paper's apparent conventions (gravity off, Q_paper = -Q)"),
+        ("full_physics", "full physics (gravity on, Q positive pushing)"),
+    ]:
+        v = t3[name]
+        forces = np.asarray(v["forces"])
+        print(f"\nTable 3 [N], {title}: ours / paper")
+        for leg in range(6):
+            print(f"  Q{leg + 1} ours  " + "".join(_force_fmt(x) for x in forces[:, leg]))
+            print("     paper " + "".join(_force_fmt(x) for x in paper3[:, leg]))
+        print(_row("rel. diff", v["relative_difference_per_point"], "{:>11.1%}"))
+        print(
+            f"  overall over the five regular points: {v['overall_difference_regular_points']:.1%}"
+        )
+    print(
+        "\nTable 3 cannot be matched exactly: its forces (a few N) only fit with the platform's "
+        "147 N weight left out, and then with the opposite sign to the pushing-positive Q; "
+        "the remaining difference (above) is not removed by any plausible choice of frames. "
+        "Point 4 lies on a singularity: its forces are set by the condition number, not by the "
+        "load, and are not physical."
+    )
+    track = data["track"]
+    print(
+        f"\nDense track (1,001 poses): max condition number {track['max_condition_number']:.3g}, "
+        f"max |Q| {track['max_abs_force']:.3g} N, near-singular on "
+        f"{track['near_singular_fraction']:.1%} of it, at track parameter "
+        + ", ".join(f"{a:.3f}-{b:.3f}" for a, b in track["near_singular_stretches"])
+    )
+    if data["plot"]:
+        print(f"Plot: {data['plot']}")
+
+
+def _paper_command(args) -> int:
+    data = _paper_data(Path(args.out), plot=not args.no_plot)
+    if args.json:
+        json.dump(data, sys.stdout, indent=2)
+        print()
+    else:
+        _print_paper(data)
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="gsp-jax", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True)
+    paper = commands.add_parser("paper", help="reproduce the paper's example (§7)")
+    paper.add_argument("--json", action="store_true", help="print the results as JSON")
+    paper.add_argument("--out", default="gsp-jax-out", help="folder for the plot")
+    paper.add_argument("--no-plot", action="store_true", help="skip the PNG")
+    paper.set_defaults(run=_paper_command)
+    args = parser.parse_args(argv)
+
+    import jax
+
+    jax.config.update("jax_enable_x64", True)  # near-singular poses need float64
+    try:
+        return args.run(args)
+    except BrokenPipeError:  # output piped into e.g. `head`
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silences the flush at exit
+        return 0
+    except (ValueError, OSError) as err:
+        print(f"gsp-jax: error: {err}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

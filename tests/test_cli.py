@@ -1,0 +1,69 @@
+"""`gsp-jax paper`, the main job, through the installed console script."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gsp_jax
+from gsp_jax import cli
+
+
+@pytest.fixture(scope="module")
+def paper_json(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    # The script sits beside the interpreter running the tests (the project's venv).
+    exe = shutil.which("gsp-jax", path=str(Path(sys.executable).parent)) or shutil.which("gsp-jax")
+    assert exe is not None, "the console script is not installed"
+    run = subprocess.run(
+        [exe, "paper", "--json", "--out", str(out)], capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr
+    return json.loads(run.stdout)
+
+
+def test_table2_in_json(paper_json):
+    ours = np.asarray(paper_json["table2"]["ours"])
+    np.testing.assert_allclose(ours, gsp_jax.PAPER_TABLE2.T, rtol=0, atol=2.5e-4)
+    assert paper_json["table2"]["max_abs_difference"] < 2.5e-4
+
+
+def test_point4_flagged_singular(paper_json):
+    singularity = paper_json["singularity"]
+    assert singularity["singular_points"] == [4]
+    assert singularity["cond_dpsi_drho"][3] > 1e5
+    assert max(singularity["cond_dpsi_drho"][:3] + singularity["cond_dpsi_drho"][4:]) < 200
+
+
+def test_table3_differences_reported(paper_json):
+    conventions = paper_json["table3"]["paper_conventions"]
+    # Measured: 16.2 % over the five regular points; the paper's table is not reproducible.
+    assert 0.10 < conventions["overall_difference_regular_points"] < 0.25
+    assert paper_json["table3"]["full_physics"]["overall_difference_regular_points"] > 10
+    forces = np.asarray(conventions["forces"])
+    paper = np.asarray(paper_json["table3"]["paper"])
+    regular = [0, 1, 2, 4, 5]
+    # Sign pattern agrees wherever the printed force is not near zero.
+    large = np.abs(paper[regular]) > 1.0
+    np.testing.assert_array_equal(np.sign(forces[regular])[large], np.sign(paper[regular])[large])
+
+
+def test_plot_written(paper_json):
+    with open(paper_json["plot"], "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_text_output(capsys, tmp_path):
+    assert cli.main(["paper", "--out", str(tmp_path), "--no-plot"]) == 0
+    text = capsys.readouterr().out
+    assert "SINGULAR" in text and "Table 3" in text and "16.2%" in text
+
+
+def test_bad_usage_exits_2():
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["nonsense"])
+    assert exc.value.code == 2

@@ -1,0 +1,17 @@
+"""The README's example runs as written."""
+
+import re
+from pathlib import Path
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_example_runs():
+    text = README.read_text()
+    example = text.split("## Example", 1)[1]
+    code = re.search(r"```python\n(.*?)```", example, re.S).group(1)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["Q"].shape == (6,)
+    assert namespace["result"].forces.shape == (10_000, 6)
+    assert bool(namespace["fk"].converged)
