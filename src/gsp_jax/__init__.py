@@ -13,6 +13,9 @@ from ._dynamics import force_analysis as force_analysis
 from ._dynamics import k1_matrix as k1_matrix
 from ._dynamics import motion_from_euler as motion_from_euler
 from ._dynamics import platform_wrench as platform_wrench
+from ._io import load_platform as load_platform
+from ._io import platform_to_dict as platform_to_dict
+from ._io import write_forces_csv as write_forces_csv
 from ._jaccheck import JacobianCheckReport as JacobianCheckReport
 from ._jaccheck import check_jacobian as check_jacobian
 from ._kinematics import NEAR_SINGULAR_CONDITION as NEAR_SINGULAR_CONDITION
@@ -40,6 +43,25 @@ from ._rotations import euler_angles as euler_angles
 from ._rotations import euler_rate_matrix as euler_rate_matrix
 from ._rotations import rotation_matrix as rotation_matrix
 from ._rotations import so3_exp as so3_exp
+from ._sweeps import SizingReport as SizingReport
+from ._sweeps import TrajectoryCheck as TrajectoryCheck
+from ._sweeps import WorkspaceMap as WorkspaceMap
+from ._sweeps import check_trajectory as check_trajectory
+from ._sweeps import orientation_grid as orientation_grid
+from ._sweeps import platform_sweep as platform_sweep
+from ._sweeps import position_grid as position_grid
+from ._sweeps import sizing_report as sizing_report
+from ._sweeps import stack_platforms as stack_platforms
+from ._sweeps import sweep as sweep
+from ._sweeps import workspace_map as workspace_map
+from ._trajectory import Spline as Spline
+from ._trajectory import dense_times as dense_times
+from ._trajectory import evaluate_spline as evaluate_spline
+from ._trajectory import fit_spline as fit_spline
+from ._trajectory import paper_track as paper_track
+from ._trajectory import read_trajectory_csv as read_trajectory_csv
+from ._trajectory import sample_spline as sample_spline
+from ._trajectory import trajectory_from_csv as trajectory_from_csv
 
 try:
     __version__ = version("gsp_jax")

@@ -38,8 +38,10 @@ from ._kinematics import (
     characteristic_length,
     jacobians,
 )
+from ._linalg import solve
 from ._platform import Platform
 from ._rotations import euler_rate_matrix, rotation_matrix
+from ._sharding import shard_batch
 
 #: Standard gravity, m/s².
 STANDARD_GRAVITY = 9.80665
@@ -140,10 +142,10 @@ def _forces(platform, motion, rho, external_wrench, gravity, method) -> Array:
     q = jnp.linalg.norm(_leg_vectors_pose(platform, motion.position, motion.rotation), axis=-1)
     if method == "twist":
         J = _twist_jacobian_pose(platform, motion.position, motion.rotation)
-        return -2 * q * jnp.linalg.solve(J.T, F1)
+        return -2 * q * solve(J.T, F1)
     # eq. (15) literally: Q = [(∂Ψ/∂ρ)⁻¹ (∂Ψ/∂q)]ᵀ K1ᵀ F1.
     dpsi_dq, dpsi_drho = jacobians(platform, q, rho)
-    return jnp.linalg.solve(dpsi_drho, dpsi_dq).T @ k1_matrix(rho[3:]).T @ F1
+    return jax.vmap(solve, (None, 1), 1)(dpsi_drho, dpsi_dq).T @ k1_matrix(rho[3:]).T @ F1
 
 
 def _check_options(method, gravity) -> None:
@@ -349,21 +351,63 @@ def _analysis_one(platform, rho, rho_dot, rho_ddot, external_wrench, gravity, me
     )
 
 
-@partial(jax.jit, static_argnames=("method", "analysis"))
-def _batched(
-    platform, rho, rho_dot, rho_ddot, external_wrench, gravity, threshold, *, method, analysis
+@partial(jax.jit, static_argnames=("method", "analysis", "platform_axis"))
+def _flat_kernel(
+    platform, rho, rho_dot, rho_ddot, wrench, gravity, threshold, *, method, analysis, platform_axis
 ):
+    """vmap over flat states ``(N, 6)``, and over a leading platform axis if asked."""
+
+    def states(pl):
+        def one(r, rd, rdd, w):
+            result = _analysis_one(pl, r, rd, rdd, w, gravity, method, threshold)
+            return result if analysis else result.forces
+
+        return jax.vmap(one)(rho, rho_dot, rho_ddot, wrench)
+
+    return jax.vmap(states)(platform) if platform_axis else states(platform)
+
+
+def _batched(
+    platform,
+    rho,
+    rho_dot,
+    rho_ddot,
+    wrench,
+    gravity,
+    threshold,
+    *,
+    method,
+    analysis,
+    platform_axis=False,
+):
+    """Flatten the leading dims, shard them over the devices, solve, restore the shape."""
     batch_shape = rho.shape[:-1]
 
     def flat(x):
         return jnp.broadcast_to(x, (*batch_shape, 6)).reshape(-1, 6)
 
-    def one(r, rd, rdd, w):
-        result = _analysis_one(platform, r, rd, rdd, w, gravity, method, threshold)
-        return result if analysis else result.forces
+    (rho, rho_dot, rho_ddot, wrench), size = shard_batch(
+        flat(rho), flat(rho_dot), flat(rho_ddot), flat(wrench)
+    )
+    out = _flat_kernel(
+        platform,
+        rho,
+        rho_dot,
+        rho_ddot,
+        wrench,
+        gravity,
+        threshold,
+        method=method,
+        analysis=analysis,
+        platform_axis=platform_axis,
+    )
+    lead = 1 if platform_axis else 0
 
-    out = jax.vmap(one)(flat(rho), flat(rho_dot), flat(rho_ddot), flat(external_wrench))
-    return jax.tree_util.tree_map(lambda x: x.reshape(*batch_shape, *x.shape[1:]), out)
+    def restore(x):
+        x = jax.lax.slice_in_dim(x, 0, size, axis=lead)
+        return x.reshape(*x.shape[:lead], *batch_shape, *x.shape[lead + 1 :])
+
+    return jax.tree_util.tree_map(restore, out)
 
 
 def _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, *, finite):

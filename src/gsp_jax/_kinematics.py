@@ -17,6 +17,7 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 from ._checks import check_array
+from ._linalg import singular_values, solve
 from ._platform import Platform
 from ._rotations import euler_angles, hat, rotation_matrix, so3_exp
 
@@ -143,9 +144,10 @@ class SingularityMeasures(NamedTuple):
     near_singular: Array
 
 
+@jax.jit
 def _measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures:
     def cond_and_min(A):
-        s = jnp.linalg.svd(A, compute_uv=False)
+        s = singular_values(A)
         return s[0] / s[-1], s[-1]
 
     scale = jnp.concatenate([jnp.ones(3, J.dtype), jnp.full(3, 1 / length, J.dtype)])
@@ -214,7 +216,7 @@ def _newton(max_iter, tol, platform, q, p0, R0):
     def body(state):
         p, R, it, _ = state
         J = _twist_jacobian_pose(platform, p, R)
-        dx = -jnp.linalg.solve(J, _psi_pose(platform, q, p, R))
+        dx = -solve(J, _psi_pose(platform, q, p, R))
         p, R = p + dx[:3], R @ so3_exp(dx[3:])
         return p, R, it + 1, residual(p, R)
 
@@ -229,7 +231,7 @@ def _newton_jvp(max_iter, primals, tangents):
     _, d_platform, d_q, _, _ = tangents
     p, R, it = _newton(max_iter, tol, platform, q, p0, R0)
     _, d_psi = jax.jvp(lambda pl, qq: _psi_pose(pl, qq, p, R), (platform, q), (d_platform, d_q))
-    dx = -jnp.linalg.solve(_twist_jacobian_pose(platform, p, R), d_psi)
+    dx = -solve(_twist_jacobian_pose(platform, p, R), d_psi)
     d_it = jnp.zeros((), dtype=jax.dtypes.float0)
     return (p, R, it), (dx[:3], R @ hat(dx[3:]), d_it)
 

@@ -32,6 +32,7 @@ CONVENTIONS = {
 def _paper_data(out_dir: Path, plot: bool) -> dict:
     from . import NEAR_SINGULAR_CONDITION, plotting
     from ._paper import SINGULAR_POINT, paper_example
+    from ._sweeps import _intervals
 
     r = paper_example()
     variants = {}
@@ -67,7 +68,7 @@ def _paper_data(out_dir: Path, plot: bool) -> dict:
             "max_condition_number": float(r.track_condition.max()),
             "max_abs_force": float(np.abs(r.track_forces).max()),
             "near_singular_fraction": float(np.mean(r.track_condition > NEAR_SINGULAR_CONDITION)),
-            "near_singular_stretches": _stretches(
+            "near_singular_stretches": _intervals(
                 r.track_s, r.track_condition > NEAR_SINGULAR_CONDITION
             ),
         },
@@ -84,12 +85,6 @@ def _paper_data(out_dir: Path, plot: bool) -> dict:
         )
         data["plot"] = str(plotting.save(fig, out_dir / "paper_track.png"))
     return data
-
-
-def _stretches(x, mask) -> list[list[float]]:
-    """[start, end] of each run of True in mask, in units of x."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
-    return [[float(x[a]), float(x[b - 1])] for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def _row(label, values, fmt="{:>11.4f}"):
@@ -167,6 +162,158 @@ def _paper_command(args) -> int:
     return 0
 
 
+class InputError(Exception):
+    """Bad input from the user: exit status 2, a message, no traceback."""
+
+
+def _read_inputs(fn, *args, **kwargs):
+    """Call a reader; its ValueErrors and warnings become input errors and printed warnings."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            value = fn(*args, **kwargs)
+        except ValueError as err:
+            raise InputError(str(err)) from None
+    for w in caught:
+        print(f"gsp-jax: warning: {w.message}", file=sys.stderr)
+    return value
+
+
+def _forces_command(args) -> int:
+    from . import plotting
+    from ._io import load_platform, write_forces_csv
+    from ._sweeps import check_trajectory, sizing_report, sweep
+    from ._trajectory import fit_spline, read_trajectory_csv, sample_spline
+
+    platform = _read_inputs(load_platform, args.platform)
+    times, poses = _read_inputs(read_trajectory_csv, args.trajectory, degrees=args.degrees)
+    wrench = None if args.wrench is None else np.asarray(args.wrench, float)
+    spline = fit_spline(times, poses, boundary="natural")
+    rho, rho_dot, rho_ddot = sample_spline(spline, times)
+    analysis = sweep(
+        platform,
+        rho,
+        rho_dot,
+        rho_ddot,
+        external_wrench=wrench,
+        gravity=args.gravity,
+        progress=len(times) > 20_000,
+    )
+    check = check_trajectory(
+        platform,
+        spline,
+        samples_per_interval=args.dense,
+        external_wrench=wrench,
+        gravity=args.gravity,
+    )
+    for name, intervals in [
+        ("near-singular", check.near_singular_intervals),
+        ("outside the stroke limits", check.out_of_stroke_intervals),
+    ]:
+        if intervals:
+            spans = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in intervals)
+            print(
+                f"gsp-jax: warning: trajectory {name} at t = {spans} "
+                f"(checked {args.dense} samples per interval)",
+                file=sys.stderr,
+            )
+    path = write_forces_csv(args.output, times, analysis)
+    print(sizing_report(platform, times, analysis))
+    print(f"Forces: {path}")
+    if args.plot:
+        fig = plotting.plot_forces_and_condition(
+            check.times,
+            check.analysis.forces,
+            check.analysis.condition_number,
+            marks=None,
+            title=f"{Path(args.trajectory).name}: actuator forces and condition number",
+        )
+        print(f"Plot: {plotting.save(fig, args.plot)}")
+    return 0
+
+
+def _workspace_command(args) -> int:
+    import csv
+
+    from . import plotting
+    from ._io import load_platform
+    from ._sweeps import orientation_grid, position_grid, workspace_map
+
+    platform = _read_inputs(load_platform, args.platform)
+    to_rad = np.deg2rad if args.degrees else np.asarray
+    if args.tilt is not None:
+        if args.position is None:
+            raise InputError("--tilt needs --position X Y Z")
+        psi = np.linspace(-np.pi, np.pi, args.n)
+        theta = np.linspace(0.0, float(to_rad(args.tilt)), args.n)
+        grid = np.array(orientation_grid(args.position, psi, theta, [0.0]))[:, :, 0]
+        grid[..., 5] = -grid[..., 3]  # φ = -ψ: tilt by θ towards azimuth ψ without net twist
+        axes = (np.rad2deg(psi), np.rad2deg(theta), "tilt azimuth psi [deg]", "tilt theta [deg]")
+    else:
+        if args.z is None or args.x is None or args.y is None:
+            raise InputError("give --x MIN MAX --y MIN MAX --z Z (or --position X Y Z --tilt MAX)")
+        x, y = np.linspace(*args.x, args.n), np.linspace(*args.y, args.n)
+        orientation = to_rad(np.asarray(args.orientation or [0.0, 0.0, 0.0], float))
+        grid = np.asarray(position_grid(orientation, x, y, [args.z]))[:, :, 0]
+        axes = (x, y, "x [m]", "y [m]")
+    result = workspace_map(platform, grid, progress=grid[..., 0].size > 20_000)
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with out.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(
+            [
+                "x",
+                "y",
+                "z",
+                "psi",
+                "theta",
+                "phi",
+                "condition_number",
+                "max_abs_force",
+                "within_stroke",
+                "near_singular",
+            ]
+        )
+        for pose, c, q, w, s in zip(
+            grid.reshape(-1, 6),
+            result.condition_number.ravel(),
+            result.max_abs_force.ravel(),
+            result.within_stroke.ravel(),
+            result.near_singular.ravel(),
+            strict=True,
+        ):
+            writer.writerow(
+                [*map(repr, map(float, pose)), repr(float(c)), repr(float(q)), int(w), int(s)]
+            )
+    reachable = result.within_stroke
+    print(
+        f"Workspace map: {grid[..., 0].size} poses, {reachable.mean():.1%} within stroke, "
+        f"{(result.near_singular & reachable).mean():.1%} near-singular and within stroke"
+    )
+    if reachable.any():
+        print(
+            f"  condition number within stroke: {result.condition_number[reachable].min():.3g} to "
+            f"{result.condition_number[reachable].max():.3g}; max |Q| up to "
+            f"{result.max_abs_force[reachable].max():.3g} N"
+        )
+    print(f"Map: {out}")
+    if args.plot:
+        fig = plotting.plot_workspace(
+            axes[0],
+            axes[1],
+            result.condition_number,
+            xlabel=axes[2],
+            ylabel=axes[3],
+            mask=~reachable,
+            title="condition number (blank: outside the stroke)",
+        )
+        print(f"Plot: {plotting.save(fig, args.plot)}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="gsp-jax", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -175,6 +322,44 @@ def main(argv=None) -> int:
     paper.add_argument("--out", default="gsp-jax-out", help="folder for the plot")
     paper.add_argument("--no-plot", action="store_true", help="skip the PNG")
     paper.set_defaults(run=_paper_command)
+
+    forces = commands.add_parser("forces", help="actuator forces along a trajectory CSV")
+    forces.add_argument("trajectory", help="CSV with header t,x,y,z,psi,theta,phi")
+    forces.add_argument("--platform", required=True, help="platform file (.json or .toml)")
+    forces.add_argument("-o", "--output", required=True, help="output CSV")
+    forces.add_argument("--plot", help="PNG of forces and condition number")
+    forces.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
+    forces.add_argument("--gravity", type=float, default=9.80665, help="m/s^2 (0: off)")
+    forces.add_argument(
+        "--wrench",
+        type=float,
+        nargs=6,
+        metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
+        help="external wrench at P, world frame, N and N m",
+    )
+    forces.add_argument(
+        "--dense",
+        type=int,
+        default=20,
+        help="samples per interval for the singularity check between rows",
+    )
+    forces.set_defaults(run=_forces_command)
+
+    workspace = commands.add_parser("workspace", help="condition number and forces over a grid")
+    workspace.add_argument("--platform", required=True, help="platform file (.json or .toml)")
+    workspace.add_argument("-o", "--output", required=True, help="output CSV")
+    workspace.add_argument("--plot", help="PNG heat map")
+    workspace.add_argument("--x", type=float, nargs=2, metavar=("MIN", "MAX"))
+    workspace.add_argument("--y", type=float, nargs=2, metavar=("MIN", "MAX"))
+    workspace.add_argument("--z", type=float, help="height of the position grid, m")
+    workspace.add_argument("--orientation", type=float, nargs=3, metavar=("PSI", "THETA", "PHI"))
+    workspace.add_argument("--position", type=float, nargs=3, metavar=("X", "Y", "Z"))
+    workspace.add_argument(
+        "--tilt", type=float, help="max tilt of an orientation map at --position"
+    )
+    workspace.add_argument("--degrees", action="store_true", help="angles given in degrees")
+    workspace.add_argument("--n", type=int, default=81, help="grid points per axis")
+    workspace.set_defaults(run=_workspace_command)
     args = parser.parse_args(argv)
 
     import jax
@@ -182,6 +367,9 @@ def main(argv=None) -> int:
     jax.config.update("jax_enable_x64", True)  # near-singular poses need float64
     try:
         return args.run(args)
+    except InputError as err:
+        print(f"gsp-jax: error: {err}", file=sys.stderr)
+        return 2
     except BrokenPipeError:  # output piped into e.g. `head`
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silences the flush at exit
         return 0

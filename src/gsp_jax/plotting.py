@@ -10,10 +10,10 @@ from ._kinematics import NEAR_SINGULAR_CONDITION
 
 def _shade_near_singular(ax, x, near_singular) -> None:
     """Shade the stretches of x where near_singular holds."""
-    near = np.asarray(near_singular, bool)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], near.astype(int), [0]])))
-    for start, stop in zip(edges[::2], edges[1::2], strict=True):
-        ax.axvspan(x[start], x[min(stop, len(x) - 1)], color="tab:red", alpha=0.15, lw=0)
+    from ._sweeps import runs
+
+    for first, last in runs(near_singular):
+        ax.axvspan(x[first], x[last], color="tab:red", alpha=0.15, lw=0)
 
 
 def plot_forces_and_condition(
@@ -68,3 +68,81 @@ def save(fig: Figure, path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     return path
+
+
+def plot_workspace(
+    x,
+    y,
+    values,
+    *,
+    xlabel: str,
+    ylabel: str,
+    label: str = "condition number",
+    log: bool = True,
+    mask=None,
+    title: str | None = None,
+) -> Figure:
+    """A heat map of ``values[i, j]`` at ``(x[i], y[j])``, log colour scale by default.
+
+    ``mask`` (same shape, True where invalid, e.g. out of stroke) is left blank. Singular
+    surfaces show as ridges of high condition number.
+    """
+    from matplotlib.colors import LogNorm
+
+    values = np.asarray(values, float).copy()
+    if mask is not None:
+        values[np.asarray(mask, bool)] = np.nan
+    fig = Figure(figsize=(6.5, 5), layout="constrained")
+    ax = fig.subplots()
+    finite = values[np.isfinite(values)]
+    norm = (
+        LogNorm(vmin=finite.min(), vmax=finite.max())
+        if log and finite.size and finite.min() > 0
+        else None
+    )
+    mesh = ax.pcolormesh(
+        np.asarray(x), np.asarray(y), values.T, shading="nearest", norm=norm, cmap="viridis"
+    )
+    fig.colorbar(mesh, ax=ax, label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_aspect("auto")
+    if title:
+        ax.set_title(title)
+    return fig
+
+
+def plot_platform(platform, rho, *, title: str | None = None) -> Figure:
+    """A 3-D drawing of the platform at pose ``rho``: base, plate and the six legs."""
+    from ._kinematics import leg_vectors
+    from ._rotations import rotation_matrix
+
+    rho = np.asarray(rho)
+    base = np.asarray(platform.base_anchors)
+    R = np.asarray(rotation_matrix(rho[3:]))
+    tops = base + np.asarray(leg_vectors(platform, rho))
+    fig = Figure(figsize=(6, 6), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    for ring, color, name in [(base, "0.3", "base"), (tops, "tab:blue", "platform")]:
+        closed = np.vstack([ring, ring[:1]])
+        ax.plot(*closed.T, color=color, lw=2, label=name)
+    for i in range(6):
+        ax.plot(*np.stack([base[i], tops[i]]).T, color="tab:orange", lw=3)
+        ax.text(*tops[i], f" B{i + 1}", fontsize=8)
+        ax.text(*base[i], f" A{i + 1}", fontsize=8)
+    for axis, color in zip(R.T, ["r", "g", "b"], strict=True):
+        ax.quiver(*rho[:3], *(0.4 * axis), color=color, lw=1.5)
+    pts = np.vstack([base, tops])
+    centre, half = pts.mean(0), (pts.max(0) - pts.min(0)).max() / 2
+    ax.set(
+        xlim=(centre[0] - half, centre[0] + half),
+        ylim=(centre[1] - half, centre[1] + half),
+        zlim=(centre[2] - half, centre[2] + half),
+        xlabel="x [m]",
+        ylabel="y [m]",
+        zlabel="z [m]",
+    )
+    ax.legend(loc="upper left")
+    if title:
+        ax.set_title(title)
+    return fig

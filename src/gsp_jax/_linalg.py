@@ -1,0 +1,79 @@
+"""Small dense linear algebra in plain jnp: a 6x6 solve and singular values.
+
+Written out here rather than taken from ``jnp.linalg`` because the batched LAPACK custom calls
+of jaxlib 0.10 on CPU deadlock when two of them run at once in one program (seen here on two
+cores: ``lapack_dgetrf_ffi`` and ``lapack_dgesdd_ffi`` each waiting in ``ParallelBatchMap``),
+and because elementwise code over a vmapped batch is what XLA fuses and vectorises best. The
+loops are over the static matrix size, unrolled at trace time, and each function is jitted
+(eager calls would dispatch thousands of scalar operations); batch with ``jax.vmap``.
+"""
+
+import jax
+import jax.numpy as jnp
+from jax import Array
+
+#: One-sided Jacobi sweeps: for 6x6 up to cond 1e8, 6 reach LAPACK's accuracy (measured:
+#: 5 leave 7e-8 relative error at cond 1e8, 4 leave O(1)); one spare.
+JACOBI_SWEEPS = 7
+
+
+@jax.jit
+def solve(A: Array, b: Array) -> Array:
+    """``x`` with ``A @ x = b`` by Gaussian elimination with partial pivoting.
+
+    Args:
+        A: ``(n, n)``; b: ``(n,)``.
+
+    Returns:
+        ``(n,)``; inf or NaN where ``A`` is exactly singular (flag it with ``isfinite``).
+    """
+    n = A.shape[0]
+    rows = jnp.arange(n)
+    for k in range(n - 1):
+        # Bring the largest remaining entry of column k to row k (branch-free swap).
+        p = k + jnp.argmax(jnp.abs(A[k:, k]))
+        is_p = rows == p
+        row_p, b_p = A[p], b[p]
+        A = jnp.where(is_p[:, None], A[k][None, :], A).at[k].set(row_p)
+        b = jnp.where(is_p, b[k], b).at[k].set(b_p)
+        factors = A[k + 1 :, k] / A[k, k]
+        A = A.at[k + 1 :].add(-factors[:, None] * A[k][None, :])
+        b = b.at[k + 1 :].add(-factors * b[k])
+    x = [None] * n
+    for k in reversed(range(n)):
+        acc = b[k]
+        for j in range(k + 1, n):
+            acc = acc - A[k, j] * x[j]
+        x[k] = acc / A[k, k]
+    return jnp.stack(x)
+
+
+@jax.jit
+def singular_values(A: Array) -> Array:
+    """Singular values of a square matrix, largest first, by one-sided Jacobi.
+
+    Columns are rotated in pairs until mutually orthogonal; the singular values are then their
+    norms. Agrees with LAPACK's SVD to about ``cond * eps`` relative (tested to cond 1e12).
+    """
+    n = A.shape[0]
+    tiny = jnp.finfo(A.dtype).tiny
+
+    def sweep(_, cols):
+        # cols[j] is column j; one sweep rotates every pair (p, q) once (unrolled).
+        cols = list(cols)
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                a_p, a_q = cols[p], cols[q]
+                alpha, beta, gamma = a_p @ a_p, a_q @ a_q, a_p @ a_q
+                rotate = jnp.abs(gamma) > tiny
+                safe_gamma = jnp.where(rotate, gamma, 1.0)
+                zeta = (beta - alpha) / (2 * safe_gamma)
+                t = jnp.where(zeta >= 0, 1.0, -1.0) / (jnp.abs(zeta) + jnp.sqrt(1 + zeta * zeta))
+                c = jnp.where(rotate, 1 / jnp.sqrt(1 + t * t), 1.0)
+                s = jnp.where(rotate, c * t, 0.0)
+                cols[p], cols[q] = c * a_p - s * a_q, s * a_p + c * a_q
+        return jnp.stack(cols)
+
+    cols = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, A.T)
+    sigma = jnp.sqrt(jnp.sum(cols * cols, axis=1))
+    return jnp.sort(sigma)[::-1]

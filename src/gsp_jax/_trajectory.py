@@ -1,0 +1,214 @@
+"""Trajectories: C² cubic splines per pose coordinate, from waypoints or sampled data.
+
+A :class:`Spline` interpolates ``values[k]`` at ``knots[k]`` with a piecewise cubic whose first
+and second derivatives are continuous (C²). ``boundary="clamped"`` fixes the end velocities
+(default zero: rest to rest, for waypoints); ``"natural"`` sets the end accelerations to zero
+(for sampled data that starts or ends in motion). Derivatives come from the same cubic, so
+ρ, ρ̇ and ρ̈ are consistent. Everything is jnp: differentiable in the waypoints and times, and
+``evaluate_spline`` is for one time (``jax.vmap`` it, or use :func:`sample_spline`).
+"""
+
+import csv
+import warnings
+from pathlib import Path
+from typing import Literal, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+
+from ._platform import paper_poses
+
+COLUMNS = ("t", "x", "y", "z", "psi", "theta", "phi")
+
+
+class Spline(NamedTuple):
+    """A C² cubic spline: knots ``(n,)``, values and slopes (derivatives) at them ``(n, d)``."""
+
+    knots: Array
+    values: Array
+    slopes: Array
+
+
+def fit_spline(
+    knots,
+    values,
+    *,
+    boundary: Literal["clamped", "natural"] = "clamped",
+    end_velocities=None,
+) -> Spline:
+    """The C² cubic spline through ``values`` (shape ``(n, d)``) at strictly increasing
+    ``knots`` (shape ``(n,)``, n >= 2).
+
+    Args:
+        knots: times, s.
+        values: one row per knot (e.g. poses ``(n, 6)``, metres and radians).
+        boundary: ``"clamped"`` (end velocities given, default zero) or ``"natural"``.
+        end_velocities: ``(2, d)`` start and end velocities for ``"clamped"`` (default zeros).
+    """
+    knots, values = jnp.asarray(knots), jnp.asarray(values)
+    _check_knots(knots, values)
+    if boundary not in ("clamped", "natural"):
+        raise ValueError(f"boundary: expected 'clamped' or 'natural', got {boundary!r}")
+    h = jnp.diff(knots)
+    secant = jnp.diff(values, axis=0) / h[:, None]
+    # Continuity of the second derivative at the interior knots (tridiagonal in the slopes):
+    # h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i s_{i-1} + h_{i-1} s_i).
+    one, zero = jnp.ones(1, h.dtype), jnp.zeros(1, h.dtype)
+    interior_rhs = 3 * (h[1:, None] * secant[:-1] + h[:-1, None] * secant[1:])
+    if boundary == "clamped":
+        ends = jnp.zeros((2, values.shape[1]), values.dtype)
+        if end_velocities is not None:
+            ends = jnp.asarray(end_velocities, values.dtype)
+        diag = jnp.concatenate([one, 2 * (h[:-1] + h[1:]), one])
+        lower = jnp.concatenate([zero, h[1:], zero])  # lower[i] multiplies m_{i-1}
+        upper = jnp.concatenate([zero, h[:-1], zero])  # upper[i] multiplies m_{i+1}
+        rhs = jnp.concatenate([ends[:1], interior_rhs, ends[1:]])
+    else:
+        diag = jnp.concatenate([2 * one, 2 * (h[:-1] + h[1:]), 2 * one])
+        lower = jnp.concatenate([zero, h[1:], one])
+        upper = jnp.concatenate([one, h[:-1], zero])
+        rhs = jnp.concatenate([3 * secant[:1], interior_rhs, 3 * secant[-1:]])
+    slopes = jax.lax.linalg.tridiagonal_solve(lower, diag, upper, rhs)
+    return Spline(knots, values, slopes)
+
+
+def _check_knots(knots, values) -> None:
+    if knots.ndim != 1 or knots.shape[0] < 2:
+        raise ValueError(f"knots: expected shape (n,) with n >= 2, got {knots.shape}")
+    if values.ndim != 2 or values.shape[0] != knots.shape[0]:
+        raise ValueError(
+            f"values: expected shape ({knots.shape[0]}, d) to match the knots, got {values.shape}"
+        )
+    if isinstance(knots, jax.core.Tracer) or isinstance(values, jax.core.Tracer):
+        return
+    if not (np.all(np.isfinite(np.asarray(knots))) and np.all(np.isfinite(np.asarray(values)))):
+        raise ValueError("knots or values contain NaN or inf")
+    steps = np.diff(np.asarray(knots))
+    if np.any(steps <= 0):
+        bad = int(np.flatnonzero(steps <= 0)[0])
+        raise ValueError(
+            f"knots: times must increase strictly; row {bad + 1} (t = {float(knots[bad + 1])}) "
+            f"does not follow row {bad} (t = {float(knots[bad])})"
+        )
+
+
+def evaluate_spline(spline: Spline, t) -> tuple[Array, Array, Array]:
+    """Value, first and second derivative of the spline at one time ``t``.
+
+    Outside ``[knots[0], knots[-1]]`` the end cubic is extended.
+    """
+    knots, y, m = spline
+    t = jnp.asarray(t, knots.dtype)
+    k = jnp.clip(jnp.searchsorted(knots, t, side="right") - 1, 0, knots.shape[0] - 2)
+    h = knots[k + 1] - knots[k]
+    s = (t - knots[k]) / h
+    y0, y1, m0, m1 = y[k], y[k + 1], m[k] * h, m[k + 1] * h
+    s2, s3 = s * s, s * s * s
+    value = (
+        (2 * s3 - 3 * s2 + 1) * y0
+        + (s3 - 2 * s2 + s) * m0
+        + (3 * s2 - 2 * s3) * y1
+        + (s3 - s2) * m1
+    )
+    d1 = (
+        (6 * s2 - 6 * s) * y0
+        + (3 * s2 - 4 * s + 1) * m0
+        + (6 * s - 6 * s2) * y1
+        + (3 * s2 - 2 * s) * m1
+    )
+    d2 = (12 * s - 6) * y0 + (6 * s - 4) * m0 + (6 - 12 * s) * y1 + (6 * s - 2) * m1
+    return value, d1 / h, d2 / (h * h)
+
+
+def sample_spline(spline: Spline, times) -> tuple[Array, Array, Array]:
+    """:func:`evaluate_spline` at many times ``(N,)``.
+
+    Returns:
+        values, velocities and accelerations, each ``(N, d)``.
+    """
+    return jax.vmap(evaluate_spline, (None, 0))(spline, jnp.asarray(times, spline.knots.dtype))
+
+
+def dense_times(spline: Spline, samples_per_interval: int = 50) -> Array:
+    """Times covering every knot interval with ``samples_per_interval`` steps, knots included."""
+    knots = spline.knots
+    frac = jnp.arange(samples_per_interval, dtype=knots.dtype) / samples_per_interval
+    inner = knots[:-1, None] + jnp.diff(knots)[:, None] * frac[None, :]
+    return jnp.concatenate([inner.ravel(), knots[-1:]])
+
+
+def paper_track(duration: float = 5.0, dtype=None) -> Spline:
+    """The paper's six track points (Table 1) at equal times over ``duration`` seconds, rest to
+    rest (clamped). The paper gives no times; this is a built-in example, not its motion."""
+    poses = paper_poses(dtype)
+    return fit_spline(jnp.linspace(0.0, duration, 6, dtype=poses.dtype), poses)
+
+
+def read_trajectory_csv(path, *, degrees: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Read ``t, x, y, z, psi, theta, phi`` from a CSV file with a header row.
+
+    Angles are in radians, or degrees with ``degrees=True`` (converted to radians). Columns may
+    come in any order; extra columns are ignored. Raises ``ValueError`` naming the file, the
+    row or the column for a missing column, a non-number, NaN, or times that do not increase
+    strictly; warns when radians were declared but an angle exceeds 2π in magnitude.
+
+    Returns:
+        ``(t, poses)``: shapes ``(n,)`` and ``(n, 6)``, seconds, metres and radians.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="") as f:
+            reader = csv.reader(f)
+            header = [h.strip() for h in next(reader, [])]
+            rows = [row for row in reader if any(cell.strip() for cell in row)]
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: cannot read ({err})") from None
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {', '.join(missing)}; header is {header}")
+    index = [header.index(c) for c in COLUMNS]
+    data = np.empty((len(rows), len(COLUMNS)))
+    for r, row in enumerate(rows):
+        for j, col in enumerate(index):
+            try:
+                data[r, j] = float(row[col])
+            except (ValueError, IndexError):
+                cell = row[col] if col < len(row) else "(missing)"
+                raise ValueError(
+                    f"{path}: row {r + 2}, column {COLUMNS[j]}: not a number: {cell!r}"
+                ) from None
+    if len(rows) < 2:
+        raise ValueError(f"{path}: need at least two rows of data, got {len(rows)}")
+    bad = np.argwhere(~np.isfinite(data))
+    if len(bad):
+        r, j = bad[0]
+        raise ValueError(f"{path}: row {r + 2}, column {COLUMNS[j]}: NaN or inf")
+    steps = np.diff(data[:, 0])
+    if np.any(steps <= 0):
+        r = int(np.flatnonzero(steps <= 0)[0]) + 1
+        kind = "repeated" if steps[r - 1] == 0 else "decreasing"
+        raise ValueError(
+            f"{path}: row {r + 2}: time {data[r, 0]} is {kind} (times must increase strictly)"
+        )
+    angles = data[:, 4:]
+    if degrees:
+        angles = np.deg2rad(angles)
+    elif np.any(np.abs(angles) > 2 * np.pi):
+        warnings.warn(
+            f"{path}: angles up to {np.abs(angles).max():.3g} in magnitude were read as radians; "
+            "if they are degrees, say so (--degrees / degrees=True)",
+            UserWarning,
+            stacklevel=2,
+        )
+    return data[:, 0], np.column_stack([data[:, 1:4], angles])
+
+
+def trajectory_from_csv(path, *, degrees: bool = False) -> Spline:
+    """A natural C² spline through the samples of a trajectory CSV.
+
+    See :func:`read_trajectory_csv` for the format and the checks.
+    """
+    t, poses = read_trajectory_csv(path, degrees=degrees)
+    return fit_spline(t, poses, boundary="natural")

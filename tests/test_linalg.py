@@ -1,0 +1,54 @@
+"""The hand-written 6x6 solve and singular values against LAPACK, up to cond 1e8."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from gsp_jax._linalg import singular_values, solve
+
+
+def _matrices(cond, num=100, seed=0):
+    rng = np.random.default_rng(seed)
+    for _ in range(num):
+        U, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        s = np.logspace(0, -np.log10(cond), 6) * rng.uniform(0.1, 10)
+        yield U @ np.diag(s) @ V.T, rng.normal(size=6)
+
+
+@pytest.mark.parametrize("cond", [1.0, 1e4, 1e8])
+def test_solve_and_singular_values_match_lapack(cond):
+    worst_x = worst_s = worst_residual = 0.0
+    for A, b in _matrices(cond):
+        x = np.asarray(solve(jnp.asarray(A), jnp.asarray(b)))
+        ref = np.linalg.solve(A, b)
+        worst_x = max(worst_x, np.max(np.abs(x - ref)) / np.max(np.abs(ref)))
+        worst_residual = max(
+            worst_residual, np.max(np.abs(A @ x - b)) / (np.abs(A).max() * np.abs(x).max())
+        )
+        s = np.asarray(singular_values(jnp.asarray(A)))
+        ref_s = np.linalg.svd(A, compute_uv=False)
+        worst_s = max(worst_s, np.max(np.abs(s - ref_s) / ref_s))
+    eps = np.finfo(float).eps
+    # Both are backward stable: forward differences grow like cond * eps (measured: 4e-9 at 1e8).
+    assert worst_x < 100 * cond * eps
+    assert worst_s < 100 * cond * eps
+    assert worst_residual < 100 * eps  # the residual does not grow with cond: pivoting works
+
+
+def test_pivoting_needed():
+    A = jnp.array([[0.0, 1.0], [1.0, 0.0]])
+    np.testing.assert_allclose(solve(A, jnp.array([2.0, 3.0])), [3.0, 2.0])
+
+
+def test_vmap_and_gradients():
+    A = jnp.asarray(next(_matrices(10.0))[0])
+    b = jnp.arange(6.0)
+    batch = jax.vmap(solve)(jnp.stack([A, 2 * A]), jnp.stack([b, b]))
+    np.testing.assert_allclose(batch[1], 0.5 * batch[0], rtol=1e-13)
+    grad = jax.grad(lambda M: jnp.sum(solve(M, b)))(A)
+    ref = jax.grad(lambda M: jnp.sum(jnp.linalg.solve(M, b)))(A)
+    np.testing.assert_allclose(grad, ref, rtol=1e-10)
+    g_cond = jax.grad(lambda M: singular_values(M)[0] / singular_values(M)[-1])(A)
+    assert np.all(np.isfinite(np.asarray(g_cond)))

@@ -1,0 +1,103 @@
+"""Sweeps over trajectories, platforms and workspace grids; dense checks; sizing report."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from _reference import random_platform
+
+import gsp_jax
+
+
+def test_trajectory_batch_sweep_matches_single_calls(paper):
+    track = gsp_jax.paper_track(5.0)
+    t = jnp.linspace(0.0, 2.5, 40)
+    offsets = jnp.broadcast_to(jnp.linspace(-0.05, 0.05, 3)[:, None, None], (3, 40, 6))
+    rho, rho_dot, rho_ddot = (
+        jnp.broadcast_to(x[None], (3, 40, 6)) for x in gsp_jax.sample_spline(track, t)
+    )
+    rho = rho + offsets
+    result = gsp_jax.force_analysis(paper, rho, rho_dot, rho_ddot)
+    assert result.forces.shape == (3, 40, 6)
+    for i in (0, 2):
+        for k in (0, 17, 39):
+            ref = gsp_jax.actuator_forces(paper, rho[i, k], rho_dot[i, k], rho_ddot[i, k])
+            np.testing.assert_allclose(result.forces[i, k], ref, rtol=1e-12)
+
+
+def test_chunked_sweep_equals_one_call(paper):
+    rho = gsp_jax.sample_poses(jax.random.key(1), 1000, jnp.array([0.3, -0.3, 2.5, -0.3, 0.4, 0.3]))
+    rho_dot = jax.random.normal(jax.random.key(2), rho.shape)
+    rho_ddot = jax.random.normal(jax.random.key(3), rho.shape)
+    whole = gsp_jax.force_analysis(paper, rho, rho_dot, rho_ddot)
+    chunked = gsp_jax.sweep(paper, rho, rho_dot, rho_ddot, chunk_size=300)
+    # Chunks of another size vectorise differently: equal to rounding, not bit for bit.
+    for a, b in zip(whole, chunked, strict=True):
+        np.testing.assert_allclose(np.asarray(a), b, rtol=1e-12, atol=1e-9)
+
+
+def test_platform_sweep(paper):
+    platforms = [paper, random_platform(1), random_platform(2)]
+    stacked = gsp_jax.stack_platforms(platforms)
+    rho = (
+        jnp.tile(jnp.array([0.0, 0.0, 2.2, 0.1, 0.2, 0.3]), (5, 1))
+        + 0.01 * jnp.arange(5.0)[:, None]
+    )
+    zeros = jnp.zeros_like(rho)
+    result = gsp_jax.platform_sweep(stacked, rho, zeros, zeros)
+    assert result.forces.shape == (3, 5, 6)
+    for i, platform in enumerate(platforms):
+        ref = gsp_jax.force_analysis(platform, rho, zeros, zeros)
+        np.testing.assert_allclose(result.forces[i], ref.forces, rtol=1e-12)
+        np.testing.assert_allclose(result.condition_number[i], ref.condition_number, rtol=1e-12)
+    with pytest.raises(ValueError, match="leading platform axis"):
+        gsp_jax.platform_sweep(paper, rho, zeros, zeros)
+
+
+def test_dense_check_finds_singularity_between_samples(paper):
+    """The paper track crosses near-singular poses between its waypoints, not only at one."""
+    check = gsp_jax.check_trajectory(paper, gsp_jax.paper_track(5.0), samples_per_interval=40)
+    at_waypoints = gsp_jax.force_analysis(
+        paper, gsp_jax.paper_poses(), jnp.zeros((6, 6)), jnp.zeros((6, 6))
+    )
+    assert not check.ok
+    starts = [a for a, _ in check.near_singular_intervals]
+    # Waypoint 4 (t = 3 s) and a crossing between waypoints 2 and 3 (t in (1, 2)).
+    assert any(a <= 3.0 <= b for a, b in check.near_singular_intervals)
+    assert any(1.0 < a < 2.0 for a in starts)
+    np.testing.assert_array_equal(
+        at_waypoints.near_singular, [False, False, False, True, False, False]
+    )
+
+
+def test_workspace_maps(paper):
+    grid = gsp_jax.position_grid(
+        [0.0, 0.0, 0.0], jnp.linspace(-1, 1, 5), jnp.linspace(-1, 1, 4), [2.5]
+    )
+    assert grid.shape == (5, 4, 1, 6)
+    wmap = gsp_jax.workspace_map(paper, grid)
+    assert wmap.condition_number.shape == (5, 4, 1)
+    # The map holds the platform still: max |Q| is that of a static solve at each pose.
+    ref = gsp_jax.actuator_forces(paper, grid[2, 1, 0], jnp.zeros(6), jnp.zeros(6))
+    np.testing.assert_allclose(
+        wmap.max_abs_force[2, 1, 0], np.max(np.abs(np.asarray(ref))), rtol=1e-12
+    )
+    orientations = gsp_jax.orientation_grid([0.0, 0.0, 2.5], [0.0, 1.0], [0.0, 0.2, 0.4], [0.0])
+    assert orientations.shape == (2, 3, 1, 6)
+    omap = gsp_jax.workspace_map(paper, orientations)
+    assert np.all(np.isfinite(omap.condition_number))
+
+
+def test_sizing_report(paper):
+    track = gsp_jax.paper_track(5.0)
+    t = jnp.linspace(0.0, 2.0, 401)
+    analysis = gsp_jax.force_analysis(paper, *gsp_jax.sample_spline(track, t))
+    report = gsp_jax.sizing_report(paper, t, analysis)
+    Q = np.asarray(analysis.forces)
+    np.testing.assert_allclose(report.peak_force, np.abs(Q).max(0))
+    np.testing.assert_allclose(report.peak_force_time, np.asarray(t)[np.abs(Q).argmax(0)])
+    np.testing.assert_allclose(report.rms_force, np.sqrt(np.mean(Q**2, 0)), rtol=1e-2)
+    q = np.asarray(analysis.leg_lengths)
+    np.testing.assert_allclose(report.stroke_used, (q.max(0) - q.min(0)) / 4.5)
+    assert report.within_stroke
+    assert "peak |Q| [N]" in str(report)
