@@ -1,0 +1,208 @@
+"""Throughput of the actuator-force solve beside the alternatives, in one process.
+
+    python benchmarks/run.py [--sizes 100 1000 10000 100000] [--dtype float64] [--out benchmarks]
+
+Times, on the same random states of the paper's platform: a per-state NumPy loop, vectorised
+NumPy (np.linalg.solve on stacked 6x6 systems), the naive JAX route (jacfwd of Ψ and
+jnp.linalg.solve with six right-hand sides, as (15) reads), the user's route
+``jax.jit(jax.vmap(actuator_forces))`` and ``actuator_forces_batch``. Solves per second are the
+median of repeats after compilation; compile time is measured apart with
+``jax.jit(f).lower(...).compile()``. Writes a Markdown table and a throughput plot, with the
+machine and versions. Not a test: CI compares no absolute times.
+"""
+
+import argparse
+import os
+import platform as host
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+jax.config.update("jax_enable_x64", True)
+import gsp_jax  # noqa: E402
+
+G = gsp_jax.STANDARD_GRAVITY
+
+
+def states(num, dtype, seed=0):
+    rng = np.random.default_rng(seed)
+    center = np.array([0.3, -0.3, 2.5, -0.3, 0.4, 0.3])
+    rho = center + rng.uniform(-0.2, 0.2, (num, 6))
+    return [x.astype(dtype) for x in (rho, rng.normal(size=(num, 6)), rng.normal(size=(num, 6)))]
+
+
+def _numpy_parts(platform, rho, rho_dot, rho_ddot):
+    """Stacked NumPy: rotation, Γ1 and its rate, the twist, F1 and the unit-row Jacobian."""
+    psi, th, ph = rho[:, 3], rho[:, 4], rho[:, 5]
+    cs, ss, ct, st, cp, sp = (
+        np.cos(psi),
+        np.sin(psi),
+        np.cos(th),
+        np.sin(th),
+        np.cos(ph),
+        np.sin(ph),
+    )
+    R = np.stack(
+        [
+            np.stack([cs * cp - ss * ct * sp, -cs * sp - ss * ct * cp, ss * st], -1),
+            np.stack([ss * cp + cs * ct * sp, -ss * sp + cs * ct * cp, -cs * st], -1),
+            np.stack([st * sp, st * cp, ct], -1),
+        ],
+        -2,
+    )
+    d = rho_dot[:, 3:]
+    zero = np.zeros_like(st)
+    Gamma = np.stack(
+        [
+            np.stack([sp * st, cp, zero], -1),
+            np.stack([st * cp, -sp, zero], -1),
+            np.stack([ct, zero, zero + 1], -1),
+        ],
+        -2,
+    )
+    Gamma_dot = np.stack(
+        [
+            np.stack([cp * d[:, 2] * st + sp * ct * d[:, 1], -sp * d[:, 2], zero], -1),
+            np.stack([ct * d[:, 1] * cp - st * sp * d[:, 2], -cp * d[:, 2], zero], -1),
+            np.stack([-st * d[:, 1], zero, zero], -1),
+        ],
+        -2,
+    )
+    omega = np.einsum("nij,nj->ni", Gamma, d)
+    eps = np.einsum("nij,nj->ni", Gamma, rho_ddot[:, 3:]) + np.einsum("nij,nj->ni", Gamma_dot, d)
+    m, J, c = float(platform.mass), np.asarray(platform.inertia), np.asarray(platform.com)
+    a_com = rho_ddot[:, :3] + np.einsum(
+        "nij,nj->ni", R, np.cross(eps, c) + np.cross(omega, np.cross(omega, c))
+    )
+    grav = np.array([0.0, 0.0, -m * G])
+    force = grav - m * a_com
+    moment = (
+        np.cross(c, np.einsum("nji,nj->ni", R, force)) - eps @ J.T - np.cross(omega, omega @ J.T)
+    )
+    b = np.asarray(platform.platform_anchors)
+    legs = rho[:, None, :3] + np.einsum("nij,kj->nki", R, b) - np.asarray(platform.base_anchors)
+    u = legs / np.linalg.norm(legs, axis=-1, keepdims=True)
+    u_body = np.einsum("nji,nkj->nki", R, u)
+    U = np.concatenate([u, np.cross(b[None], u_body)], -1)  # rows (u_i, b_i x R^T u_i)
+    return U, np.concatenate([force, moment], -1)
+
+
+def numpy_vectorised(platform, rho, rho_dot, rho_ddot):
+    U, F1 = _numpy_parts(platform, rho, rho_dot, rho_ddot)
+    return -np.linalg.solve(np.swapaxes(U, 1, 2), F1[..., None])[..., 0]
+
+
+def numpy_loop(platform, rho, rho_dot, rho_ddot):
+    out = np.empty_like(rho)
+    for i in range(len(rho)):
+        U, F1 = _numpy_parts(platform, rho[i : i + 1], rho_dot[i : i + 1], rho_ddot[i : i + 1])
+        out[i] = -np.linalg.solve(U[0].T, F1[0])
+    return out
+
+
+def naive_jax(platform):
+    """(15) as it reads: jacfwd of Ψ, jnp.linalg.solve with six right-hand sides."""
+
+    def one(rho, rho_dot, rho_ddot):
+        q = gsp_jax.leg_lengths(platform, rho)
+        dpsi_dq, dpsi_drho = gsp_jax.jacobians(platform, q, rho)
+        F1 = gsp_jax.platform_wrench(platform, gsp_jax.motion_from_euler(rho, rho_dot, rho_ddot))
+        return jnp.linalg.solve(dpsi_drho, dpsi_dq).T @ gsp_jax.k1_matrix(rho[3:]).T @ F1
+
+    return jax.jit(jax.vmap(one))
+
+
+def timed(fn, args, repeats):
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        jax.block_until_ready(fn(*args))
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[100, 1_000, 10_000, 100_000])
+    parser.add_argument("--dtype", default="float64", choices=["float64", "float32"])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--loop-max", type=int, default=1_000, help="largest N for the NumPy loop")
+    parser.add_argument("--out", default=str(Path(__file__).parent))
+    args = parser.parse_args()
+    platform = gsp_jax.paper_platform(dtype=args.dtype)
+    user = jax.jit(jax.vmap(gsp_jax.actuator_forces, (None, 0, 0, 0)))
+    naive = naive_jax(platform)
+    rows, compile_times = [], {}
+    for n in args.sizes:
+        rho, rd, rdd = states(n, args.dtype)
+        jrho, jrd, jrdd = (jnp.asarray(x) for x in (rho, rd, rdd))
+        ref = numpy_vectorised(platform, rho, rd, rdd)
+        candidates = {
+            "numpy vectorised": (lambda *a: numpy_vectorised(platform, *a), (rho, rd, rdd)),
+            "naive jax (15)": (naive, (jrho, jrd, jrdd)),
+            "jit(vmap(actuator_forces))": (lambda *a: user(platform, *a), (jrho, jrd, jrdd)),
+            "actuator_forces_batch": (
+                lambda *a: gsp_jax.actuator_forces_batch(platform, *a),
+                (jrho, jrd, jrdd),
+            ),
+        }
+        if n <= args.loop_max:
+            candidates["numpy loop"] = (lambda *a: numpy_loop(platform, *a), (rho, rd, rdd))
+        if n == args.sizes[-1]:
+            for name, fn in [("naive jax (15)", naive), ("jit(vmap(actuator_forces))", user)]:
+                call = (jrho, jrd, jrdd) if fn is naive else (platform, jrho, jrd, jrdd)
+                start = time.perf_counter()
+                fn.lower(*call).compile()
+                compile_times[name] = time.perf_counter() - start
+        for name, (fn, call) in candidates.items():
+            out = np.asarray(fn(*call))  # warm-up and compile
+            err = np.max(np.abs(out - ref)) / np.max(np.abs(ref))
+            seconds = timed(fn, call, args.repeats if n < 1e6 else 3)
+            rows.append((n, name, n / seconds, err))
+            print(
+                f"N={n:>9,} {name:<28} {n / seconds:>12,.0f} solves/s  (max rel. diff {err:.1e})",
+                flush=True,
+            )
+    cpu = host.processor() or host.machine()
+    machine = f"{cpu}, {os.cpu_count()} cores, {host.system()} {host.release()}"
+    versions = f"python {host.python_version()}, jax {jax.__version__}, numpy {np.__version__}"
+    lines = [
+        f"# Force-solve throughput ({args.dtype})",
+        "",
+        f"Machine: {machine}; {versions}; device: {jax.devices()[0].device_kind}.",
+        "Median of repeats after compilation; ratios against vectorised NumPy in the same run.",
+        "",
+        "| N | implementation | solves/s | × NumPy vectorised | max rel. diff |",
+        "| ---: | --- | ---: | ---: | ---: |",
+    ]
+    baseline = {n: r for n, name, r, _ in rows if name == "numpy vectorised"}
+    for n, name, rate, err in rows:
+        lines.append(f"| {n:,} | {name} | {rate:,.0f} | {rate / baseline[n]:.2f} | {err:.1e} |")
+    lines += ["", "Compile time at the largest N:"] + [
+        f"- {k}: {v:.2f} s" for k, v in compile_times.items()
+    ]
+    out = Path(args.out)
+    (out / f"results_{args.dtype}.md").write_text("\n".join(lines) + "\n")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for name in dict.fromkeys(name for _, name, _, _ in rows):
+        pts = [(n, r) for n, nm, r, _ in rows if nm == name]
+        ax.loglog(*zip(*pts, strict=True), "o-", label=name)
+    ax.set(
+        xlabel="N states",
+        ylabel="solves / s",
+        title=f"actuator forces, {args.dtype}, {os.cpu_count()} cores",
+    )
+    ax.legend(fontsize="small")
+    ax.grid(True, which="both", alpha=0.3)
+    fig.savefig(out / f"throughput_{args.dtype}.png", dpi=110)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
