@@ -137,11 +137,16 @@ def platform_wrench(
 Method = Literal["twist", "paper"]
 
 
-def _forces(platform, motion, rho, external_wrench, gravity, method) -> Array:
+def _legs_and_jacobian(platform, motion) -> tuple[Array, Array]:
+    """Leg lengths q and the twist Jacobian J at the motion's pose, computed once per state."""
+    legs = _leg_vectors_pose(platform, motion.position, motion.rotation)
+    J = _twist_jacobian_pose(platform, motion.position, motion.rotation)
+    return jnp.linalg.norm(legs, axis=-1), J
+
+
+def _forces(platform, motion, rho, q, J, external_wrench, gravity, method) -> Array:
     F1 = platform_wrench(platform, motion, external_wrench=external_wrench, gravity=gravity)
-    q = jnp.linalg.norm(_leg_vectors_pose(platform, motion.position, motion.rotation), axis=-1)
     if method == "twist":
-        J = _twist_jacobian_pose(platform, motion.position, motion.rotation)
         return -2 * q * solve(J.T, F1)
     # eq. (15) literally: Q = [(∂Ψ/∂ρ)⁻¹ (∂Ψ/∂q)]ᵀ K1ᵀ F1.
     dpsi_dq, dpsi_drho = jacobians(platform, q, rho)
@@ -172,21 +177,19 @@ def _check_state(rho, rho_dot, rho_ddot, external_wrench, *, finite=True) -> tup
     return shape[:-1]
 
 
-def _warn_if_eager_and_unsafe(platform, motion, forces) -> None:
+def _warn_if_eager_and_unsafe(platform, q, J, forces) -> None:
     """Eager calls only: out-of-stroke poses raise, near-singular ones warn with the number."""
     if isinstance(forces, jax.core.Tracer) or any(
         isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(platform)
     ):
         return
-    legs = _leg_vectors_pose(platform, motion.position, motion.rotation)
-    q = np.asarray(jnp.linalg.norm(legs, axis=-1))
+    q = np.asarray(q)
     low, high = np.asarray(platform.leg_min), np.asarray(platform.leg_max)
     if np.any((q < low) | (q > high)):
         raise ValueError(
             f"pose outside the stroke limits: leg lengths {np.round(q, 4)} m, "
             f"limits [{low.min():g}, {high.max():g}] m"
         )
-    J = _twist_jacobian_pose(platform, motion.position, motion.rotation)
     measures = _measures_from_twist_jacobian(
         J, jnp.asarray(q), characteristic_length(platform), NEAR_SINGULAR_CONDITION
     )
@@ -236,8 +239,9 @@ def actuator_forces(
     if _check_state(rho, rho_dot, rho_ddot, external_wrench) != ():
         raise ValueError(f"rho: expected shape (6,), got {np.shape(rho)}; batch with vmap")
     motion = motion_from_euler(rho, rho_dot, rho_ddot)
-    forces = _forces(platform, motion, jnp.asarray(rho), external_wrench, gravity, method)
-    _warn_if_eager_and_unsafe(platform, motion, forces)
+    q, J = _legs_and_jacobian(platform, motion)
+    forces = _forces(platform, motion, jnp.asarray(rho), q, J, external_wrench, gravity, method)
+    _warn_if_eager_and_unsafe(platform, q, J, forces)
     return forces
 
 
@@ -292,8 +296,9 @@ def actuator_forces_twist(
         omega, epsilon = R.T @ omega, R.T @ epsilon
     p = jnp.asarray(position)
     motion = RigidMotion(p, R, jnp.zeros_like(p), jnp.asarray(acceleration), omega, epsilon)
-    forces = _forces(platform, motion, None, external_wrench, gravity, "twist")
-    _warn_if_eager_and_unsafe(platform, motion, forces)
+    q, J = _legs_and_jacobian(platform, motion)
+    forces = _forces(platform, motion, None, q, J, external_wrench, gravity, "twist")
+    _warn_if_eager_and_unsafe(platform, q, J, forces)
     return forces
 
 
@@ -329,10 +334,8 @@ class ForceAnalysis(NamedTuple):
 
 def _analysis_one(platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, threshold):
     motion = motion_from_euler(rho, rho_dot, rho_ddot)
-    forces = _forces(platform, motion, rho, external_wrench, gravity, method)
-    legs = _leg_vectors_pose(platform, motion.position, motion.rotation)
-    q = jnp.linalg.norm(legs, axis=-1)
-    J = _twist_jacobian_pose(platform, motion.position, motion.rotation)
+    q, J = _legs_and_jacobian(platform, motion)
+    forces = _forces(platform, motion, rho, q, J, external_wrench, gravity, method)
     measures = _measures_from_twist_jacobian(J, q, characteristic_length(platform), threshold)
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
