@@ -2,6 +2,17 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
+from ._design import DesignObjective as DesignObjective
+from ._design import DesignProblem as DesignProblem
+from ._design import DesignResult as DesignResult
+from ._design import DesignTerms as DesignTerms
+from ._design import Optimiser as Optimiser
+from ._design import design_objective as design_objective
+from ._design import design_problem as design_problem
+from ._design import design_terms as design_terms
+from ._design import evaluate_design as evaluate_design
+from ._design import optimise_design as optimise_design
+from ._design import smooth_max as smooth_max
 from ._dynamics import STANDARD_GRAVITY as STANDARD_GRAVITY
 from ._dynamics import ForceAnalysis as ForceAnalysis
 from ._dynamics import NearSingularWarning as NearSingularWarning
@@ -31,6 +42,14 @@ from ._kinematics import psi as psi
 from ._kinematics import sample_poses as sample_poses
 from ._kinematics import singularity_measures as singularity_measures
 from ._kinematics import twist_jacobian as twist_jacobian
+from ._layouts import LAYOUTS as LAYOUTS
+from ._layouts import CubicLayout as CubicLayout
+from ._layouts import FreeLayout as FreeLayout
+from ._layouts import SemiRegularLayout as SemiRegularLayout
+from ._layouts import SymmetricLayout as SymmetricLayout
+from ._layouts import initial_layout as initial_layout
+from ._layouts import layout_platform as layout_platform
+from ._layouts import semi_regular_platform as semi_regular_platform
 from ._paper import PAPER_TABLE2 as PAPER_TABLE2
 from ._paper import PAPER_TABLE3 as PAPER_TABLE3
 from ._paper import PaperExample as PaperExample
@@ -38,7 +57,6 @@ from ._paper import paper_example as paper_example
 from ._platform import Platform as Platform
 from ._platform import paper_platform as paper_platform
 from ._platform import paper_poses as paper_poses
-from ._platform import semi_regular_platform as semi_regular_platform
 from ._rotations import euler_angles as euler_angles
 from ._rotations import euler_rate_matrix as euler_rate_matrix
 from ._rotations import rotation_matrix as rotation_matrix

@@ -144,15 +144,19 @@ class SingularityMeasures(NamedTuple):
     near_singular: Array
 
 
+def _homogenised_jacobian(J: Array, q: Array, length) -> Array:
+    """``diag(1/(2q)) @ J @ blockdiag(I3, I3/L)``: dimensionless rows of the twist Jacobian."""
+    scale = jnp.concatenate([jnp.ones(3, J.dtype), jnp.full(3, 1 / length, J.dtype)])
+    return J / (2 * q)[:, None] * scale[None, :]
+
+
 @jax.jit
 def _measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures:
     def cond_and_min(A):
         s = singular_values(A)
         return s[0] / s[-1], s[-1]
 
-    scale = jnp.concatenate([jnp.ones(3, J.dtype), jnp.full(3, 1 / length, J.dtype)])
-    H = J / (2 * q)[:, None] * scale[None, :]
-    cond, smin = cond_and_min(H)
+    cond, smin = cond_and_min(_homogenised_jacobian(J, q, length))
     raw_cond, raw_smin = cond_and_min(J)
     near = ~(cond <= threshold)
     return SingularityMeasures(cond, smin, raw_cond, raw_smin, near)

@@ -48,19 +48,18 @@ def solve(A: Array, b: Array) -> Array:
     return jnp.stack(x)
 
 
-@jax.jit
-def singular_values(A: Array) -> Array:
-    """Singular values of a square matrix, largest first, by one-sided Jacobi.
+def _jacobi(A: Array, with_vectors: bool):
+    """One-sided Jacobi: columns of ``A V`` rotated in pairs until mutually orthogonal.
 
-    Columns are rotated in pairs until mutually orthogonal; the singular values are then their
-    norms. Agrees with LAPACK's SVD to about ``cond * eps`` relative (tested to cond 1e12).
+    Returns ``(cols, V)``: ``cols[j]`` is column j of ``A V`` (its norm a singular value),
+    ``V`` the accumulated rotations (None unless ``with_vectors``).
     """
     n = A.shape[0]
     tiny = jnp.finfo(A.dtype).tiny
 
-    def sweep(_, cols):
-        # cols[j] is column j; one sweep rotates every pair (p, q) once (unrolled).
-        cols = list(cols)
+    def sweep(_, state):
+        # state[0][j] is column j of A V, state[1][j] row j of Vᵀ; every pair once (unrolled).
+        cols, vecs = list(state[0]), list(state[1]) if with_vectors else None
         for p in range(n - 1):
             for q in range(p + 1, n):
                 a_p, a_q = cols[p], cols[q]
@@ -72,8 +71,36 @@ def singular_values(A: Array) -> Array:
                 c = jnp.where(rotate, 1 / jnp.sqrt(1 + t * t), 1.0)
                 s = jnp.where(rotate, c * t, 0.0)
                 cols[p], cols[q] = c * a_p - s * a_q, s * a_p + c * a_q
-        return jnp.stack(cols)
+                if with_vectors:
+                    v_p, v_q = vecs[p], vecs[q]
+                    vecs[p], vecs[q] = c * v_p - s * v_q, s * v_p + c * v_q
+        return jnp.stack(cols), jnp.stack(vecs) if with_vectors else state[1]
 
-    cols = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, A.T)
+    init = (A.T, jnp.eye(n, dtype=A.dtype) if with_vectors else jnp.zeros((), A.dtype))
+    cols, vecs_T = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, init)
+    return cols, vecs_T.T if with_vectors else None
+
+
+@jax.custom_jvp
+@jax.jit
+def singular_values(A: Array) -> Array:
+    """Singular values of a square matrix, largest first, by one-sided Jacobi.
+
+    Agrees with LAPACK's SVD to about ``cond * eps`` relative (tested to cond 1e12).
+    Differentiable: ``dσ_j = u_jᵀ dA v_j`` (the singular vectors are computed only when
+    differentiated), exact where the singular values are distinct.
+    """
+    cols, _ = _jacobi(A, with_vectors=False)
+    return jnp.sort(jnp.sqrt(jnp.sum(cols * cols, axis=1)))[::-1]
+
+
+@singular_values.defjvp
+@jax.jit
+def _singular_values_jvp(primals, tangents):
+    (A,), (dA,) = primals, tangents
+    cols, V = _jacobi(A, with_vectors=True)
     sigma = jnp.sqrt(jnp.sum(cols * cols, axis=1))
-    return jnp.sort(sigma)[::-1]
+    order = jnp.argsort(-sigma)
+    U = cols / jnp.where(sigma > 0, sigma, 1.0)[:, None]  # rows: left singular vectors
+    d_sigma = jnp.einsum("ji,ik,kj->j", U, dA, V)
+    return sigma[order], d_sigma[order]

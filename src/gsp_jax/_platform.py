@@ -142,11 +142,6 @@ def _check_physics(values: dict) -> None:
         raise ValueError(f"Platform.leg_max: must exceed leg_min, got {leg_min} and {leg_max}")
 
 
-def _ring(radius: float, degrees) -> np.ndarray:
-    angles = np.deg2rad(np.asarray(degrees, dtype=float))
-    return np.stack([radius * np.cos(angles), radius * np.sin(angles), 0 * angles], axis=1)
-
-
 def paper_platform(dtype=None) -> Platform:
     """The example manipulator of the paper's §7.
 
@@ -207,31 +202,3 @@ def paper_poses(dtype=None) -> Array:
     )
     table[:, 3:] = np.deg2rad(table[:, 3:])
     return jnp.asarray(table, dtype=dtype)
-
-
-def semi_regular_platform(
-    base_radius: float,
-    platform_radius: float,
-    base_half_angle: float,
-    platform_half_angle: float,
-    **kwargs,
-) -> Platform:
-    """The classic semi-regular hexapod: anchor pairs at 120° spacing on two circles.
-
-    Base pairs sit at ``120° k ± base_half_angle`` and platform pairs at
-    ``60° + 120° k ± platform_half_angle`` (radians given), legs crossing between neighbouring
-    pairs. Extra keyword arguments are passed to :class:`Platform`.
-    """
-    k = np.arange(3) * 2 * np.pi / 3
-    base_ang = np.stack([k - base_half_angle, k + base_half_angle], axis=1).ravel()
-    plat_ang = np.roll(
-        np.stack(
-            [k + np.pi / 3 - platform_half_angle, k + np.pi / 3 + platform_half_angle], 1
-        ).ravel(),
-        1,
-    )
-    return Platform(
-        _ring(base_radius, np.rad2deg(base_ang)),
-        _ring(platform_radius, np.rad2deg(plat_ang)),
-        **kwargs,
-    )

@@ -314,6 +314,169 @@ def _workspace_command(args) -> int:
     return 0
 
 
+def _design_summary(platform, check, report) -> dict:
+    from ._io import platform_to_dict
+
+    anchors = platform_to_dict(platform)
+    return {
+        "base_anchors": anchors["base_anchors"],
+        "platform_anchors": anchors["platform_anchors"],
+        "max_condition_number": report.max_condition_number,
+        "peak_force": float(np.max(report.peak_force)),
+        "peak_force_per_leg": report.peak_force.tolist(),
+        "leg_min_used": report.stroke_min.tolist(),
+        "leg_max_used": report.stroke_max.tolist(),
+        "stroke_used": report.stroke_used.tolist(),
+        "within_stroke": report.within_stroke,
+        "near_singular_intervals": check.near_singular_intervals,
+    }
+
+
+def _optimise_command(args) -> int:
+    import json as json_module
+
+    import jax.numpy as jnp
+
+    from . import plotting
+    from ._design import DesignObjective, Optimiser, design_problem, optimise_design
+    from ._io import load_platform, platform_to_dict
+    from ._layouts import initial_layout, layout_platform
+    from ._paper import EXTERNAL_WRENCH
+    from ._platform import paper_platform
+    from ._sweeps import check_trajectory, sizing_report
+    from ._trajectory import paper_track, trajectory_from_csv
+
+    if args.steps < 1 or args.starts < 1 or args.samples < 1 or args.check_samples < 1:
+        raise InputError("--steps, --starts, --samples and --check-samples must be >= 1")
+    platform = (
+        paper_platform() if args.platform is None else _read_inputs(load_platform, args.platform)
+    )
+    if args.trajectory is None:
+        track, name = paper_track(), "the paper's track"
+    else:
+        track = _read_inputs(trajectory_from_csv, args.trajectory, degrees=args.degrees)
+        name = Path(args.trajectory).name
+    if args.wrench is not None:
+        wrench = np.asarray(args.wrench, float)
+    else:
+        wrench = EXTERNAL_WRENCH if args.trajectory is None else np.zeros(6)
+    problem = design_problem(
+        platform,
+        track,
+        samples_per_interval=args.samples,
+        external_wrench=wrench,
+        gravity=args.gravity,
+    )
+
+    def radius_bounds(points, given):
+        if given is not None:
+            return tuple(given)
+        r = np.linalg.norm(np.asarray(points)[:, :2], axis=-1)
+        return (0.5 * float(r.min()), 1.25 * float(r.max()))
+
+    def height_bounds(points):
+        z = np.asarray(points)[:, 2]
+        return (float(z.min()) - args.height_tolerance, float(z.max()) + args.height_tolerance)
+
+    try:
+        objective = DesignObjective(
+            peak_force_weight=args.force_weight,
+            stroke_margin=args.stroke_margin,
+            min_spacing=args.min_spacing,
+            base_radius=radius_bounds(platform.base_anchors, args.base_radius),
+            platform_radius=radius_bounds(platform.platform_anchors, args.platform_radius),
+            base_height=height_bounds(platform.base_anchors),
+            platform_height=height_bounds(platform.platform_anchors),
+        )
+    except ValueError as err:
+        raise InputError(str(err)) from None
+    layout = initial_layout(args.layout, platform, problem.home_z)
+    num_params = sum(int(jnp.size(x)) for x in layout)
+    print(
+        f"gsp-jax optimise: {args.layout} layout ({num_params} parameters) on {name}, "
+        f"{args.steps} steps, {args.starts} start(s), {len(problem.rho)} states",
+        file=sys.stderr,
+    )
+    result = optimise_design(
+        problem,
+        layout,
+        objective,
+        Optimiser(learning_rate=args.learning_rate, steps=args.steps),
+        num_starts=args.starts,
+        seed=args.seed,
+        progress=True,
+    )
+    start_platform = layout_platform(layout, platform, problem.home_z)
+    summaries, checks = {}, {}
+    for key, design in [("before", start_platform), ("after", result.platform)]:
+        check = check_trajectory(
+            design,
+            track,
+            samples_per_interval=args.check_samples,
+            external_wrench=wrench,
+            gravity=args.gravity,
+        )
+        checks[key] = check
+        summaries[key] = _design_summary(
+            design, check, sizing_report(design, check.times, check.analysis)
+        )
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    platform_file = out / "optimised_platform.json"
+    platform_file.write_text(json_module.dumps(platform_to_dict(result.platform), indent=2))
+    plot_path = None
+    if not args.no_plot:
+        fig = plotting.plot_design_comparison(
+            checks["before"].times,
+            checks["before"].analysis,
+            checks["after"].analysis,
+            labels=("start", "optimised"),
+            title=f"{args.layout} layout on {name}: before and after optimisation",
+        )
+        plot_path = str(plotting.save(fig, out / "optimise.png"))
+    data = {
+        "layout": args.layout,
+        "steps": args.steps,
+        "starts": args.starts,
+        "best_start": result.best_start,
+        "seed": args.seed,
+        "check_samples_per_interval": args.check_samples,
+        **summaries,
+        "optimiser_reported": {
+            "max_condition_number": float(result.final.worst_condition),
+            "peak_force": float(result.final.peak_force),
+            "objective_start": float(result.initial.objective[result.best_start]),
+            "objective_final": float(result.final.objective),
+        },
+        "platform_file": str(platform_file),
+        "plot": plot_path,
+    }
+    if args.json:
+        json.dump(data, sys.stdout, indent=2)
+        print()
+        return 0
+    rows = [
+        ("worst condition number", "max_condition_number", "{:>12.4g}"),
+        ("peak |Q| [N]", "peak_force", "{:>12.4g}"),
+    ]
+    print(f"Design on {name} (checked at {args.check_samples} samples per interval)")
+    print(f"  {'':<26}{'before':>12}{'after':>12}")
+    for label, key, fmt in rows:
+        print(f"  {label:<26}" + "".join(fmt.format(summaries[k][key]) for k in summaries))
+    for key in summaries:
+        spans = summaries[key]["near_singular_intervals"]
+        text = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in spans) or "none"
+        print(f"  near-singular {key}: {text}")
+    print(
+        "  stroke used per leg (after): "
+        + " ".join(f"{u:.0%}" for u in summaries["after"]["stroke_used"])
+    )
+    print(f"Optimised platform: {platform_file}")
+    if plot_path:
+        print(f"Plot: {plot_path}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="gsp-jax", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -360,6 +523,54 @@ def main(argv=None) -> int:
     workspace.add_argument("--degrees", action="store_true", help="angles given in degrees")
     workspace.add_argument("--n", type=int, default=81, help="grid points per axis")
     workspace.set_defaults(run=_workspace_command)
+
+    optimise = commands.add_parser(
+        "optimise", help="move the anchors away from singularity along a trajectory (optax)"
+    )
+    optimise.add_argument(
+        "--layout", default="free", choices=["free", "symmetric", "semi-regular", "cubic"]
+    )
+    optimise.add_argument("--platform", help="platform file (default: the paper's platform)")
+    optimise.add_argument("--trajectory", help="trajectory CSV (default: the paper's track)")
+    optimise.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
+    optimise.add_argument("--steps", type=int, default=300, help="optimiser steps")
+    optimise.add_argument("--starts", type=int, default=1, help="layouts optimised side by side")
+    optimise.add_argument("--seed", type=int, default=0, help="seeds the extra starts")
+    optimise.add_argument("--learning-rate", type=float, default=0.02, help="m or rad per step")
+    optimise.add_argument(
+        "--samples", type=int, default=40, help="samples per knot interval in the objective"
+    )
+    optimise.add_argument(
+        "--check-samples",
+        type=int,
+        default=200,
+        help="samples per knot interval of the independent check before and after",
+    )
+    optimise.add_argument(
+        "--force-weight", type=float, default=0.1, help="weight of the peak-force term"
+    )
+    optimise.add_argument("--min-spacing", type=float, default=0.3, help="between anchors, m")
+    optimise.add_argument("--stroke-margin", type=float, default=0.05, help="m")
+    optimise.add_argument(
+        "--height-tolerance",
+        type=float,
+        default=0.1,
+        help="anchors stay within this of their start's z range, m",
+    )
+    optimise.add_argument("--base-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
+    optimise.add_argument("--platform-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
+    optimise.add_argument("--gravity", type=float, default=9.80665, help="m/s^2 (0: off)")
+    optimise.add_argument(
+        "--wrench",
+        type=float,
+        nargs=6,
+        metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
+        help="external wrench at P, world frame (default: the paper's on its track, else 0)",
+    )
+    optimise.add_argument("--json", action="store_true", help="print the results as JSON")
+    optimise.add_argument("--out", default="gsp-jax-out", help="folder for the plot and platform")
+    optimise.add_argument("--no-plot", action="store_true", help="skip the PNG")
+    optimise.set_defaults(run=_optimise_command)
     args = parser.parse_args(argv)
 
     import jax

@@ -62,6 +62,45 @@ def plot_forces_and_condition(
     return fig
 
 
+def plot_design_comparison(
+    times,
+    before,
+    after,
+    *,
+    threshold: float = NEAR_SINGULAR_CONDITION,
+    labels: tuple[str, str] = ("before", "after"),
+    title: str | None = None,
+) -> Figure:
+    """Condition number and peak |Q| along a trajectory for two designs.
+
+    Args:
+        times: ``(N,)`` sample times, s.
+        before, after: :class:`gsp_jax.ForceAnalysis` of each design at ``times``.
+        threshold: near-singular threshold drawn on the condition-number axis.
+        labels: legend entries of the two designs.
+        title: optional figure title.
+    """
+    t = np.asarray(times)
+    fig = Figure(figsize=(8, 6), layout="constrained")
+    ax_c, ax_q = fig.subplots(2, 1, sharex=True)
+    for analysis, label, colour in zip(
+        (before, after), labels, ("tab:red", "tab:blue"), strict=True
+    ):
+        ax_c.semilogy(t, np.asarray(analysis.condition_number), color=colour, label=label)
+        peak = np.max(np.abs(np.asarray(analysis.forces)), axis=-1)
+        ax_q.semilogy(t, peak, color=colour, label=label)
+    ax_c.axhline(threshold, color="k", ls="--", lw=1, label=f"threshold {threshold:g}")
+    ax_c.set_ylabel("condition number")
+    ax_q.set_ylabel("max |Q_i| [N]")
+    ax_q.set_xlabel("t [s]")
+    for ax in (ax_c, ax_q):
+        ax.legend(fontsize="small", loc="upper left")
+        ax.grid(True, which="major", alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
 def save(fig: Figure, path) -> Path:
     """Write a figure to ``path`` (PNG by its suffix), creating folders; returns the path."""
     path = Path(path)
