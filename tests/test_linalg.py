@@ -52,3 +52,24 @@ def test_vmap_and_gradients():
     np.testing.assert_allclose(grad, ref, rtol=1e-10)
     g_cond = jax.grad(lambda M: singular_values(M)[0] / singular_values(M)[-1])(A)
     assert np.all(np.isfinite(np.asarray(g_cond)))
+
+
+@pytest.mark.parametrize("cond", [10.0, 1e6])
+def test_singular_value_derivatives(cond):
+    """The custom JVP (dσ_j = u_jᵀ dA v_j) against LAPACK's SVD derivative and against
+    finite differences, forward and reverse, up to cond 1e6."""
+    from jax.test_util import check_grads
+
+    A = jnp.asarray(next(_matrices(cond, seed=4))[0])
+    ours = jax.jacfwd(singular_values)(A)
+    ref = jax.jacfwd(lambda M: jnp.linalg.svd(M, compute_uv=False))(A)
+    np.testing.assert_allclose(ours, ref, atol=1e-9 * float(jnp.max(jnp.abs(ref))))
+    np.testing.assert_allclose(jax.jacrev(singular_values)(A), ours, atol=1e-12)
+
+    def log_cond(M):
+        s = singular_values(M)
+        return jnp.log(s[0]) - jnp.log(s[-1])
+
+    # Step 1e-4 of the smallest singular value: the scale on which log cond bends.
+    eps = 1e-4 * float(np.linalg.svd(np.asarray(A), compute_uv=False)[-1])
+    check_grads(log_cond, (A,), order=1, modes=("fwd", "rev"), eps=eps)

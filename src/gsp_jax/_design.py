@@ -52,6 +52,9 @@ class DesignObjective:
         rms_force_weight: weight of the log RMS force over states and legs.
         condition: ``"homogenised"`` (default: dimensionless rows, see
             :func:`gsp_jax.singularity_measures`) or ``"raw"`` (the twist Jacobian as it is).
+            The condition number is not differentiable where the extreme singular values
+            are repeated (a symmetric design at its centred home pose); the smooth maximum
+            does not change that, a generic set of states avoids it.
         temperature: T of the smooth maxima, natural-log units (0.05: within 5 % of the max
             where one state dominates; ``T log N`` above it at worst).
         stroke_margin: legs are kept within ``[leg_min + margin, leg_max - margin]``, m.
@@ -243,7 +246,7 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
     smooth_force = smooth_max(log_abs_Q, T)
     log_rms = 0.5 * jnp.log(jnp.mean(Q**2))
 
-    low, high = platform.leg_min, platform.leg_max
+    low, high = platform.leg_min[None, :], platform.leg_max[None, :]
     span = high - low
     margin = objective.stroke_margin
     outside = jax.nn.relu(low + margin - q) + jax.nn.relu(q - high + margin)
@@ -410,21 +413,25 @@ def optimise_design(
     if num_starts < 1:
         raise ValueError(f"num_starts: must be >= 1, got {num_starts}")
     starts = _start_layouts(layout, num_starts, perturbation, seed)
-    opt_state = jax.vmap(optimiser.transformation().init)(starts)
+    with jax.numpy_dtype_promotion("standard"):
+        opt_state = jax.vmap(optimiser.transformation().init)(starts)
     layouts, history = starts, []
     bar = tqdm(total=optimiser.steps, disable=not progress, desc="optimise", unit="step")
     with bar:
         done = 0
         while done < optimiser.steps:
             num = min(chunk, optimiser.steps - done)
-            layouts, opt_state, terms = _run_steps(
-                layouts,
-                opt_state,
-                problem,
-                objective=objective,
-                optimiser=optimiser,
-                num_steps=num,
-            )
+            # optax's Adam raises a float to an int32 step count, which JAX's strict dtype
+            # promotion (if the caller enabled it) rejects: trace the step under the default.
+            with jax.numpy_dtype_promotion("standard"):
+                layouts, opt_state, terms = _run_steps(
+                    layouts,
+                    opt_state,
+                    problem,
+                    objective=objective,
+                    optimiser=optimiser,
+                    num_steps=num,
+                )
             history.append(terms)
             done += num
             bar.update(num)

@@ -97,8 +97,8 @@ class CubicLayout(NamedTuple):
     def anchors(self, home_z) -> tuple[Array, Array]:
         """``(base_anchors_world, platform_anchors_body)``, each ``(6, 3)``, metres."""
         frame = jnp.asarray(_cube_frame(), self.center.dtype)
-        lower = 0.5 * self.edge * jnp.asarray(_LOWER, frame.dtype) @ frame.T + self.center
-        upper = 0.5 * self.edge * jnp.asarray(_UPPER, frame.dtype) @ frame.T + self.center
+        lower = 0.5 * self.edge * jnp.asarray(_LOWER, frame.dtype) @ frame.T + self.center[None, :]
+        upper = 0.5 * self.edge * jnp.asarray(_UPPER, frame.dtype) @ frame.T + self.center[None, :]
         direction = upper - lower
 
         def crossing(z):  # points on each leg line at height z, platform frame at home pose
@@ -106,7 +106,7 @@ class CubicLayout(NamedTuple):
             return lower + t[:, None] * direction
 
         platform_body = crossing(jnp.zeros_like(self.height))
-        base_world = crossing(-self.height) + jnp.stack([0.0 * home_z, 0.0 * home_z, home_z])
+        base_world = crossing(-self.height).at[:, 2].add(home_z)
         return base_world, platform_body
 
 
