@@ -10,14 +10,19 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 
 
 def test_notebooks_found():
-    expected = {"jacobian_crosscheck.ipynb", "paper_example.ipynb", "trajectory_sweep.ipynb"}
+    expected = {
+        "design_optimisation.ipynb",
+        "jacobian_crosscheck.ipynb",
+        "paper_example.ipynb",
+        "trajectory_sweep.ipynb",
+    }
     assert {p.name for p in NOTEBOOKS} >= expected
 
 
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")  # jupyter_client's own, at start-up
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_executes(path, tmp_path, monkeypatch):
-    monkeypatch.setenv("GSP_JAX_SMALL", "1")  # the sweep notebook shrinks its batch
+    monkeypatch.setenv("GSP_JAX_SMALL", "1")  # the sweep and design notebooks shrink their runs
     notebook = nbformat.read(path, as_version=4)
     NotebookClient(
         notebook,

@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 from jax import Array
-from tqdm.auto import tqdm
+from tqdm import tqdm
 
 from ._checks import check_array
 from ._dynamics import STANDARD_GRAVITY, _forces, _legs_and_jacobian, motion_from_euler
