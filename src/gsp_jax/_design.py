@@ -407,7 +407,8 @@ def optimise_design(
             perturbed copies of it.
         perturbation: std of the perturbation of the extra starts, in the layout's units.
         seed: seeds the perturbations.
-        chunk: steps per compiled call (the history is recorded at every step regardless).
+        chunk: at most this many steps per compiled call (the largest divisor of the step
+            count, so that every call has the same shape); the history has every step.
         progress: show a tqdm progress bar.
     """
     if num_starts < 1:
@@ -415,12 +416,14 @@ def optimise_design(
     starts = _start_layouts(layout, num_starts, perturbation, seed)
     with jax.numpy_dtype_promotion("standard"):
         opt_state = jax.vmap(optimiser.transformation().init)(starts)
+    # Equal chunks, so the scanned step compiles once: the largest divisor of steps <= chunk.
+    chunk = max(d for d in range(1, min(chunk, optimiser.steps) + 1) if optimiser.steps % d == 0)
     layouts, history = starts, []
     bar = tqdm(total=optimiser.steps, disable=not progress, desc="optimise", unit="step")
     with bar:
         done = 0
         while done < optimiser.steps:
-            num = min(chunk, optimiser.steps - done)
+            num = chunk
             # optax's Adam raises a float to an int32 step count, which JAX's strict dtype
             # promotion (if the caller enabled it) rejects: trace the step under the default.
             with jax.numpy_dtype_promotion("standard"):

@@ -467,10 +467,9 @@ def _optimise_command(args) -> int:
         spans = summaries[key]["near_singular_intervals"]
         text = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in spans) or "none"
         print(f"  near-singular {key}: {text}")
-    print(
-        "  stroke used per leg (after): "
-        + " ".join(f"{u:.0%}" for u in summaries["after"]["stroke_used"])
-    )
+    for key in summaries:
+        used = " ".join(f"{u:>5.0%}" for u in summaries[key]["stroke_used"])
+        print(f"  stroke used per leg {key:<6} {used}")
     print(f"Optimised platform: {platform_file}")
     if plot_path:
         print(f"Plot: {plot_path}")
