@@ -8,13 +8,18 @@ jnp.linalg.solve with six right-hand sides, as (15) reads), the user's route
 ``jax.jit(jax.vmap(actuator_forces))`` and ``actuator_forces_batch``. Solves per second are the
 median of repeats after compilation; compile time is measured apart with
 ``jax.jit(f).lower(...).compile()``. Writes a Markdown table and a throughput plot, with the
-machine and versions. Not a test: CI compares no absolute times.
+machine and versions. Peak memory: XLA's own account of a compiled call (arguments, outputs
+and temporaries) for the JAX routes, tracemalloc's peak for NumPy. Also times, per step, the
+compiled ``value_and_grad`` of a design objective over a 1,001-state trajectory, and the 6x6
+solve alone in four forms (what bounds the whole kernel). Not a test: CI compares no absolute
+times (``benchmarks/ratio_check.py`` compares a ratio).
 """
 
 import argparse
 import os
 import platform as host
 import time
+import tracemalloc
 from pathlib import Path
 
 import jax
@@ -124,6 +129,108 @@ def timed(fn, args, repeats):
     return float(np.median(times))
 
 
+def jax_peak_bytes(fn, call) -> float:
+    """Arguments + outputs + temporaries of the compiled call, by XLA's memory analysis."""
+    stats = jax.jit(fn).lower(*call).compile().memory_analysis()
+    return float(
+        stats.argument_size_in_bytes + stats.output_size_in_bytes + stats.temp_size_in_bytes
+    )
+
+
+def numpy_peak_bytes(fn, call) -> float:
+    """Inputs + tracemalloc's peak of what the call allocates."""
+    tracemalloc.start()
+    fn(*call)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return float(peak + sum(x.nbytes for x in call))
+
+
+def solve_forms(n, dtype, repeats):
+    """The 6x6 solve alone, batched: rows (name, solves/s, max rel. error against LAPACK)."""
+    from gsp_jax._linalg import solve
+
+    rng = np.random.default_rng(1)
+    A = (rng.normal(size=(n, 6, 6)) + 3 * np.eye(6)).astype(dtype)
+    b = rng.normal(size=(n, 6)).astype(dtype)
+    ref = np.linalg.solve(A.astype(float), b.astype(float)[..., None])[..., 0]
+    A_last, b_last = jnp.asarray(np.moveaxis(A, 0, -1)), jnp.asarray(b.T)
+    forms = {
+        "library solve under vmap": (jax.jit(jax.vmap(solve)), (jnp.asarray(A), jnp.asarray(b))),
+        "jnp.linalg.solve (LAPACK)": (
+            jax.jit(lambda A, b: jnp.linalg.solve(A, b[..., None])[..., 0]),
+            (jnp.asarray(A), jnp.asarray(b)),
+        ),
+        "scalarised, pivoted, batch last": (jax.jit(_scalar_solve), (A_last, b_last)),
+        "scalarised, no pivoting, batch last": (
+            jax.jit(lambda A, b: _scalar_solve(A, b, pivot=False)),
+            (A_last, b_last),
+        ),
+    }
+    rows = []
+    for name, (fn, call) in forms.items():
+        out = np.asarray(fn(*call))
+        out = out.T if out.shape[0] == 6 and out.shape != ref.shape else out
+        err = float(np.max(np.abs(out - ref) / np.max(np.abs(ref), axis=1, keepdims=True)))
+        rows.append((name, n / timed(fn, call, repeats), err))
+    return rows
+
+
+def _scalar_solve(A, b, pivot=True):
+    """Pivoted elimination written entry by entry over a batch on the last axis: every
+    operation is elementwise over the batch (the structure-of-arrays form)."""
+    n = A.shape[0]
+    A = [[A[i, j] for j in range(n)] for i in range(n)]
+    rhs = [b[i] for i in range(n)]
+    for k in range(n - 1):
+        if pivot:
+            best, idx = jnp.abs(A[k][k]), jnp.full(b.shape[1:], k)
+            for r in range(k + 1, n):
+                better = jnp.abs(A[r][k]) > best
+                best, idx = jnp.where(better, jnp.abs(A[r][k]), best), jnp.where(better, r, idx)
+            for r in range(k + 1, n):
+                swap = idx == r
+                for j in range(k, n):
+                    A[r][j], A[k][j] = (
+                        jnp.where(swap, A[k][j], A[r][j]),
+                        jnp.where(swap, A[r][j], A[k][j]),
+                    )
+                rhs[r], rhs[k] = jnp.where(swap, rhs[k], rhs[r]), jnp.where(swap, rhs[r], rhs[k])
+        for r in range(k + 1, n):
+            f = A[r][k] / A[k][k]
+            for j in range(k + 1, n):
+                A[r][j] = A[r][j] - f * A[k][j]
+            rhs[r] = rhs[r] - f * rhs[k]
+    x = [None] * n
+    for k in reversed(range(n)):
+        acc = rhs[k]
+        for j in range(k + 1, n):
+            acc = acc - A[k][j] * x[j]
+        x[k] = acc / A[k][k]
+    return jnp.stack(x)
+
+
+def design_step(dtype, repeats):
+    """Per-step time of the compiled value_and_grad of a design objective (1,001 states)."""
+    from gsp_jax._paper import EXTERNAL_WRENCH
+
+    platform = gsp_jax.paper_platform(dtype=dtype)
+    track = gsp_jax.fit_spline(
+        jnp.linspace(0.0, 5.0, 6, dtype=dtype), gsp_jax.paper_poses(dtype=dtype)
+    )
+    problem = gsp_jax.design_problem(
+        platform, track, samples_per_interval=200, external_wrench=EXTERNAL_WRENCH
+    )
+    objective = gsp_jax.DesignObjective(peak_force_weight=0.1, min_spacing=0.3)
+    layout = gsp_jax.FreeLayout.from_platform(platform)
+    fn = jax.jit(jax.value_and_grad(gsp_jax.design_objective), static_argnums=2)
+    start = time.perf_counter()
+    fn.lower(layout, problem, objective).compile()
+    compile_s = time.perf_counter() - start
+    fn(layout, problem, objective)
+    return len(problem.rho), timed(lambda: fn(layout, problem, objective), (), repeats), compile_s
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[100, 1_000, 10_000, 100_000])
@@ -161,9 +268,16 @@ def main():
             out = np.asarray(fn(*call))  # warm-up and compile
             err = np.max(np.abs(out - ref)) / np.max(np.abs(ref))
             seconds = timed(fn, call, args.repeats if n < 1e6 else 3)
-            rows.append((n, name, n / seconds, err))
+            if name.startswith("numpy"):
+                memory = numpy_peak_bytes(fn, call)
+            elif name == "actuator_forces_batch":
+                memory = float("nan")  # sharding and padding around a jitted kernel
+            else:
+                memory = jax_peak_bytes(fn, call)
+            rows.append((n, name, n / seconds, err, memory))
             print(
-                f"N={n:>9,} {name:<28} {n / seconds:>12,.0f} solves/s  (max rel. diff {err:.1e})",
+                f"N={n:>9,} {name:<28} {n / seconds:>12,.0f} solves/s  (max rel. diff {err:.1e}, "
+                f"peak {memory / 2**20:.1f} MiB)",
                 flush=True,
             )
     cpu = host.processor() or host.machine()
@@ -175,14 +289,33 @@ def main():
         f"Machine: {machine}; {versions}; device: {jax.devices()[0].device_kind}.",
         "Median of repeats after compilation; ratios against vectorised NumPy in the same run.",
         "",
-        "| N | implementation | solves/s | × NumPy vectorised | max rel. diff |",
-        "| ---: | --- | ---: | ---: | ---: |",
+        "| N | implementation | solves/s | × NumPy vectorised | max rel. diff | peak MiB |",
+        "| ---: | --- | ---: | ---: | ---: | ---: |",
     ]
-    baseline = {n: r for n, name, r, _ in rows if name == "numpy vectorised"}
-    for n, name, rate, err in rows:
-        lines.append(f"| {n:,} | {name} | {rate:,.0f} | {rate / baseline[n]:.2f} | {err:.1e} |")
+    baseline = {n: r for n, name, r, _, _ in rows if name == "numpy vectorised"}
+    for n, name, rate, err, mem in rows:
+        lines.append(
+            f"| {n:,} | {name} | {rate:,.0f} | {rate / baseline[n]:.2f} | {err:.1e} "
+            f"| {mem / 2**20:.1f} |"
+        )
     lines += ["", "Compile time at the largest N:"] + [
         f"- {k}: {v:.2f} s" for k, v in compile_times.items()
+    ]
+    n_solve = args.sizes[-1]
+    lines += [
+        "",
+        f"The 6x6 solve alone, N = {n_solve:,} (random systems, error against LAPACK):",
+        "",
+        "| form | solves/s | max rel. error |",
+        "| --- | ---: | ---: |",
+    ]
+    for name, rate, err in solve_forms(n_solve, args.dtype, args.repeats):
+        lines.append(f"| {name} | {rate:,.0f} | {err:.1e} |")
+    states_n, step_s, compile_s = design_step(args.dtype, args.repeats)
+    lines += [
+        "",
+        f"Design objective (free layout, {states_n:,} trajectory states): compiled "
+        f"value_and_grad {step_s * 1e3:.1f} ms per step, compile {compile_s:.2f} s.",
     ]
     out = Path(args.out)
     (out / f"results_{args.dtype}.md").write_text("\n".join(lines) + "\n")
@@ -190,8 +323,8 @@ def main():
 
     fig = Figure(figsize=(7, 4.5), layout="constrained")
     ax = fig.subplots()
-    for name in dict.fromkeys(name for _, name, _, _ in rows):
-        pts = [(n, r) for n, nm, r, _ in rows if nm == name]
+    for name in dict.fromkeys(name for _, name, _, _, _ in rows):
+        pts = [(n, r) for n, nm, r, _, _ in rows if nm == name]
         ax.loglog(*zip(*pts, strict=True), "o-", label=name)
     ax.set(
         xlabel="N states",

@@ -1,0 +1,56 @@
+"""CI guard against a large slowdown of the user's route, measured as a ratio in one run.
+
+    python benchmarks/ratio_check.py [--n 100000] [--min-ratio 0.25]
+
+Times ``jax.jit(jax.vmap(actuator_forces))`` and the vectorised NumPy implementation of
+``benchmarks/run.py`` on the same states, in this process, and fails (exit 1) only when the
+library falls below ``min_ratio`` times NumPy's throughput. On the 2-core machine this project
+is developed on the ratio is 0.8-1.3 at N = 1e5 (see results_float64.md); 0.25 leaves room for
+noisy CI machines and catches a lost fusion or an accidental Python loop, never an absolute
+time.
+"""
+
+import argparse
+import platform as host
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from run import numpy_vectorised, states, timed
+
+import gsp_jax
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=100_000)
+    parser.add_argument("--min-ratio", type=float, default=0.25)
+    parser.add_argument("--repeats", type=int, default=7)
+    args = parser.parse_args()
+    platform = gsp_jax.paper_platform()
+    rho, rd, rdd = states(args.n, "float64")
+    user = jax.jit(jax.vmap(gsp_jax.actuator_forces, (None, 0, 0, 0)))
+    call = (platform, *(jnp.asarray(x) for x in (rho, rd, rdd)))
+    ours = np.asarray(user(*call))
+    ref = numpy_vectorised(platform, rho, rd, rdd)
+    agree = np.max(np.abs(ours - ref)) / np.max(np.abs(ref))
+    library = timed(user, call, args.repeats)
+    baseline = timed(lambda *a: numpy_vectorised(platform, *a), (rho, rd, rdd), args.repeats)
+    ratio = baseline / library
+    print(
+        f"ratio check on {host.machine()}, N = {args.n:,}: library {args.n / library:,.0f}/s, "
+        f"NumPy {args.n / baseline:,.0f}/s, ratio {ratio:.2f} (minimum {args.min_ratio}); "
+        f"agreement {agree:.1e}"
+    )
+    if not agree < 1e-9:
+        print("ratio check: the two implementations disagree", file=sys.stderr)
+        return 1
+    if ratio < args.min_ratio:
+        print(f"ratio check: library slower than {args.min_ratio}x NumPy", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
