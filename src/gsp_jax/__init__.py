@@ -61,6 +61,8 @@ from ._rotations import euler_angles as euler_angles
 from ._rotations import euler_rate_matrix as euler_rate_matrix
 from ._rotations import rotation_matrix as rotation_matrix
 from ._rotations import so3_exp as so3_exp
+from ._stiffness import cartesian_compliance as cartesian_compliance
+from ._stiffness import cartesian_stiffness as cartesian_stiffness
 from ._sweeps import SizingReport as SizingReport
 from ._sweeps import TrajectoryCheck as TrajectoryCheck
 from ._sweeps import WorkspaceMap as WorkspaceMap
