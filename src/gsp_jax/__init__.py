@@ -42,6 +42,12 @@ from ._kinematics import psi as psi
 from ._kinematics import sample_poses as sample_poses
 from ._kinematics import singularity_measures as singularity_measures
 from ._kinematics import twist_jacobian as twist_jacobian
+from ._lagrange import actuator_forces_lagrange as actuator_forces_lagrange
+from ._lagrange import bias_forces as bias_forces
+from ._lagrange import forward_dynamics as forward_dynamics
+from ._lagrange import kinetic_energy as kinetic_energy
+from ._lagrange import mass_matrix as mass_matrix
+from ._lagrange import potential_energy as potential_energy
 from ._layouts import LAYOUTS as LAYOUTS
 from ._layouts import CubicLayout as CubicLayout
 from ._layouts import FreeLayout as FreeLayout

@@ -1,0 +1,188 @@
+"""A second formulation of the dynamics: Lagrange's equations in the pose coordinates ρ, and
+forward dynamics by integrating them.
+
+The platform's kinetic and potential energy are written once, in generalised coordinates
+``rho = (x, y, z, psi, theta, phi)``; the mass matrix, the Coriolis, centrifugal and gravity
+terms all come from autodiff of the Lagrangian ``L = T - V``:
+
+``M(ρ) ρ̈ + h(ρ, ρ̇) = τ``,  ``M = ∂²T/∂ρ̇²``,  ``h = (∂²L/∂ρ̇∂ρ) ρ̇ - ∂L/∂ρ``,
+
+with the generalised forces of the actuators ``τ_Q = (∂q/∂ρ)ᵀ Q`` (virtual work ``Qᵀ δq``)
+and of the working wrench ``τ_H = K1ᵀ (f_world, Rᵀ m_world)``. The legs are massless here, as
+in the paper. Euler coordinates make M singular at θ = 0 (Γ1 is): these functions are for poses
+away from it; the virtual-work route (:func:`gsp_jax.actuator_forces`) is the one regular there.
+"""
+
+from collections.abc import Callable
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+from jax import Array
+from jaxtyping import ArrayLike, Float
+
+from ._checks import check_array
+from ._dynamics import STANDARD_GRAVITY, k1_matrix
+from ._kinematics import _leg_vectors_pose
+from ._linalg import solve
+from ._platform import Platform
+from ._rotations import euler_rate_matrix, rotation_matrix
+
+
+def kinetic_energy(platform: Platform, rho: Array, rho_dot: Array) -> Array:
+    """``T = ½ m |v_C|² + ½ ωᵀ J ω`` (J, ω and c in the platform frame), J."""
+    R = rotation_matrix(rho[3:])
+    omega_body = euler_rate_matrix(rho[3:]) @ rho_dot[3:]
+    v_com_world = rho_dot[:3] + R @ jnp.cross(omega_body, platform.com)
+    return 0.5 * platform.mass * v_com_world @ v_com_world + 0.5 * omega_body @ (
+        platform.inertia @ omega_body
+    )
+
+
+def potential_energy(platform: Platform, rho: Array, gravity=STANDARD_GRAVITY) -> Array:
+    """``V = m g z_C``, J (gravity along -z of the world)."""
+    z_com = rho[2] + rotation_matrix(rho[3:])[2] @ platform.com
+    return platform.mass * gravity * z_com
+
+
+def _lagrangian(platform, rho, rho_dot, gravity):
+    return kinetic_energy(platform, rho, rho_dot) - potential_energy(platform, rho, gravity)
+
+
+def mass_matrix(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 6"]:
+    """``M(ρ) = ∂²T/∂ρ̇²``, shape ``(6, 6)``: kg, kg m and kg m² blocks."""
+    rho = jnp.asarray(rho)
+    return jax.hessian(kinetic_energy, argnums=2)(platform, rho, jnp.zeros_like(rho))
+
+
+def bias_forces(
+    platform: Platform,
+    rho: Float[ArrayLike, "6"],
+    rho_dot: Float[ArrayLike, "6"],
+    *,
+    gravity: float = STANDARD_GRAVITY,
+) -> Float[Array, "6"]:
+    """``h(ρ, ρ̇) = (∂²L/∂ρ̇∂ρ) ρ̇ - ∂L/∂ρ``: Coriolis, centrifugal and gravity terms, in the
+    units of the generalised forces (N for x, y, z; N m for the Euler angles)."""
+    rho, rho_dot = jnp.asarray(rho), jnp.asarray(rho_dot)
+    dL_drho_dot = jax.grad(_lagrangian, argnums=2)
+    _, mixed = jax.jvp(lambda r: dL_drho_dot(platform, r, rho_dot, gravity), (rho,), (rho_dot,))
+    return mixed - jax.grad(_lagrangian, argnums=1)(platform, rho, rho_dot, gravity)
+
+
+def _leg_jacobian(platform, rho):
+    """∂q/∂ρ by jacfwd of the leg lengths."""
+
+    def q(r):
+        legs = _leg_vectors_pose(platform, r[:3], rotation_matrix(r[3:]))
+        return jnp.linalg.norm(legs, axis=-1)
+
+    return jax.jacfwd(q)(rho)
+
+
+def _external(rho, external_wrench):
+    R = rotation_matrix(rho[3:])
+    f, m = external_wrench[:3], external_wrench[3:]
+    return k1_matrix(rho[3:]).T @ jnp.concatenate([f, R.T @ m])
+
+
+def _wrench(rho, external_wrench):
+    return jnp.zeros(6, rho.dtype) if external_wrench is None else jnp.asarray(external_wrench)
+
+
+def actuator_forces_lagrange(
+    platform: Platform,
+    rho: Float[ArrayLike, "6"],
+    rho_dot: Float[ArrayLike, "6"],
+    rho_ddot: Float[ArrayLike, "6"],
+    *,
+    external_wrench: Float[ArrayLike, "6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+) -> Float[Array, "6"]:
+    """Actuator forces Q from Lagrange's equations: ``(∂q/∂ρ)ᵀ Q = M ρ̈ + h - τ_H``.
+
+    Same conventions as :func:`gsp_jax.actuator_forces` (Q pushing-positive, wrench
+    ``(f_world, m_world)`` at P); a cross-check of it, not regular at θ = 0.
+    """
+    for name, value in [("rho", rho), ("rho_dot", rho_dot), ("rho_ddot", rho_ddot)]:
+        check_array(name, value, (6,))
+    rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
+    tau = (
+        mass_matrix(platform, rho) @ rho_ddot
+        + bias_forces(platform, rho, rho_dot, gravity=gravity)
+        - _external(rho, _wrench(rho, external_wrench))
+    )
+    return solve(_leg_jacobian(platform, rho).T, tau)
+
+
+def _acceleration(platform, rho, rho_dot, forces, wrench, gravity):
+    """ρ̈ = M⁻¹ (τ_Q + τ_H - h)."""
+    tau = (
+        _leg_jacobian(platform, rho).T @ forces
+        + _external(rho, wrench)
+        - bias_forces(platform, rho, rho_dot, gravity=gravity)
+    )
+    return solve(mass_matrix(platform, rho), tau)
+
+
+def forward_dynamics(
+    platform: Platform,
+    rho0: Float[ArrayLike, "6"],
+    rho_dot0: Float[ArrayLike, "6"],
+    forces: Callable[[Array], Array],
+    *,
+    dt: float,
+    steps: int,
+    t0: float = 0.0,
+    external_wrench: Float[ArrayLike, "6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+) -> tuple[Array, Array, Array]:
+    """Integrate ``M(ρ) ρ̈ = τ_Q(Q(t)) + τ_H - h(ρ, ρ̇)`` with classic fixed-step RK4 under
+    ``lax.scan`` (compiled; differentiable in the platform, the initial state and whatever
+    ``forces`` closes over).
+
+    Args:
+        platform: the manipulator.
+        rho0, rho_dot0: initial pose and pose rates, m, rad and per second.
+        forces: ``t -> Q(t)``, the actuator forces in N, shape ``(6,)``, jit-able (called at
+            the RK4 stages, t and t + dt/2 and t + dt). It is a static argument of the
+            compiled integrator: pass the same function object to reuse the compilation.
+        dt: step, s; steps: number of steps; t0: start time, s.
+        external_wrench: constant working wrench ``(f_world, m_world)`` at P.
+        gravity: m/s².
+
+    Returns:
+        ``(t, rho, rho_dot)``: shapes ``(steps + 1,)``, ``(steps + 1, 6)`` twice. Euler
+        coordinates: keep θ away from 0.
+    """
+    check_array("rho0", rho0, (6,))
+    check_array("rho_dot0", rho_dot0, (6,))
+    if steps < 1 or not dt > 0:
+        raise ValueError(f"steps must be >= 1 and dt > 0, got steps={steps}, dt={dt}")
+    rho0 = jnp.asarray(rho0)
+    wrench = _wrench(rho0, external_wrench)
+    return _integrate(platform, rho0, jnp.asarray(rho_dot0), forces, dt, steps, t0, wrench, gravity)
+
+
+@partial(jax.jit, static_argnames=("forces", "steps"))
+def _integrate(platform, rho0, rho_dot0, forces, dt, steps, t0, wrench, gravity):
+    def deriv(t, state):
+        rho, rho_dot = state
+        return rho_dot, _acceleration(platform, rho, rho_dot, forces(t), wrench, gravity)
+
+    def step(carry, k):
+        t = t0 + k * dt
+        y = carry
+        k1 = deriv(t, y)
+        k2 = deriv(t + dt / 2, jax.tree_util.tree_map(lambda a, b: a + dt / 2 * b, y, k1))
+        k3 = deriv(t + dt / 2, jax.tree_util.tree_map(lambda a, b: a + dt / 2 * b, y, k2))
+        k4 = deriv(t + dt, jax.tree_util.tree_map(lambda a, b: a + dt * b, y, k3))
+        y = jax.tree_util.tree_map(
+            lambda a, b1, b2, b3, b4: a + dt / 6 * (b1 + 2 * b2 + 2 * b3 + b4), y, k1, k2, k3, k4
+        )
+        return y, y
+
+    ks = jnp.arange(steps, dtype=rho0.dtype)
+    _, (rho, rho_dot) = jax.lax.scan(step, (rho0, rho_dot0), ks)
+    t = t0 + dt * jnp.arange(steps + 1, dtype=rho0.dtype)
+    return t, jnp.concatenate([rho0[None], rho]), jnp.concatenate([rho_dot0[None], rho_dot])
