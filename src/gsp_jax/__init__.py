@@ -2,6 +2,10 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
+from ._actuators import BallScrewDrive as BallScrewDrive
+from ._actuators import DriveRequirements as DriveRequirements
+from ._actuators import drive_requirements as drive_requirements
+from ._actuators import leg_accelerations as leg_accelerations
 from ._design import DesignObjective as DesignObjective
 from ._design import DesignProblem as DesignProblem
 from ._design import DesignResult as DesignResult
@@ -15,6 +19,7 @@ from ._design import optimise_design as optimise_design
 from ._design import smooth_max as smooth_max
 from ._dynamics import STANDARD_GRAVITY as STANDARD_GRAVITY
 from ._dynamics import ForceAnalysis as ForceAnalysis
+from ._dynamics import JointFriction as JointFriction
 from ._dynamics import NearSingularWarning as NearSingularWarning
 from ._dynamics import RigidMotion as RigidMotion
 from ._dynamics import actuator_forces as actuator_forces

@@ -71,6 +71,30 @@ class RigidMotion(NamedTuple):
     epsilon_body: Array
 
 
+class JointFriction(NamedTuple):
+    """Friction in the legs' joints; each field a scalar or one value per leg ``(6,)``.
+
+    Attributes:
+        viscous: prismatic joints, N s/m: ``c_v q̇_i``.
+        coulomb: prismatic joints, N: ``F_c tanh(q̇_i / smoothing_speed)`` (smoothed sign, so
+            that forces and their gradients stay continuous through zero speed).
+        smoothing_speed: m/s, the width of that smoothing.
+        spherical_viscous: spherical joints at B_i, N m s/rad: a torque ``-c_s ω_rel`` on the
+            platform, ``ω_rel`` the platform's angular velocity relative to leg i, whose own
+            angular velocity is ``u_i × u̇_i`` (Tsai's simplification: no spin about the leg
+            axis; exact for legs whose axial inertia and spin friction are zero).
+
+    With friction, Q_i is the force the actuator exerts in its prismatic joint: what the
+    platform needs plus what the prismatic friction takes; the spherical friction enters the
+    platform's wrench by virtual work.
+    """
+
+    viscous: ArrayLike = 0.0
+    coulomb: ArrayLike = 0.0
+    smoothing_speed: ArrayLike = 1e-3
+    spherical_viscous: ArrayLike = 0.0
+
+
 def motion_from_euler(rho, rho_dot, rho_ddot) -> RigidMotion:
     """Twist form of a motion given by pose rates.
 
@@ -144,13 +168,46 @@ def _legs_and_jacobian(platform, motion) -> tuple[Array, Array]:
     return jnp.linalg.norm(legs, axis=-1), J
 
 
-def _forces(platform, motion, rho, q, J, external_wrench, gravity, method) -> Array:
+def _friction_terms(platform, motion, q, J, friction) -> tuple[Array, Array]:
+    """The spherical joints' friction wrench (twist coordinates, like F1) and the prismatic
+    joints' friction forces along the legs."""
+    dtype = q.dtype
+    c_v, f_c, v_s, c_s = (
+        jnp.broadcast_to(jnp.asarray(x, dtype), (6,))
+        for x in (
+            friction.viscous,
+            friction.coulomb,
+            friction.smoothing_speed,
+            friction.spherical_viscous,
+        )
+    )
+    R, arms_body = motion.rotation, platform.platform_anchors
+    legs_world = _leg_vectors_pose(platform, motion.position, R)
+    twist = jnp.concatenate([motion.velocity, motion.omega_body])
+    q_dot = J @ twist / (2 * q)
+
+    def omega_relative_body(tw):
+        leg_rates_world = tw[None, :3] + jnp.cross(tw[None, 3:], arms_body) @ R.T
+        omega_legs_world = jnp.cross(legs_world, leg_rates_world) / (q**2)[:, None]
+        return tw[None, 3:] - omega_legs_world @ R
+
+    omega_rel, pullback = jax.vjp(omega_relative_body, twist)
+    (spherical_wrench,) = pullback(-c_s[:, None] * omega_rel)
+    return spherical_wrench, c_v * q_dot + f_c * jnp.tanh(q_dot / v_s)
+
+
+def _forces(platform, motion, rho, q, J, external_wrench, gravity, method, friction=None) -> Array:
     F1 = platform_wrench(platform, motion, external_wrench=external_wrench, gravity=gravity)
+    prismatic = 0.0
+    if friction is not None:
+        spherical_wrench, prismatic = _friction_terms(platform, motion, q, J, friction)
+        F1 = F1 + spherical_wrench
     if method == "twist":
-        return -2 * q * solve(J.T, F1)
+        return -2 * q * solve(J.T, F1) + prismatic
     # eq. (15) literally: Q = [(∂Ψ/∂ρ)⁻¹ (∂Ψ/∂q)]ᵀ K1ᵀ F1.
     dpsi_dq, dpsi_drho = jacobians(platform, q, rho)
-    return jax.vmap(solve, (None, 1), 1)(dpsi_drho, dpsi_dq).T @ k1_matrix(rho[3:]).T @ F1
+    Q = jax.vmap(solve, (None, 1), 1)(dpsi_drho, dpsi_dq).T @ k1_matrix(rho[3:]).T @ F1
+    return Q + prismatic
 
 
 def _check_options(method, gravity) -> None:
@@ -212,6 +269,7 @@ def actuator_forces(
     external_wrench: Float[ArrayLike, "6"] | None = None,
     gravity: float = STANDARD_GRAVITY,
     method: Method = "twist",
+    friction: JointFriction | None = None,
 ) -> Float[Array, "6"]:
     """The six actuator forces Q (15) that make the platform follow a motion.
 
@@ -231,6 +289,8 @@ def actuator_forces(
         method: ``"twist"`` (default): one 6x6 solve with the twist Jacobian, regular at
             θ = 0. ``"paper"``: eq. (15) literally with jacfwd's ∂Ψ/∂ρ and K1; singular at
             θ = 0 where the Euler angles are.
+        friction: optional :class:`JointFriction`; Q then includes what the prismatic joints'
+            friction takes.
 
     Returns:
         Q in N, shape ``(6,)``, positive when the actuator pushes the platform away from A_i.
@@ -240,7 +300,9 @@ def actuator_forces(
         raise ValueError(f"rho: expected shape (6,), got {np.shape(rho)}; batch with vmap")
     motion = motion_from_euler(rho, rho_dot, rho_ddot)
     q, J = _legs_and_jacobian(platform, motion)
-    forces = _forces(platform, motion, jnp.asarray(rho), q, J, external_wrench, gravity, method)
+    forces = _forces(
+        platform, motion, jnp.asarray(rho), q, J, external_wrench, gravity, method, friction
+    )
     _warn_if_eager_and_unsafe(platform, q, J, forces)
     return forces
 
@@ -332,10 +394,12 @@ class ForceAnalysis(NamedTuple):
         return self.finite & self.within_stroke & ~self.near_singular
 
 
-def _analysis_one(platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, threshold):
+def _analysis_one(
+    platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, threshold, friction
+):
     motion = motion_from_euler(rho, rho_dot, rho_ddot)
     q, J = _legs_and_jacobian(platform, motion)
-    forces = _forces(platform, motion, rho, q, J, external_wrench, gravity, method)
+    forces = _forces(platform, motion, rho, q, J, external_wrench, gravity, method, friction)
     measures = _measures_from_twist_jacobian(J, q, characteristic_length(platform), threshold)
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
@@ -356,13 +420,24 @@ def _analysis_one(platform, rho, rho_dot, rho_ddot, external_wrench, gravity, me
 
 @partial(jax.jit, static_argnames=("method", "analysis", "platform_axis"))
 def _flat_kernel(
-    platform, rho, rho_dot, rho_ddot, wrench, gravity, threshold, *, method, analysis, platform_axis
+    platform,
+    rho,
+    rho_dot,
+    rho_ddot,
+    wrench,
+    gravity,
+    threshold,
+    friction,
+    *,
+    method,
+    analysis,
+    platform_axis,
 ):
     """vmap over flat states ``(N, 6)``, and over a leading platform axis if asked."""
 
     def states(pl):
         def one(r, rd, rdd, w):
-            result = _analysis_one(pl, r, rd, rdd, w, gravity, method, threshold)
+            result = _analysis_one(pl, r, rd, rdd, w, gravity, method, threshold, friction)
             return result if analysis else result.forces
 
         return jax.vmap(one)(rho, rho_dot, rho_ddot, wrench)
@@ -382,6 +457,7 @@ def _batched(
     method,
     analysis,
     platform_axis=False,
+    friction=None,
 ):
     """Flatten the leading dims, shard them over the devices, solve, restore the shape."""
     batch_shape = rho.shape[:-1]
@@ -400,6 +476,7 @@ def _batched(
         wrench,
         gravity,
         threshold,
+        friction,
         method=method,
         analysis=analysis,
         platform_axis=platform_axis,
@@ -431,11 +508,19 @@ def actuator_forces_batch(
     external_wrench: Float[ArrayLike, "*#batch 6"] | None = None,
     gravity: float = STANDARD_GRAVITY,
     method: Method = "twist",
+    friction: JointFriction | None = None,
 ) -> Float[Array, "*batch 6"]:
     """:func:`actuator_forces` over states with any leading dimensions (vmap inside jit,
     compiled once per shape). ``external_wrench`` may be one wrench or one per state."""
     args = _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=True)
-    return _batched(platform, *args, NEAR_SINGULAR_CONDITION, method=method, analysis=False)
+    return _batched(
+        platform,
+        *args,
+        NEAR_SINGULAR_CONDITION,
+        method=method,
+        analysis=False,
+        friction=friction,
+    )
 
 
 def force_analysis(
@@ -448,13 +533,15 @@ def force_analysis(
     gravity: float = STANDARD_GRAVITY,
     method: Method = "twist",
     threshold: float = NEAR_SINGULAR_CONDITION,
+    friction: JointFriction | None = None,
 ) -> ForceAnalysis:
     """Actuator forces with condition number and flags for each state (any leading dims).
 
     Never raises on values: a NaN, an out-of-stroke pose or a singular one comes back as the
     ``finite``, ``within_stroke`` and ``near_singular`` flags (``ok`` combines them).
     Arguments as in :func:`actuator_forces`; ``threshold`` on the homogenised condition number.
+    With ``friction``, ``power`` is the actuators' (friction losses included).
     """
     args = _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=False)
     threshold = jnp.asarray(threshold, args[0].dtype)
-    return _batched(platform, *args, threshold, method=method, analysis=True)
+    return _batched(platform, *args, threshold, method=method, analysis=True, friction=friction)
