@@ -38,6 +38,7 @@ from ._kinematics import (
     characteristic_length,
     jacobians,
 )
+from ._legs import Legs, legs_wrench
 from ._linalg import solve
 from ._platform import Platform
 from ._rotations import euler_rate_matrix, rotation_matrix
@@ -196,8 +197,12 @@ def _friction_terms(platform, motion, q, J, friction) -> tuple[Array, Array]:
     return spherical_wrench, c_v * q_dot + f_c * jnp.tanh(q_dot / v_s)
 
 
-def _forces(platform, motion, rho, q, J, external_wrench, gravity, method, friction=None) -> Array:
+def _forces(
+    platform, motion, rho, q, J, external_wrench, gravity, method, friction=None, legs=None
+) -> Array:
     F1 = platform_wrench(platform, motion, external_wrench=external_wrench, gravity=gravity)
+    if legs is not None:
+        F1 = F1 + legs_wrench(platform, motion, legs, gravity)
     prismatic = 0.0
     if friction is not None:
         spherical_wrench, prismatic = _friction_terms(platform, motion, q, J, friction)
@@ -270,6 +275,7 @@ def actuator_forces(
     gravity: float = STANDARD_GRAVITY,
     method: Method = "twist",
     friction: JointFriction | None = None,
+    legs: Legs | None = None,
 ) -> Float[Array, "6"]:
     """The six actuator forces Q (15) that make the platform follow a motion.
 
@@ -291,6 +297,8 @@ def actuator_forces(
             θ = 0 where the Euler angles are.
         friction: optional :class:`JointFriction`; Q then includes what the prismatic joints'
             friction takes.
+        legs: optional :class:`gsp_jax.Legs` (masses and inertias); Q is then the force in
+            each prismatic joint, the legs' own weight and inertia included.
 
     Returns:
         Q in N, shape ``(6,)``, positive when the actuator pushes the platform away from A_i.
@@ -301,7 +309,7 @@ def actuator_forces(
     motion = motion_from_euler(rho, rho_dot, rho_ddot)
     q, J = _legs_and_jacobian(platform, motion)
     forces = _forces(
-        platform, motion, jnp.asarray(rho), q, J, external_wrench, gravity, method, friction
+        platform, motion, jnp.asarray(rho), q, J, external_wrench, gravity, method, friction, legs
     )
     _warn_if_eager_and_unsafe(platform, q, J, forces)
     return forces
@@ -316,13 +324,13 @@ def actuator_forces_twist(
     angular_acceleration: Float[ArrayLike, "3"],
     *,
     frame: Literal["body", "world"] = "body",
+    velocity: Float[ArrayLike, "3"] | None = None,
     external_wrench: Float[ArrayLike, "6"] | None = None,
     gravity: float = STANDARD_GRAVITY,
+    friction: JointFriction | None = None,
+    legs: Legs | None = None,
 ) -> Float[Array, "6"]:
     """Actuator forces Q for a motion given as a twist, no Euler angles involved.
-
-    The platform's inertia wrench depends on the acceleration of P, not on its velocity, so
-    the linear velocity is not an input here.
 
     Args:
         platform: the manipulator.
@@ -334,7 +342,9 @@ def actuator_forces_twist(
             the world-frame angular velocity, or the body-frame one of the body-frame one;
             both are the same vector).
         frame: ``"body"`` (platform frame) or ``"world"`` for the two angular inputs.
-        external_wrench, gravity: as in :func:`actuator_forces`.
+        velocity: velocity of P in the world frame, m/s (default 0). The platform's own
+            inertia wrench does not depend on it; the legs' inertia and the joints' friction do.
+        external_wrench, gravity, friction, legs: as in :func:`actuator_forces`.
 
     Returns:
         Q in N, shape ``(6,)``.
@@ -352,14 +362,19 @@ def actuator_forces_twist(
         check_array(name, value, shape)
     if external_wrench is not None:
         check_array("external_wrench", external_wrench, (6,))
+    if velocity is not None:
+        check_array("velocity", velocity, (3,))
     R = jnp.asarray(rotation)
     omega, epsilon = jnp.asarray(angular_velocity), jnp.asarray(angular_acceleration)
     if frame == "world":
         omega, epsilon = R.T @ omega, R.T @ epsilon
     p = jnp.asarray(position)
-    motion = RigidMotion(p, R, jnp.zeros_like(p), jnp.asarray(acceleration), omega, epsilon)
+    v = jnp.zeros_like(p) if velocity is None else jnp.asarray(velocity, p.dtype)
+    motion = RigidMotion(p, R, v, jnp.asarray(acceleration), omega, epsilon)
     q, J = _legs_and_jacobian(platform, motion)
-    forces = _forces(platform, motion, None, q, J, external_wrench, gravity, "twist")
+    forces = _forces(
+        platform, motion, None, q, J, external_wrench, gravity, "twist", friction, legs
+    )
     _warn_if_eager_and_unsafe(platform, q, J, forces)
     return forces
 
@@ -395,11 +410,11 @@ class ForceAnalysis(NamedTuple):
 
 
 def _analysis_one(
-    platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, threshold, friction
+    platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, threshold, friction, legs
 ):
     motion = motion_from_euler(rho, rho_dot, rho_ddot)
     q, J = _legs_and_jacobian(platform, motion)
-    forces = _forces(platform, motion, rho, q, J, external_wrench, gravity, method, friction)
+    forces = _forces(platform, motion, rho, q, J, external_wrench, gravity, method, friction, legs)
     measures = _measures_from_twist_jacobian(J, q, characteristic_length(platform), threshold)
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
@@ -428,6 +443,7 @@ def _flat_kernel(
     gravity,
     threshold,
     friction,
+    legs,
     *,
     method,
     analysis,
@@ -437,7 +453,7 @@ def _flat_kernel(
 
     def states(pl):
         def one(r, rd, rdd, w):
-            result = _analysis_one(pl, r, rd, rdd, w, gravity, method, threshold, friction)
+            result = _analysis_one(pl, r, rd, rdd, w, gravity, method, threshold, friction, legs)
             return result if analysis else result.forces
 
         return jax.vmap(one)(rho, rho_dot, rho_ddot, wrench)
@@ -458,6 +474,7 @@ def _batched(
     analysis,
     platform_axis=False,
     friction=None,
+    legs=None,
 ):
     """Flatten the leading dims, shard them over the devices, solve, restore the shape."""
     batch_shape = rho.shape[:-1]
@@ -477,6 +494,7 @@ def _batched(
         gravity,
         threshold,
         friction,
+        legs,
         method=method,
         analysis=analysis,
         platform_axis=platform_axis,
@@ -509,6 +527,7 @@ def actuator_forces_batch(
     gravity: float = STANDARD_GRAVITY,
     method: Method = "twist",
     friction: JointFriction | None = None,
+    legs: Legs | None = None,
 ) -> Float[Array, "*batch 6"]:
     """:func:`actuator_forces` over states with any leading dimensions (vmap inside jit,
     compiled once per shape). ``external_wrench`` may be one wrench or one per state."""
@@ -520,6 +539,7 @@ def actuator_forces_batch(
         method=method,
         analysis=False,
         friction=friction,
+        legs=legs,
     )
 
 
@@ -534,6 +554,7 @@ def force_analysis(
     method: Method = "twist",
     threshold: float = NEAR_SINGULAR_CONDITION,
     friction: JointFriction | None = None,
+    legs: Legs | None = None,
 ) -> ForceAnalysis:
     """Actuator forces with condition number and flags for each state (any leading dims).
 
@@ -544,4 +565,6 @@ def force_analysis(
     """
     args = _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=False)
     threshold = jnp.asarray(threshold, args[0].dtype)
-    return _batched(platform, *args, threshold, method=method, analysis=True, friction=friction)
+    return _batched(
+        platform, *args, threshold, method=method, analysis=True, friction=friction, legs=legs
+    )

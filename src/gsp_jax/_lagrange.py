@@ -8,9 +8,11 @@ terms all come from autodiff of the Lagrangian ``L = T - V``:
 ``M(ρ) ρ̈ + h(ρ, ρ̇) = τ``,  ``M = ∂²T/∂ρ̇²``,  ``h = (∂²L/∂ρ̇∂ρ) ρ̇ - ∂L/∂ρ``,
 
 with the generalised forces of the actuators ``τ_Q = (∂q/∂ρ)ᵀ Q`` (virtual work ``Qᵀ δq``)
-and of the working wrench ``τ_H = K1ᵀ (f_world, Rᵀ m_world)``. The legs are massless here, as
-in the paper. Euler coordinates make M singular at θ = 0 (Γ1 is): these functions are for poses
-away from it; the virtual-work route (:func:`gsp_jax.actuator_forces`) is the one regular there.
+and of the working wrench ``τ_H = K1ᵀ (f_world, Rᵀ m_world)``. The legs are massless, as in
+the paper, unless ``legs`` are given (cylinder and piston per leg, Tsai's no-spin model, see
+:mod:`gsp_jax._legs`). Euler coordinates make M singular at θ = 0 (Γ1 is): these functions are
+for poses away from it; the virtual-work route (:func:`gsp_jax.actuator_forces`) is regular
+there.
 """
 
 from collections.abc import Callable
@@ -24,35 +26,69 @@ from jaxtyping import ArrayLike, Float
 from ._checks import check_array
 from ._dynamics import STANDARD_GRAVITY, k1_matrix
 from ._kinematics import _leg_vectors_pose
+from ._legs import Legs, _leg_geometry, _per_leg
 from ._linalg import solve
 from ._platform import Platform
 from ._rotations import euler_rate_matrix, rotation_matrix
 
 
-def kinetic_energy(platform: Platform, rho: Array, rho_dot: Array) -> Array:
-    """``T = ½ m |v_C|² + ½ ωᵀ J ω`` (J, ω and c in the platform frame), J."""
+def _leg_states(platform, rho, rho_dot, legs):
+    """Per leg: u, ω = u × u̇, and the two centres of mass with their velocities (world)."""
+    legs = _per_leg(legs, rho.dtype)
+
+    def geometry(r):
+        return _leg_geometry(platform, r[:3], rotation_matrix(r[3:]))
+
+    (u, B), (u_dot, B_dot) = jax.jvp(geometry, (rho,), (rho_dot,))
+    c1 = platform.base_anchors + legs.e1[:, None] * u
+    c2 = B - legs.e2[:, None] * u
+    v1, v2 = legs.e1[:, None] * u_dot, B_dot - legs.e2[:, None] * u_dot
+    return legs, jnp.cross(u, u_dot), (c1, v1), (c2, v2)
+
+
+def kinetic_energy(platform: Platform, rho: Array, rho_dot: Array, legs: Legs | None = None):
+    """``T = ½ m |v_C|² + ½ ωᵀ J ω`` (J, ω and c in the platform frame), J; with ``legs``,
+    plus ``½ m_k |v_k|² + ½ I_k,perp |ω_leg|²`` for each cylinder and piston (ω_leg ⊥ u)."""
     R = rotation_matrix(rho[3:])
     omega_body = euler_rate_matrix(rho[3:]) @ rho_dot[3:]
     v_com_world = rho_dot[:3] + R @ jnp.cross(omega_body, platform.com)
-    return 0.5 * platform.mass * v_com_world @ v_com_world + 0.5 * omega_body @ (
+    T = 0.5 * platform.mass * v_com_world @ v_com_world + 0.5 * omega_body @ (
         platform.inertia @ omega_body
+    )
+    if legs is None:
+        return T
+    legs, omega, (_, v1), (_, v2) = _leg_states(platform, rho, rho_dot, legs)
+    return T + 0.5 * jnp.sum(
+        legs.m1 * jnp.sum(v1**2, -1)
+        + legs.m2 * jnp.sum(v2**2, -1)
+        + (legs.i1_perp + legs.i2_perp) * jnp.sum(omega**2, -1)
     )
 
 
-def potential_energy(platform: Platform, rho: Array, gravity=STANDARD_GRAVITY) -> Array:
-    """``V = m g z_C``, J (gravity along -z of the world)."""
+def potential_energy(
+    platform: Platform, rho: Array, gravity=STANDARD_GRAVITY, legs: Legs | None = None
+) -> Array:
+    """``V = m g z_C``, J (gravity along -z of the world), the legs' included if given."""
     z_com = rho[2] + rotation_matrix(rho[3:])[2] @ platform.com
-    return platform.mass * gravity * z_com
+    V = platform.mass * gravity * z_com
+    if legs is None:
+        return V
+    legs, _, (c1, _), (c2, _) = _leg_states(platform, rho, jnp.zeros_like(rho), legs)
+    return V + gravity * jnp.sum(legs.m1 * c1[:, 2] + legs.m2 * c2[:, 2])
 
 
-def _lagrangian(platform, rho, rho_dot, gravity):
-    return kinetic_energy(platform, rho, rho_dot) - potential_energy(platform, rho, gravity)
+def _lagrangian(platform, rho, rho_dot, gravity, legs):
+    return kinetic_energy(platform, rho, rho_dot, legs) - potential_energy(
+        platform, rho, gravity, legs
+    )
 
 
-def mass_matrix(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 6"]:
+def mass_matrix(
+    platform: Platform, rho: Float[ArrayLike, "6"], legs: Legs | None = None
+) -> Float[Array, "6 6"]:
     """``M(ρ) = ∂²T/∂ρ̇²``, shape ``(6, 6)``: kg, kg m and kg m² blocks."""
     rho = jnp.asarray(rho)
-    return jax.hessian(kinetic_energy, argnums=2)(platform, rho, jnp.zeros_like(rho))
+    return jax.hessian(kinetic_energy, argnums=2)(platform, rho, jnp.zeros_like(rho), legs)
 
 
 def bias_forces(
@@ -61,13 +97,16 @@ def bias_forces(
     rho_dot: Float[ArrayLike, "6"],
     *,
     gravity: float = STANDARD_GRAVITY,
+    legs: Legs | None = None,
 ) -> Float[Array, "6"]:
     """``h(ρ, ρ̇) = (∂²L/∂ρ̇∂ρ) ρ̇ - ∂L/∂ρ``: Coriolis, centrifugal and gravity terms, in the
     units of the generalised forces (N for x, y, z; N m for the Euler angles)."""
     rho, rho_dot = jnp.asarray(rho), jnp.asarray(rho_dot)
     dL_drho_dot = jax.grad(_lagrangian, argnums=2)
-    _, mixed = jax.jvp(lambda r: dL_drho_dot(platform, r, rho_dot, gravity), (rho,), (rho_dot,))
-    return mixed - jax.grad(_lagrangian, argnums=1)(platform, rho, rho_dot, gravity)
+    _, mixed = jax.jvp(
+        lambda r: dL_drho_dot(platform, r, rho_dot, gravity, legs), (rho,), (rho_dot,)
+    )
+    return mixed - jax.grad(_lagrangian, argnums=1)(platform, rho, rho_dot, gravity, legs)
 
 
 def _leg_jacobian(platform, rho):
@@ -98,6 +137,7 @@ def actuator_forces_lagrange(
     *,
     external_wrench: Float[ArrayLike, "6"] | None = None,
     gravity: float = STANDARD_GRAVITY,
+    legs: Legs | None = None,
 ) -> Float[Array, "6"]:
     """Actuator forces Q from Lagrange's equations: ``(∂q/∂ρ)ᵀ Q = M ρ̈ + h - τ_H``.
 
@@ -108,21 +148,21 @@ def actuator_forces_lagrange(
         check_array(name, value, (6,))
     rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
     tau = (
-        mass_matrix(platform, rho) @ rho_ddot
-        + bias_forces(platform, rho, rho_dot, gravity=gravity)
+        mass_matrix(platform, rho, legs) @ rho_ddot
+        + bias_forces(platform, rho, rho_dot, gravity=gravity, legs=legs)
         - _external(rho, _wrench(rho, external_wrench))
     )
     return solve(_leg_jacobian(platform, rho).T, tau)
 
 
-def _acceleration(platform, rho, rho_dot, forces, wrench, gravity):
+def _acceleration(platform, rho, rho_dot, forces, wrench, gravity, legs):
     """ρ̈ = M⁻¹ (τ_Q + τ_H - h)."""
     tau = (
         _leg_jacobian(platform, rho).T @ forces
         + _external(rho, wrench)
-        - bias_forces(platform, rho, rho_dot, gravity=gravity)
+        - bias_forces(platform, rho, rho_dot, gravity=gravity, legs=legs)
     )
-    return solve(mass_matrix(platform, rho), tau)
+    return solve(mass_matrix(platform, rho, legs), tau)
 
 
 def forward_dynamics(
@@ -136,6 +176,7 @@ def forward_dynamics(
     t0: float = 0.0,
     external_wrench: Float[ArrayLike, "6"] | None = None,
     gravity: float = STANDARD_GRAVITY,
+    legs: Legs | None = None,
 ) -> tuple[Array, Array, Array]:
     """Integrate ``M(ρ) ρ̈ = τ_Q(Q(t)) + τ_H - h(ρ, ρ̇)`` with classic fixed-step RK4 under
     ``lax.scan`` (compiled; differentiable in the platform, the initial state and whatever
@@ -150,6 +191,7 @@ def forward_dynamics(
         dt: step, s; steps: number of steps; t0: start time, s.
         external_wrench: constant working wrench ``(f_world, m_world)`` at P.
         gravity: m/s².
+        legs: optional :class:`gsp_jax.Legs`; Q is then the force in the prismatic joints.
 
     Returns:
         ``(t, rho, rho_dot)``: shapes ``(steps + 1,)``, ``(steps + 1, 6)`` twice. Euler
@@ -161,14 +203,16 @@ def forward_dynamics(
         raise ValueError(f"steps must be >= 1 and dt > 0, got steps={steps}, dt={dt}")
     rho0 = jnp.asarray(rho0)
     wrench = _wrench(rho0, external_wrench)
-    return _integrate(platform, rho0, jnp.asarray(rho_dot0), forces, dt, steps, t0, wrench, gravity)
+    return _integrate(
+        platform, rho0, jnp.asarray(rho_dot0), forces, dt, steps, t0, wrench, gravity, legs
+    )
 
 
 @partial(jax.jit, static_argnames=("forces", "steps"))
-def _integrate(platform, rho0, rho_dot0, forces, dt, steps, t0, wrench, gravity):
+def _integrate(platform, rho0, rho_dot0, forces, dt, steps, t0, wrench, gravity, legs):
     def deriv(t, state):
         rho, rho_dot = state
-        return rho_dot, _acceleration(platform, rho, rho_dot, forces(t), wrench, gravity)
+        return rho_dot, _acceleration(platform, rho, rho_dot, forces(t), wrench, gravity, legs)
 
     def step(carry, k):
         t = t0 + k * dt
