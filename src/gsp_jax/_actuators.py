@@ -17,9 +17,8 @@ import numpy as np
 from jax import Array
 from jaxtyping import ArrayLike, Float
 
-from ._kinematics import _leg_vectors_pose
+from ._kinematics import leg_lengths
 from ._platform import Platform
-from ._rotations import rotation_matrix
 
 
 class BallScrewDrive(NamedTuple):
@@ -119,7 +118,7 @@ def leg_accelerations(
     rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
 
     def q(r):
-        return jnp.linalg.norm(_leg_vectors_pose(platform, r[:3], rotation_matrix(r[3:])), axis=-1)
+        return leg_lengths(platform, r)
 
     def q_dot(r):
         return jax.jvp(q, (r,), (rho_dot,))[1]

@@ -38,7 +38,7 @@ from ._kinematics import (
     characteristic_length,
     jacobians,
 )
-from ._legs import Legs, legs_wrench
+from ._legs import Legs, _per_leg, legs_wrench
 from ._linalg import solve
 from ._platform import Platform
 from ._rotations import euler_rate_matrix, rotation_matrix
@@ -172,16 +172,7 @@ def _legs_and_jacobian(platform, motion) -> tuple[Array, Array]:
 def _friction_terms(platform, motion, q, J, friction) -> tuple[Array, Array]:
     """The spherical joints' friction wrench (twist coordinates, like F1) and the prismatic
     joints' friction forces along the legs."""
-    dtype = q.dtype
-    c_v, f_c, v_s, c_s = (
-        jnp.broadcast_to(jnp.asarray(x, dtype), (6,))
-        for x in (
-            friction.viscous,
-            friction.coulomb,
-            friction.smoothing_speed,
-            friction.spherical_viscous,
-        )
-    )
+    c_v, f_c, v_s, c_s = _per_leg(friction, q.dtype)
     R, arms_body = motion.rotation, platform.platform_anchors
     legs_world = _leg_vectors_pose(platform, motion.position, R)
     twist = jnp.concatenate([motion.velocity, motion.omega_body])

@@ -25,7 +25,7 @@ from jaxtyping import ArrayLike, Float
 
 from ._checks import check_array
 from ._dynamics import STANDARD_GRAVITY, k1_matrix
-from ._kinematics import _leg_vectors_pose
+from ._kinematics import leg_lengths
 from ._legs import Legs, _leg_geometry, _per_leg
 from ._linalg import solve
 from ._platform import Platform
@@ -111,12 +111,7 @@ def bias_forces(
 
 def _leg_jacobian(platform, rho):
     """∂q/∂ρ by jacfwd of the leg lengths."""
-
-    def q(r):
-        legs = _leg_vectors_pose(platform, r[:3], rotation_matrix(r[3:]))
-        return jnp.linalg.norm(legs, axis=-1)
-
-    return jax.jacfwd(q)(rho)
+    return jax.jacfwd(leg_lengths, argnums=1)(platform, rho)
 
 
 def _external(rho, external_wrench):

@@ -20,6 +20,7 @@ import jax.numpy as jnp
 from jax import Array
 from jaxtyping import ArrayLike
 
+from ._kinematics import _leg_vectors_pose
 from ._rotations import so3_exp
 
 
@@ -44,14 +45,15 @@ class Legs(NamedTuple):
     i2_axial: ArrayLike = 0.0
 
 
-def _per_leg(legs: Legs, dtype) -> Legs:
-    return Legs(*(jnp.broadcast_to(jnp.asarray(x, dtype), (6,)) for x in legs))
+def _per_leg(params, dtype):
+    """A NamedTuple of scalars or ``(6,)`` values with every field broadcast to ``(6,)``."""
+    return type(params)(*(jnp.broadcast_to(jnp.asarray(x, dtype), (6,)) for x in params))
 
 
 def _leg_geometry(platform, p_world, R_world_platform):
     """Unit leg vectors u_i and the platform anchors B_i, both world frame, ``(6, 3)``."""
-    B_world = p_world[None, :] + platform.platform_anchors @ R_world_platform.T
-    legs_world = B_world - platform.base_anchors
+    legs_world = _leg_vectors_pose(platform, p_world, R_world_platform)
+    B_world = legs_world + platform.base_anchors
     return legs_world / jnp.linalg.norm(legs_world, axis=-1, keepdims=True), B_world
 
 

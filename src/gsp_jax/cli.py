@@ -333,8 +333,6 @@ def _design_summary(platform, check, report) -> dict:
 
 
 def _optimise_command(args) -> int:
-    import json as json_module
-
     import jax.numpy as jnp
 
     from . import plotting
@@ -423,7 +421,7 @@ def _optimise_command(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     platform_file = out / "optimised_platform.json"
-    platform_file.write_text(json_module.dumps(platform_to_dict(result.platform), indent=2))
+    platform_file.write_text(json.dumps(platform_to_dict(result.platform), indent=2))
     plot_path = None
     if not args.no_plot:
         fig = plotting.plot_design_comparison(
@@ -476,6 +474,18 @@ def _optimise_command(args) -> int:
     return 0
 
 
+def _add_load_options(parser, wrench_help: str) -> None:
+    """``--gravity`` and ``--wrench``, shared by the commands that solve for forces."""
+    parser.add_argument("--gravity", type=float, default=9.80665, help="m/s^2 (0: off)")
+    parser.add_argument(
+        "--wrench",
+        type=float,
+        nargs=6,
+        metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
+        help=wrench_help,
+    )
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="gsp-jax", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -491,14 +501,7 @@ def main(argv=None) -> int:
     forces.add_argument("-o", "--output", required=True, help="output CSV")
     forces.add_argument("--plot", help="PNG of forces and condition number")
     forces.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
-    forces.add_argument("--gravity", type=float, default=9.80665, help="m/s^2 (0: off)")
-    forces.add_argument(
-        "--wrench",
-        type=float,
-        nargs=6,
-        metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
-        help="external wrench at P, world frame, N and N m",
-    )
+    _add_load_options(forces, "external wrench at P, world frame, N and N m")
     forces.add_argument(
         "--dense",
         type=int,
@@ -558,13 +561,8 @@ def main(argv=None) -> int:
     )
     optimise.add_argument("--base-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
     optimise.add_argument("--platform-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
-    optimise.add_argument("--gravity", type=float, default=9.80665, help="m/s^2 (0: off)")
-    optimise.add_argument(
-        "--wrench",
-        type=float,
-        nargs=6,
-        metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
-        help="external wrench at P, world frame (default: the paper's on its track, else 0)",
+    _add_load_options(
+        optimise, "external wrench at P, world frame (default: the paper's on its track, else 0)"
     )
     optimise.add_argument("--json", action="store_true", help="print the results as JSON")
     optimise.add_argument("--out", default="gsp-jax-out", help="folder for the plot and platform")
