@@ -173,8 +173,9 @@ def solve_forms(n, dtype, repeats):
             jax.jit(lambda A, b: jnp.linalg.solve(A, b[..., None])[..., 0]),
             (jnp.asarray(A), jnp.asarray(b)),
         ),
-        "scalarised, pivoted, batch last": (jax.jit(_scalar_solve), (A_last, b_last)),
-        "scalarised, no pivoting, batch last": (
+        "scalarised LU, pivoted, batch last": (jax.jit(_scalar_solve), (A_last, b_last)),
+        "scalarised Householder QR, batch last": (jax.jit(_scalar_qr), (A_last, b_last)),
+        "scalarised LU, no pivoting, batch last": (
             jax.jit(lambda A, b: _scalar_solve(A, b, pivot=False)),
             (A_last, b_last),
         ),
@@ -196,7 +197,7 @@ def _scalar_solve(A, b, pivot=True):
     rhs = [b[i] for i in range(n)]
     for k in range(n - 1):
         if pivot:
-            best, idx = jnp.abs(A[k][k]), jnp.full(b.shape[1:], k)
+            best, idx = jnp.abs(A[k][k]), jnp.full(b.shape[1:], k, jnp.int32)
             for r in range(k + 1, n):
                 better = jnp.abs(A[r][k]) > best
                 best, idx = jnp.where(better, jnp.abs(A[r][k]), best), jnp.where(better, r, idx)
@@ -219,6 +220,49 @@ def _scalar_solve(A, b, pivot=True):
         for j in range(k + 1, n):
             acc = acc - A[k][j] * x[j]
         x[k] = acc / A[k][k]
+    return jnp.stack(x)
+
+
+def near_singular_accuracy(dtype):
+    """Rows (homogenised cond, max rel. difference from NumPy/LAPACK) for the user's route at
+    states from the paper's point 3 towards its singular point 4 (random rates)."""
+    platform = gsp_jax.paper_platform(dtype=dtype)
+    p3, p4 = np.asarray(gsp_jax.paper_poses(dtype="float64"))[2:4]
+    poses = np.stack([p3 + (1 - 10.0**-k) * (p4 - p3) for k in range(8)] + [p4])
+    rng = np.random.default_rng(2)
+    rd, rdd = rng.normal(size=poses.shape), rng.normal(size=poses.shape)
+    rho, rd, rdd = (x.astype(dtype) for x in (poses, rd, rdd))
+    user = jax.jit(jax.vmap(gsp_jax.actuator_forces, (None, 0, 0, 0)))
+    ours = np.asarray(user(platform, jnp.asarray(rho), jnp.asarray(rd), jnp.asarray(rdd)))
+    ref = numpy_vectorised(platform, rho.astype(float), rd.astype(float), rdd.astype(float))
+    cond = np.asarray(gsp_jax.force_analysis(platform, rho, rd, rdd).condition_number)
+    diff = np.max(np.abs(ours - ref), axis=1) / np.max(np.abs(ref), axis=1)
+    return list(zip(cond, diff, strict=True))
+
+
+def _scalar_qr(A, b):
+    """Householder QR written entry by entry over a batch on the last axis: backward stable
+    without pivoting, so every state runs the same multiply-adds (one square root and one
+    division per column, no data-dependent row order)."""
+    n = A.shape[0]
+    a = [[A[i, j] for j in range(n)] + [b[i]] for i in range(n)]  # rows of [A | b]
+    for k in range(n - 1):
+        below = sum(a[i][k] * a[i][k] for i in range(k + 1, n))
+        norm = jnp.sqrt(a[k][k] * a[k][k] + below)
+        alpha = jnp.where(a[k][k] >= 0, -norm, norm)  # the sign that avoids cancellation
+        v = [a[k][k] - alpha] + [a[i][k] for i in range(k + 1, n)]
+        beta = 2 / (v[0] * v[0] + below)
+        for j in range(k + 1, n + 1):
+            s = beta * sum(v[i - k] * a[i][j] for i in range(k, n))
+            for i in range(k, n):
+                a[i][j] = a[i][j] - s * v[i - k]
+        a[k][k] = alpha
+    x = [None] * n
+    for k in reversed(range(n)):
+        acc = a[k][n]
+        for j in range(k + 1, n):
+            acc = acc - a[k][j] * x[j]
+        x[k] = acc / a[k][k]
     return jnp.stack(x)
 
 
@@ -327,6 +371,17 @@ def main():
     ]
     for name, rate, err in solve_forms(n_solve, args.dtype, args.repeats):
         lines.append(f"| {name} | {rate:,.0f} | {err:.1e} |")
+    eps = np.finfo(args.dtype).eps
+    lines += [
+        "",
+        "Accuracy towards the paper's singular point 4 (user's route against NumPy/LAPACK's",
+        "pivoted LU, random rates; both backward stable, so they differ by about cond · eps):",
+        "",
+        "| homogenised cond | max rel. diff | ÷ (cond · eps) |",
+        "| ---: | ---: | ---: |",
+    ]
+    for cond, diff in near_singular_accuracy(args.dtype):
+        lines.append(f"| {cond:.2e} | {diff:.1e} | {diff / (cond * eps):.2f} |")
     states_n, step_s, compile_s = design_step(args.dtype, args.repeats)
     lines += [
         "",

@@ -95,6 +95,26 @@ def test_matches_independent_newton_euler():
     assert worst < SOLVE_RTOL
 
 
+def test_accuracy_near_singularity(paper):
+    """Towards the paper's point 4 (homogenised cond 1.4e2 ... 1.3e8, and 6.3e8 at the point):
+    ``jit(vmap(actuator_forces))`` against LAPACK's pivoted LU in the independent Newton–Euler
+    solve. Both are backward stable, so they differ by about cond * eps: measured at most
+    0.18 cond * eps (2.3e-9 relative at cond 1.3e8, 8.6e-9 at the point)."""
+    eps = np.finfo(np.float64).eps
+    p3, p4 = np.asarray(gsp_jax.paper_poses())[2:4]
+    poses = np.stack([p3 + (1 - 10.0**-k) * (p4 - p3) for k in range(7)] + [p4])
+    rho_dot, rho_ddot, _ = (x[: len(poses)] for x in _rates(7, 8))
+    cond = np.asarray(force_analysis(paper, poses, rho_dot, rho_ddot).condition_number)
+    assert cond[0] < 200 and cond[-2] > 1e8 and cond[-1] > 5e8
+    Q = jax.jit(jax.vmap(actuator_forces, (None, 0, 0, 0)))(paper, poses, rho_dot, rho_ddot)
+    for i, rho in enumerate(poses):
+        R = _rot_np(rho[3:])
+        omega, epsilon = _euler_angular_rates(rho[3:], rho_dot[i, 3:], rho_ddot[i, 3:])
+        zero = np.zeros(6)
+        ref = _newton_euler(paper, rho[:3], R, rho_ddot[i, :3], omega, epsilon, zero, G)
+        assert _rel_err(Q[i], ref) < 10 * cond[i] * eps, (i, cond[i], _rel_err(Q[i], ref))
+
+
 @pytest.mark.parametrize("frame", ["world", "body"])
 def test_twist_entry_matches_newton_euler(frame):
     rng = np.random.default_rng(5)
