@@ -214,12 +214,19 @@ def _scalar_solve(A, b, pivot=True):
             for j in range(k + 1, n):
                 A[r][j] = A[r][j] - f * A[k][j]
             rhs[r] = rhs[r] - f * rhs[k]
+    return _back_substitute(A, rhs)
+
+
+def _back_substitute(U, rhs):
+    """``x`` with ``U x = rhs`` for upper-triangular entries ``U[k][j]`` (j >= k), entry by
+    entry over the batch."""
+    n = len(rhs)
     x = [None] * n
     for k in reversed(range(n)):
         acc = rhs[k]
         for j in range(k + 1, n):
-            acc = acc - A[k][j] * x[j]
-        x[k] = acc / A[k][k]
+            acc = acc - U[k][j] * x[j]
+        x[k] = acc / U[k][k]
     return jnp.stack(x)
 
 
@@ -257,13 +264,7 @@ def _scalar_qr(A, b):
             for i in range(k, n):
                 a[i][j] = a[i][j] - s * v[i - k]
         a[k][k] = alpha
-    x = [None] * n
-    for k in reversed(range(n)):
-        acc = a[k][n]
-        for j in range(k + 1, n):
-            acc = acc - a[k][j] * x[j]
-        x[k] = acc / a[k][k]
-    return jnp.stack(x)
+    return _back_substitute(a, [row[n] for row in a])
 
 
 def design_step(dtype, repeats):

@@ -107,11 +107,11 @@ def test_accuracy_near_singularity(paper):
     cond = np.asarray(force_analysis(paper, poses, rho_dot, rho_ddot).condition_number)
     assert cond[0] < 200 and cond[-2] > 1e8 and cond[-1] > 5e8
     Q = jax.jit(jax.vmap(actuator_forces, (None, 0, 0, 0)))(paper, poses, rho_dot, rho_ddot)
+    no_wrench = np.zeros(6)
     for i, rho in enumerate(poses):
         R = _rot_np(rho[3:])
         omega, epsilon = _euler_angular_rates(rho[3:], rho_dot[i, 3:], rho_ddot[i, 3:])
-        zero = np.zeros(6)
-        ref = _newton_euler(paper, rho[:3], R, rho_ddot[i, :3], omega, epsilon, zero, G)
+        ref = _newton_euler(paper, rho[:3], R, rho_ddot[i, :3], omega, epsilon, no_wrench, G)
         assert _rel_err(Q[i], ref) < 10 * cond[i] * eps, (i, cond[i], _rel_err(Q[i], ref))
 
 
