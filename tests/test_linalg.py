@@ -34,10 +34,11 @@ def test_solve_and_singular_values_match_lapack(cond):
     # Both are backward stable: forward differences grow like cond * eps (measured: 4e-9 at 1e8).
     assert worst_x < 100 * cond * eps
     assert worst_s < 100 * cond * eps
-    assert worst_residual < 100 * eps  # the residual does not grow with cond: pivoting works
+    assert worst_residual < 100 * eps  # the residual does not grow with cond: backward stable
 
 
-def test_pivoting_needed():
+def test_zero_leading_entry():
+    """A system that elimination without pivoting cannot solve."""
     A = jnp.array([[0.0, 1.0], [1.0, 0.0]])
     np.testing.assert_allclose(solve(A, jnp.array([2.0, 3.0])), [3.0, 2.0])
 

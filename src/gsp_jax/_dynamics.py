@@ -29,6 +29,7 @@ import numpy as np
 from jax import Array
 from jaxtyping import ArrayLike, Float
 
+from . import _entrywise
 from ._checks import check_array
 from ._kinematics import (
     NEAR_SINGULAR_CONDITION,
@@ -226,38 +227,94 @@ def _state_forces(platform, rho, rho_dot, rho_ddot, wrench, gravity, friction, l
 #: States per vmapped block when many states are solved at once (see :func:`_map_in_blocks`).
 BLOCK = 8192
 
+#: States per block of the entrywise evaluation (see :func:`_map_in_blocks`): measured best on
+#: a 2-core CPU, float64 (16 Ki and 256 Ki states per block were 20-25 % slower).
+ENTRYWISE_BLOCK = 65536
 
-def _map_in_blocks(fn, in_batched, args):
-    """``vmap(fn)`` over the leading axis of the leaves flagged in ``in_batched`` (the others
-    shared), in vmapped blocks of :data:`BLOCK` under ``lax.map``.
 
-    Blocks keep one block's temporaries in cache and bound the memory: at N = 1e6 about
-    200 MiB of temporaries instead of 2.2 GiB for one vmap, at about 1.6-1.8 times the
-    throughput (2-core CPU, float64). The batch is split into equal blocks, padded with its
-    last element, so that one block kernel is compiled, and cut back after; a batch of one
-    block is vmapped as it is.
-    """
-    leaves, tree = jax.tree_util.tree_flatten(args)
-    flags = jax.tree_util.tree_leaves(in_batched)
-    batched = [x for x, b in zip(leaves, flags, strict=True) if b]
-    n = batched[0].shape[0]
-    if n <= BLOCK:
-        axes = jax.tree_util.tree_unflatten(tree, [0 if b else None for b in flags])
-        return jax.vmap(fn, in_axes=axes)(*args)
-    blocks = -(-n // BLOCK)
-    block = -(-n // blocks)  # equal blocks of at most BLOCK states, padding < one per block
+def _blocks(n: int, most: int) -> tuple[int, int]:
+    """``(blocks, block)``: equal blocks of at most ``most`` states covering ``n``, padding
+    fewer than one state per block."""
+    blocks = -(-n // most)
+    return blocks, -(-n // blocks)
+
+
+def _in_blocks(one, batched, n, most):
+    """``one`` on equal blocks of the leading axis of every array in ``batched`` (padded with
+    the last state, cut back after) under ``lax.map``; one block is passed as it is."""
+    blocks, block = _blocks(n, most)
+    if blocks == 1:
+        return one(batched)
     padded = blocks * block
 
     def pad(x):
-        return jnp.concatenate([x, jnp.repeat(x[-1:], padded - n, axis=0)]) if padded > n else x
+        x = jnp.concatenate([x, jnp.repeat(x[-1:], padded - n, axis=0)]) if padded > n else x
+        return x.reshape(blocks, block, *x.shape[1:])
 
-    def one(values):
+    out = jax.lax.map(one, [pad(x) for x in batched])
+    return jax.tree_util.tree_map(lambda y: y.reshape(padded, *y.shape[2:])[:n], out)
+
+
+def _map_in_blocks(fn, in_batched, args):
+    """``vmap(fn)`` over the leading axis of the leaves flagged in ``in_batched`` (the others
+    shared), evaluated entry by entry where :mod:`gsp_jax._entrywise` handles ``fn``.
+
+    Entrywise: ``fn`` is traced once for one state and evaluated over blocks of
+    :data:`ENTRYWISE_BLOCK` states held batch-last (2-core CPU, float64, N = 1e6: about 3.5e6
+    force solves per second against 7e5 for vmapped blocks); its derivatives are those of the
+    vmapped blocks (a ``custom_jvp``), so differentiated programs stay compact. Otherwise
+    (a primitive the evaluation lacks: loops, gathers), vmapped blocks of :data:`BLOCK` states
+    under ``lax.map``: one block's temporaries stay in cache and the memory is bounded (at
+    N = 1e6 about 200 MiB instead of 2.2 GiB for one vmap).
+    """
+    leaves, tree = jax.tree_util.tree_flatten(args)
+    flags = jax.tree_util.tree_leaves(in_batched)
+    n = next(x for x, b in zip(leaves, flags, strict=True) if b).shape[0]
+
+    def with_batched(values, full):
         values = iter(values)
-        full = [next(values) if b else x for x, b in zip(leaves, flags, strict=True)]
+        return [next(values) if b else x for x, b in zip(full, flags, strict=True)]
+
+    def call(full):
         return fn(*jax.tree_util.tree_unflatten(tree, full))
 
-    out = jax.lax.map(one, [pad(x) for x in batched], batch_size=block)
-    return jax.tree_util.tree_map(lambda y: y[:n], out)
+    def vmapped(*full):
+        def one(values):
+            axes = [0 if b else None for b in flags]
+            out = jax.vmap(lambda *xs: call(list(xs)), in_axes=axes)(*with_batched(values, full))
+            return jax.tree_util.tree_leaves(out)
+
+        return _in_blocks(one, [x for x, b in zip(full, flags, strict=True) if b], n, BLOCK)
+
+    per_state = [
+        jax.ShapeDtypeStruct(x.shape[1:] if b else x.shape, x.dtype)
+        for x, b in zip(leaves, flags, strict=True)
+    ]
+    closed, out_shapes = jax.make_jaxpr(lambda *xs: call(list(xs)), return_shape=True)(*per_state)
+    out_leaves, out_tree = jax.tree_util.tree_flatten(out_shapes)
+    if _entrywise.missing(closed.jaxpr):
+        return jax.tree_util.tree_unflatten(out_tree, vmapped(*leaves))
+
+    def entrywise(*full):
+        def one(values):
+            size = values[0].shape[0]
+            values = _entrywise.materialise([jnp.moveaxis(x, 0, -1) for x in values])
+            inputs = [
+                _entrywise.batched(x) if b else _entrywise.shared(x)
+                for x, b in zip(with_batched(values, full), flags, strict=True)
+            ]
+            outs = _entrywise.evaluate(closed.jaxpr, closed.consts, inputs)
+            return [
+                jnp.moveaxis(_entrywise.gather(o, size, s.dtype), -1, 0)
+                for o, s in zip(outs, out_leaves, strict=True)
+            ]
+
+        batched = [x for x, b in zip(full, flags, strict=True) if b]
+        return _in_blocks(one, batched, n, ENTRYWISE_BLOCK)
+
+    fast = jax.custom_jvp(entrywise)
+    fast.defjvp(lambda primals, tangents: jax.jvp(vmapped, primals, tangents))
+    return jax.tree_util.tree_unflatten(out_tree, fast(*leaves))
 
 
 @cache
@@ -353,8 +410,9 @@ def actuator_forces(
     """The six actuator forces Q (15) that make the platform follow a motion.
 
     Single state; jit-able and differentiable in every argument, the platform included; batch
-    with ``jax.vmap`` (which maps it in vmapped blocks of up to :data:`BLOCK` states, for
-    memory and cache; derivatives unchanged) or :func:`actuator_forces_batch`. Called eagerly
+    with ``jax.vmap`` (whose rule evaluates this same per-state program entry by entry over
+    blocks of states held batch-last, see :mod:`gsp_jax._entrywise`; derivatives come from the
+    plain program) or :func:`actuator_forces_batch`. Called eagerly
     (outside ``jit``) it raises ``ValueError`` for NaN/inf inputs or a pose outside the stroke
     limits, and warns :class:`NearSingularWarning` with the condition number at a
     near-singular pose; inside ``jit`` use :func:`force_analysis` for those flags.
@@ -532,8 +590,9 @@ def _flat_kernel(
 
     def states(pl):
         def one(r, rd, rdd, w):
-            result = _analysis_one(pl, r, rd, rdd, w, gravity, method, threshold, friction, legs)
-            return result if analysis else result.forces
+            if not analysis:  # forces alone: evaluated entrywise (see _map_in_blocks)
+                return _state_forces(pl, r, rd, rdd, w, gravity, friction, legs, method=method)
+            return _analysis_one(pl, r, rd, rdd, w, gravity, method, threshold, friction, legs)
 
         return _map_in_blocks(one, (True,) * 4, (rho, rho_dot, rho_ddot, wrench))
 

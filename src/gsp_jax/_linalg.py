@@ -19,7 +19,12 @@ JACOBI_SWEEPS = 7
 
 @jax.jit
 def solve(A: Array, b: Array) -> Array:
-    """``x`` with ``A @ x = b`` by Gaussian elimination with partial pivoting.
+    """``x`` with ``A @ x = b`` by Householder QR and back substitution.
+
+    Backward stable without pivoting, so every system runs the same multiply-adds: there is no
+    data-dependent row choice, which keeps the code elementwise when evaluated entry by entry
+    over a batch (:mod:`gsp_jax._entrywise`). Error about ``cond(A) * eps`` relative, like
+    LAPACK's pivoted LU (tested to cond 1e8).
 
     Args:
         A: ``(n, n)``; b: ``(n,)``.
@@ -30,15 +35,15 @@ def solve(A: Array, b: Array) -> Array:
     n = A.shape[0]
     rows = jnp.arange(n)
     for k in range(n - 1):
-        # Bring the largest remaining entry of column k to row k (branch-free swap).
-        p = k + jnp.argmax(jnp.abs(A[k:, k]))
-        is_p = rows == p
-        row_p, b_p = A[p], b[p]
-        A = jnp.where(is_p[:, None], A[k][None, :], A).at[k].set(row_p)
-        b = jnp.where(is_p, b[k], b).at[k].set(b_p)
-        factors = A[k + 1 :, k] / A[k, k]
-        A = A.at[k + 1 :].add(-factors[:, None] * A[k][None, :])
-        b = b.at[k + 1 :].add(-factors * b[k])
+        # Reflect column k's entries k..n-1 onto e_k: H = I - beta v vᵀ, v zero above row k.
+        column = jnp.where(rows >= k, A[:, k], 0)
+        norm = jnp.sqrt(jnp.sum(column**2))
+        alpha = -jnp.where(column[k] >= 0, 1, -1) * norm
+        v = jnp.where(rows == k, column - alpha, column)
+        vtv = jnp.sum(v**2)
+        beta = jnp.where(vtv > 0, 2 / jnp.where(vtv > 0, vtv, 1), 0)
+        A = A - (beta * v)[:, None] * (v @ A)[None, :]
+        b = b - beta * v * (v @ b)
     x = [None] * n
     for k in reversed(range(n)):
         acc = b[k]

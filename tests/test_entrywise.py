@@ -1,0 +1,176 @@
+"""The entrywise evaluation behind vmap(actuator_forces) against the per-state program.
+
+The reference is ``jax.lax.map`` of the single-state function: the same per-state code, one
+state at a time, never vmapped, so neither the entrywise evaluation nor vmap is involved.
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import gsp_jax
+from gsp_jax import _entrywise
+from gsp_jax._dynamics import ENTRYWISE_BLOCK, _map_in_blocks, _state_forces
+
+FRICTION = gsp_jax.JointFriction(viscous=40.0, coulomb=8.0, spherical_viscous=1.5)
+LEGS = gsp_jax.Legs()
+
+
+def _states(n, seed=0, dtype=jnp.float64):
+    key_rho, key_rates = jax.random.split(jax.random.key(seed))
+    rho = gsp_jax.sample_poses(key_rho, n, jnp.asarray(gsp_jax.paper_poses()[1], dtype))
+    rates = jax.random.normal(key_rates, (2, n, 6), dtype)
+    return rho, rates[0], rates[1]
+
+
+def _per_state(platform, rho, rho_dot, rho_ddot, **options):
+    def one(state):
+        return gsp_jax.actuator_forces(platform, *state, **options)
+
+    return jax.jit(lambda *s: jax.lax.map(one, s))(rho, rho_dot, rho_ddot)
+
+
+def _user(platform, rho, rho_dot, rho_ddot, **options):
+    def one(r, rd, rdd):
+        return gsp_jax.actuator_forces(platform, r, rd, rdd, **options)
+
+    return jax.jit(jax.vmap(one))(rho, rho_dot, rho_ddot)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"method": "paper"},
+        {"friction": FRICTION},
+        {"legs": LEGS},
+        {"friction": FRICTION, "legs": LEGS, "external_wrench": jnp.arange(6.0) - 2.0},
+    ],
+    ids=["twist", "paper", "friction", "legs", "all"],
+)
+def test_user_route_equals_per_state(paper, options):
+    states = _states(300)
+    ref = _per_state(paper, *states, **options)
+    out = _user(paper, *states, **options)
+    scale = np.max(np.abs(np.asarray(ref)))
+    # Same arithmetic up to the order of sums (measured: < 1e-14 relative).
+    np.testing.assert_allclose(out, ref, rtol=0, atol=1e-12 * scale)
+
+
+def test_every_option_is_evaluated_entrywise(paper):
+    """The twist, paper, friction and legs programs contain only primitives the evaluation
+    handles (so none falls back to vmapped blocks); the singular values (a loop, a sort) do not."""
+    x = jnp.zeros(6)
+    for friction, legs, method in [
+        (None, None, "twist"),
+        (None, None, "paper"),
+        (FRICTION, LEGS, "twist"),
+    ]:
+        closed = jax.make_jaxpr(
+            lambda r, f=friction, g=legs, m=method: _state_forces(
+                paper, r, x, x, x, 9.8, f, g, method=m
+            )
+        )(x + jnp.asarray([0, 0, 2, 0.1, 0.2, 0.3]))
+        assert not _entrywise.missing(closed.jaxpr), (friction, legs, method)
+    closed = jax.make_jaxpr(lambda r: gsp_jax.singularity_measures(paper, r).condition_number)(
+        jnp.asarray(gsp_jax.paper_poses()[1])
+    )
+    assert _entrywise.missing(closed.jaxpr) == {"scan", "sort"}
+
+
+def test_blocks_pad_and_cut_back(paper):
+    """More states than one entrywise block, not a whole number of them."""
+    states = _states(ENTRYWISE_BLOCK + 37, seed=1)
+    ref = _per_state(paper, *states)
+    out = _user(paper, *states)
+    assert out.shape == (ENTRYWISE_BLOCK + 37, 6)
+    # Per state, relative to its largest force: the samples include near-singular states whose
+    # rounding differences are amplified (measured: 3e-11 at forces of 2e6 N).
+    scale = np.max(np.abs(np.asarray(ref)), axis=1, keepdims=True)
+    assert np.max(np.abs(np.asarray(out - ref)) / scale) < 1e-9
+
+
+def test_batched_platforms_and_shared_states(paper):
+    """vmap over platforms with one shared state: the platform's leaves are the batched ones."""
+    platforms = jax.tree_util.tree_map(
+        lambda x: jnp.stack([x * s for s in (1.0, 1.01, 0.99)]), paper
+    )
+    state = [s[0] for s in _states(1)]
+    out = jax.jit(jax.vmap(lambda pl: gsp_jax.actuator_forces(pl, *state)))(platforms)
+    for i in range(3):
+        one = jax.tree_util.tree_map(lambda x, i=i: x[i], platforms)
+        np.testing.assert_allclose(out[i], gsp_jax.actuator_forces(one, *state), rtol=1e-12)
+
+
+def test_float32_stays_float32(paper):
+    """Float32 in, float32 out, as accurate as the conditioning allows (against float64)."""
+    states = _states(200, dtype=jnp.float32)
+    out = _user(jax.tree_util.tree_map(lambda x: x.astype(jnp.float32), paper), *states)
+    assert out.dtype == jnp.float32
+    states = [s.astype(jnp.float64) for s in states]
+    ref = np.asarray(_per_state(paper, *states))
+    cond = jax.vmap(lambda r: gsp_jax.singularity_measures(paper, r).condition_number)(states[0])
+    error = np.max(np.abs(np.asarray(out, np.float64) - ref), axis=1) / np.max(np.abs(ref), axis=1)
+    assert np.all(error < 100 * np.asarray(cond) * np.finfo(np.float32).eps)
+
+
+def test_nan_stays_in_its_state(paper):
+    """Constant folding (0 · x = 0) must not hide a NaN: a NaN in any input of one state gives
+    NaN forces wherever the per-state program gives them (every input but the linear velocity,
+    which a rigid platform's forces do not depend on), and no other state is touched."""
+    states = _states(20)
+    for k in range(3):
+        for j in range(6):
+            bad = [s.at[7, j].set(jnp.nan) if i == k else s for i, s in enumerate(states)]
+            out, ref = np.asarray(_user(paper, *bad)), np.asarray(_per_state(paper, *bad))
+            np.testing.assert_array_equal(np.isnan(out), np.isnan(ref))
+            assert np.isnan(out[7]).all() == (k != 1 or j >= 3), (k, j)
+            assert np.isfinite(np.delete(out, 7, axis=0)).all(), (k, j)
+
+
+def test_derivatives_under_vmap_are_the_per_state_ones(paper):
+    rho, rho_dot, rho_ddot = _states(20, seed=2)
+
+    def forces(r, rd, rdd):
+        return gsp_jax.actuator_forces(paper, r, rd, rdd, friction=FRICTION)
+
+    def total(r):
+        return jnp.sum(jax.vmap(forces)(r, rho_dot, rho_ddot) ** 2)
+
+    grad = jax.jit(jax.grad(total))(rho)
+    ref = jax.lax.map(
+        lambda s: jax.grad(lambda r: jnp.sum(forces(r, *s[1:]) ** 2))(s[0]),
+        (rho, rho_dot, rho_ddot),
+    )
+    np.testing.assert_allclose(grad, ref, rtol=1e-10, atol=1e-10)
+    tangent = jax.jvp(lambda r: jax.vmap(forces)(r, rho_dot, rho_ddot), (rho,), (rho_dot,))[1]
+    ref_t = jax.vmap(lambda r, rd, rdd: jax.jvp(lambda x: forces(x, rd, rdd), (r,), (rd,))[1])(
+        rho, rho_dot, rho_ddot
+    )
+    np.testing.assert_allclose(tangent, ref_t, rtol=1e-10, atol=1e-10)
+
+
+def test_primitives_against_vmap():
+    """The structural primitives (dot_general with batch dimensions, reduce_sum, concatenate,
+    split, iota, select_n, integer_pow, casts, transpose, nested jit) against plain vmap."""
+
+    @jax.jit
+    def inner(a):
+        return jnp.einsum("bij,bj->bi", a, a[:, 0]) + jnp.sum(a, axis=(0, 2))[None, :]
+
+    def fn(x, w):
+        a = x.reshape(2, 3, 3)
+        b = inner(a)
+        left, right = jnp.split(x, [9])
+        picked = jnp.where(jnp.arange(18) > 4, x, x**3)
+        mixed = jnp.concatenate([left * right, jnp.transpose(a, (2, 0, 1)).ravel()])
+        count = jnp.sum((x > 0).astype(x.dtype))
+        return b.ravel() @ w[:6] + mixed.sum() + picked @ w + count, jnp.tanh(picked)
+
+    x = jax.random.normal(jax.random.key(0), (100, 18))
+    w = jnp.linspace(-1.0, 1.0, 18)
+    out = jax.jit(lambda x, w: _map_in_blocks(fn, (True, False), (x, w)))(x, w)
+    ref = jax.vmap(fn, (0, None))(x, w)
+    for o, r in zip(out, ref, strict=True):
+        np.testing.assert_allclose(o, r, rtol=1e-13, atol=1e-13)
