@@ -79,12 +79,14 @@ def test_every_option_is_evaluated_entrywise(paper):
     assert _entrywise.missing(closed.jaxpr) == {"scan", "sort"}
 
 
-def test_blocks_pad_and_cut_back(paper):
-    """More states than one entrywise block, not a whole number of them."""
-    states = _states(ENTRYWISE_BLOCK + 37, seed=1)
+@pytest.mark.parametrize("n", [ENTRYWISE_BLOCK + 37, 2 * ENTRYWISE_BLOCK + 2, 1001])
+def test_blocks_overlap_and_odd_sizes(paper, n):
+    """More states than one entrywise block and not a whole number of them (the last block
+    shifted back over the one before), whole blocks, and one block of odd size (padded)."""
+    states = _states(n, seed=1)
     ref = _per_state(paper, *states)
     out = _user(paper, *states)
-    assert out.shape == (ENTRYWISE_BLOCK + 37, 6)
+    assert out.shape == (n, 6)
     # Per state, relative to its largest force: the samples include near-singular states whose
     # rounding differences are amplified (measured: 3e-11 at forces of 2e6 N).
     scale = np.max(np.abs(np.asarray(ref)), axis=1, keepdims=True)

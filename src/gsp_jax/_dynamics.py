@@ -227,32 +227,39 @@ def _state_forces(platform, rho, rho_dot, rho_ddot, wrench, gravity, friction, l
 #: States per vmapped block when many states are solved at once (see :func:`_map_in_blocks`).
 BLOCK = 8192
 
-#: States per block of the entrywise evaluation (see :func:`_map_in_blocks`): measured best on
-#: a 2-core CPU, float64 (16 Ki and 256 Ki states per block were 20-25 % slower).
-ENTRYWISE_BLOCK = 65536
+#: States per block of the entrywise evaluation (see :func:`_map_in_blocks`): on a 2-core CPU,
+#: float64, N = 1e6, blocks of 125,000 states ran at 4.0e6 solves/s, of 62,500 at 3.7e6, of
+#: 40,000 at 3.2e6, and one block of 1e6 at 3.0e6.
+ENTRYWISE_BLOCK = 131072
 
 
-def _blocks(n: int, most: int) -> tuple[int, int]:
-    """``(blocks, block)``: equal blocks of at most ``most`` states covering ``n``, padding
-    fewer than one state per block."""
+def _in_blocks(one, batched, out_shapes, n, most):
+    """``one`` (a list of arrays -> a list of arrays) on blocks of the leading axis of every
+    array in ``batched``, assembled into outputs ``(n, *shape)`` for each of ``out_shapes``.
+
+    The blocks are equal, of even size, at most ``most``: an odd size costs XLA's CPU loops
+    their vectorisation (measured: 1.6e6 against 3.4e6 force solves per second). Nothing is
+    padded or copied: the last block is shifted back to end at ``n``, overlapping the one
+    before (the overlap is computed twice and written twice, with the same values); a single
+    block of odd size is padded with one copy of its last state.
+    """
     blocks = -(-n // most)
-    return blocks, -(-n // blocks)
-
-
-def _in_blocks(one, batched, n, most):
-    """``one`` on equal blocks of the leading axis of every array in ``batched`` (padded with
-    the last state, cut back after) under ``lax.map``; one block is passed as it is."""
-    blocks, block = _blocks(n, most)
+    block = -(-n // blocks)
+    block += block % 2
+    if block > n:  # one block of odd size
+        padded = [jnp.concatenate([x, x[-1:]]) for x in batched]
+        return [y[:n] for y in one(padded)]
     if blocks == 1:
         return one(batched)
-    padded = blocks * block
 
-    def pad(x):
-        x = jnp.concatenate([x, jnp.repeat(x[-1:], padded - n, axis=0)]) if padded > n else x
-        return x.reshape(blocks, block, *x.shape[1:])
+    def body(i, outs):
+        start = jnp.minimum(i * block, n - block)
+        ys = one([jax.lax.dynamic_slice_in_dim(x, start, block) for x in batched])
+        pairs = zip(outs, ys, strict=True)
+        return [jax.lax.dynamic_update_slice_in_dim(o, y, start, 0) for o, y in pairs]
 
-    out = jax.lax.map(one, [pad(x) for x in batched])
-    return jax.tree_util.tree_map(lambda y: y.reshape(padded, *y.shape[2:])[:n], out)
+    init = [jnp.zeros((n, *s.shape), s.dtype) for s in out_shapes]
+    return jax.lax.fori_loop(0, blocks, body, init)
 
 
 def _map_in_blocks(fn, in_batched, args):
@@ -260,12 +267,12 @@ def _map_in_blocks(fn, in_batched, args):
     shared), evaluated entry by entry where :mod:`gsp_jax._entrywise` handles ``fn``.
 
     Entrywise: ``fn`` is traced once for one state and evaluated over blocks of
-    :data:`ENTRYWISE_BLOCK` states held batch-last (2-core CPU, float64, N = 1e6: about 3.5e6
+    :data:`ENTRYWISE_BLOCK` states held batch-last (2-core CPU, float64, N = 1e6: about 4e6
     force solves per second against 7e5 for vmapped blocks); its derivatives are those of the
     vmapped blocks (a ``custom_jvp``), so differentiated programs stay compact. Otherwise
-    (a primitive the evaluation lacks: loops, gathers), vmapped blocks of :data:`BLOCK` states
-    under ``lax.map``: one block's temporaries stay in cache and the memory is bounded (at
-    N = 1e6 about 200 MiB instead of 2.2 GiB for one vmap).
+    (a primitive the evaluation lacks: loops, gathers), vmapped blocks of :data:`BLOCK` states:
+    one block's temporaries stay in cache and the memory is bounded (at N = 1e6 about 200 MiB
+    instead of 2.2 GiB for one vmap). Blocks as in :func:`_in_blocks`.
     """
     leaves, tree = jax.tree_util.tree_flatten(args)
     flags = jax.tree_util.tree_leaves(in_batched)
@@ -284,7 +291,8 @@ def _map_in_blocks(fn, in_batched, args):
             out = jax.vmap(lambda *xs: call(list(xs)), in_axes=axes)(*with_batched(values, full))
             return jax.tree_util.tree_leaves(out)
 
-        return _in_blocks(one, [x for x, b in zip(full, flags, strict=True) if b], n, BLOCK)
+        batched = [x for x, b in zip(full, flags, strict=True) if b]
+        return _in_blocks(one, batched, out_leaves, n, BLOCK)
 
     per_state = [
         jax.ShapeDtypeStruct(x.shape[1:] if b else x.shape, x.dtype)
@@ -310,7 +318,7 @@ def _map_in_blocks(fn, in_batched, args):
             ]
 
         batched = [x for x, b in zip(full, flags, strict=True) if b]
-        return _in_blocks(one, batched, n, ENTRYWISE_BLOCK)
+        return _in_blocks(one, batched, out_leaves, n, ENTRYWISE_BLOCK)
 
     fast = jax.custom_jvp(entrywise)
     fast.defjvp(lambda primals, tangents: jax.jvp(vmapped, primals, tangents))
