@@ -5,9 +5,9 @@
 Times ``jax.jit(jax.vmap(actuator_forces))`` and the vectorised NumPy implementation of
 ``benchmarks/run.py`` on the same states, in this process, and fails (exit 1) only when the
 library falls below ``min_ratio`` times NumPy's throughput. On the 2-core machine this project
-is developed on the ratio is 0.8-1.3 at N = 1e5 (see results_float64.md); 0.25 leaves room for
-noisy CI machines and catches a lost fusion or an accidental Python loop, never an absolute
-time.
+is developed on the ratio is 8.7-9.4 at N = 1e5 (see results_float64.md); 2.5 leaves room for
+noisy CI machines and still catches the loss of the entrywise evaluation (the vmapped blocks it
+falls back to run at 1.6-1.8 times NumPy) or an accidental Python loop, never an absolute time.
 """
 
 import argparse
@@ -25,7 +25,7 @@ import gsp_jax
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=100_000)
-    parser.add_argument("--min-ratio", type=float, default=0.25)
+    parser.add_argument("--min-ratio", type=float, default=2.5)
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()
     platform = gsp_jax.paper_platform()

@@ -11,7 +11,7 @@ median of repeats after compilation; compile time is measured apart with
 machine and versions. Peak memory: XLA's own account of a compiled call (arguments, outputs
 and temporaries) for the JAX routes, tracemalloc's peak for NumPy. Also times, per step, the
 compiled ``value_and_grad`` of a design objective over a 1,001-state trajectory, and the 6x6
-solve alone in four forms (what bounds the whole kernel). Not a test: CI compares no absolute
+solve alone in six forms (what bounds the whole kernel). Not a test: CI compares no absolute
 times (``benchmarks/ratio_check.py`` compares a ratio).
 """
 
@@ -160,6 +160,7 @@ def numpy_peak_bytes(fn, call) -> float:
 
 def solve_forms(n, dtype, repeats):
     """The 6x6 solve alone, batched: rows (name, solves/s, max rel. error against LAPACK)."""
+    from gsp_jax._dynamics import _map_in_blocks
     from gsp_jax._linalg import solve
 
     rng = np.random.default_rng(1)
@@ -168,7 +169,14 @@ def solve_forms(n, dtype, repeats):
     ref = np.linalg.solve(A.astype(float), b.astype(float)[..., None])[..., 0]
     A_last, b_last = jnp.asarray(np.moveaxis(A, 0, -1)), jnp.asarray(b.T)
     forms = {
-        "library solve under vmap": (jax.jit(jax.vmap(solve)), (jnp.asarray(A), jnp.asarray(b))),
+        "library solve (Householder QR) under plain vmap": (
+            jax.jit(jax.vmap(solve)),
+            (jnp.asarray(A), jnp.asarray(b)),
+        ),
+        "library solve evaluated entrywise (as inside vmap(actuator_forces))": (
+            jax.jit(lambda A, b: _map_in_blocks(solve, (True, True), (A, b))),
+            (jnp.asarray(A), jnp.asarray(b)),
+        ),
         "jnp.linalg.solve (LAPACK)": (
             jax.jit(lambda A, b: jnp.linalg.solve(A, b[..., None])[..., 0]),
             (jnp.asarray(A), jnp.asarray(b)),
@@ -299,6 +307,7 @@ def main():
     platform = gsp_jax.paper_platform(dtype=args.dtype)
     user = jax.jit(jax.vmap(gsp_jax.actuator_forces, (None, 0, 0, 0)))
     naive = naive_jax(platform)
+    analysis = jax.jit(lambda *a: gsp_jax.force_analysis(platform, *a))
     rows, compile_times = [], {}
     for n in args.sizes:
         rho, rd, rdd = states(n, args.dtype)
@@ -312,6 +321,7 @@ def main():
                 lambda *a: gsp_jax.actuator_forces_batch(platform, *a),
                 (jrho, jrd, jrdd),
             ),
+            "force_analysis (with flags)": (analysis, (jrho, jrd, jrdd)),
         }
         if n <= args.loop_max:
             candidates["numpy loop"] = (lambda *a: numpy_loop(platform, *a), (rho, rd, rdd))
@@ -321,12 +331,14 @@ def main():
                 ("naive jax (15)", naive.lower, states_j),
                 ("jit(vmap(actuator_forces))", user.lower, (platform, *states_j)),
                 ("actuator_forces_batch", _batch_kernel, (platform, *states_j)),
+                ("force_analysis (with flags)", analysis.lower, states_j),
             ]:
                 start = time.perf_counter()
                 lower(*call).compile()
                 compile_times[name] = time.perf_counter() - start
         for name, (fn, call) in candidates.items():
-            out = np.asarray(fn(*call))  # warm-up and compile
+            out = fn(*call)  # warm-up and compile
+            out = np.asarray(getattr(out, "forces", out))
             err = np.max(np.abs(out - ref)) / np.max(np.abs(ref))
             seconds = timed(fn, call, args.repeats if n < 1e6 else 3)
             if name.startswith("numpy"):

@@ -1,23 +1,28 @@
 """Evaluate a one-state JAX program entry by entry over a batch held on the last axis.
 
 Why: XLA's CPU backend vectorises long 1-D elementwise loops well, and small-matrix code over
-a leading batch axis poorly (measured on the force solve, 2-core CPU, float64: 7e5 states/s
-vmapped; the same per-state program evaluated here 3.5e6/s). The per-state code stays the one
-written for a single state (Ψ and the rest are not written twice): it is traced to a jaxpr, and
+a leading batch axis poorly (measured on the force solve, 2-core CPU, float64, N = 1e6: 7e5
+states/s vmapped; the same per-state program evaluated here 4.0e6/s). The per-state code stays
+the one written for a single state (Ψ and the rest are not written twice): it is traced to a
+jaxpr, and
 :func:`evaluate` runs that jaxpr with every value of shape ``S`` held as a NumPy object array of
 shape ``S`` whose entries are
 
 * constants known at trace time (NumPy scalars): folded, so the zeros and ones of rotation
-  matrices, seeds and masks cost nothing; or
+  matrices, seeds and masks cost nothing (``0 · x`` folds to 0 even where x is NaN: a NaN
+  input still reaches every output that depends on it through other terms, as the tests
+  check); or
 * JAX arrays of shape ``(B,)`` (one value per state: the batch on the fast axis) or ``()``
   (shared by every state, e.g. the platform's parameters).
 
 XLA's CPU fusion copies cheap producers into each of their consumers, so values used by many
 (the inputs, sines and cosines, square roots and quotients) would be recomputed dozens of
-times; :func:`materialise` makes XLA compute them once. Programs with a primitive outside
-:data:`PRIMITIVES` (loops, gathers, scatters) are not handled: :func:`missing` names them before
-anything is traced, and the caller maps them with ``vmap``. Derivatives are not taken through
-this evaluation: callers give it a ``custom_jvp`` whose rule differentiates the compact program.
+times; :func:`materialise` makes XLA compute them once, and an elementwise operation asked for
+twice on the same entries (the sine of one angle in R, Γ1 and Γ̇1) is traced once. Programs
+with a primitive outside :data:`PRIMITIVES` (loops, gathers, scatters) are not handled:
+:func:`missing` names them before anything is traced, and the caller maps them with ``vmap``.
+Derivatives are not taken through this evaluation: callers give it a ``custom_jvp`` whose rule
+differentiates the compact program.
 """
 
 import operator
