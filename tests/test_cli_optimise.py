@@ -55,7 +55,9 @@ def test_text_output_on_a_user_platform(tmp_path, capsys):
     platform = tmp_path / "platform.json"
     platform.write_text(json.dumps(gsp_jax.platform_to_dict(gsp_jax.paper_platform())))
     args = ["optimise", "--platform", str(platform), "--layout", "symmetric", "--steps", "10"]
-    code = cli.main([*args, "--samples", "5", "--check-samples", "10", "--no-plot"])
+    code = cli.main(
+        [*args, "--samples", "5", "--check-samples", "10", "--no-plot", "--out", str(tmp_path)]
+    )
     captured = capsys.readouterr()
     assert code == 0, captured.err
     assert "worst condition number" in captured.out and "peak |Q| [N]" in captured.out
