@@ -93,6 +93,14 @@ def test_blocks_overlap_and_odd_sizes(paper, n):
     assert np.max(np.abs(np.asarray(out - ref)) / scale) < 1e-9
 
 
+def test_eager_vmap(paper):
+    """vmap outside jit: the rule's work is compiled (not dispatched op by op), same forces."""
+    states = _states(50, seed=4)
+    out = jax.vmap(gsp_jax.actuator_forces, (None, 0, 0, 0))(paper, *states)
+    ref = _per_state(paper, *states)
+    np.testing.assert_allclose(out, ref, rtol=0, atol=1e-12 * np.max(np.abs(np.asarray(ref))))
+
+
 def test_batched_platforms_and_shared_states(paper):
     """vmap over platforms with one shared state: the platform's leaves are the batched ones."""
     platforms = jax.tree_util.tree_map(

@@ -326,6 +326,20 @@ def _map_in_blocks(fn, in_batched, args):
 
 
 @cache
+def _compiled_rule(method: str, treedef, flags: tuple[bool, ...]):
+    """The vmap rule's work, jitted once per method and argument structure: an eager
+    ``jax.vmap(actuator_forces)`` would otherwise dispatch the entrywise evaluation one small
+    operation at a time (measured: 2.4 s for 1,000 states)."""
+
+    def run(*leaves):
+        args = jax.tree_util.tree_unflatten(treedef, leaves)
+        in_batched = jax.tree_util.tree_unflatten(treedef, list(flags))
+        return _map_in_blocks(partial(_state_forces, method=method), in_batched, args)
+
+    return jax.jit(run)
+
+
+@cache
 def _vmap_in_blocks(method: str):
     """:func:`_state_forces` that ``jax.vmap`` maps in blocks (:func:`_map_in_blocks`) instead
     of vectorising over the whole batch at once, with its derivatives from the plain function
@@ -340,7 +354,9 @@ def _vmap_in_blocks(method: str):
 
     @blocked.def_vmap
     def _rule(axis_size, in_batched, *args):
-        return _map_in_blocks(plain, in_batched, args), True
+        leaves, treedef = jax.tree_util.tree_flatten(args)
+        flags = tuple(jax.tree_util.tree_leaves(in_batched))
+        return _compiled_rule(method, treedef, flags)(*leaves), True
 
     @jax.custom_jvp
     def forces(*args):
