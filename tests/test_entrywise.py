@@ -163,7 +163,8 @@ def test_derivatives_under_vmap_are_the_per_state_ones(paper):
 
 def test_primitives_against_vmap():
     """The structural primitives (dot_general with batch dimensions, reduce_sum, concatenate,
-    split, iota, select_n, integer_pow, casts, transpose, nested jit) against plain vmap."""
+    split, iota, select_n, integer_pow, casts, transpose, nested jit) and integer bitwise
+    and/or/not against plain vmap."""
 
     @jax.jit
     def inner(a):
@@ -176,11 +177,13 @@ def test_primitives_against_vmap():
         picked = jnp.where(jnp.arange(18) > 4, x, x**3)
         mixed = jnp.concatenate([left * right, jnp.transpose(a, (2, 0, 1)).ravel()])
         count = jnp.sum((x > 0).astype(x.dtype))
-        return b.ravel() @ w[:6] + mixed.sum() + picked @ w + count, jnp.tanh(picked)
+        bits = ((x > 0).astype(jnp.int32) * 6 & 3) | (~(x > 1)).astype(jnp.int32)
+        return b.ravel() @ w[:6] + mixed.sum() + picked @ w + count, jnp.tanh(picked), bits
 
     x = jax.random.normal(jax.random.key(0), (100, 18))
     w = jnp.linspace(-1.0, 1.0, 18)
     out = jax.jit(lambda x, w: _map_in_blocks(fn, (True, False), (x, w)))(x, w)
     ref = jax.vmap(fn, (0, None))(x, w)
     for o, r in zip(out, ref, strict=True):
+        assert o.dtype == r.dtype
         np.testing.assert_allclose(o, r, rtol=1e-13, atol=1e-13)

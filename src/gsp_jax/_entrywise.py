@@ -69,11 +69,7 @@ def _sub(a, b):
 
 
 def _div(a, b):
-    if _is_const(b) and b == 1:
-        return a
-    if _is_const(a) and a == 0 and not _is_const(b):
-        return a
-    return a / b
+    return a if _is_const(b) and b == 1 else a / b  # 0 / x is not folded: x may be 0 or NaN
 
 
 def _select(which, *cases):
@@ -109,7 +105,7 @@ _ELEMENTWISE = {
     "log": _lift(np.log, jnp.log),
     "tanh": _lift(np.tanh, jnp.tanh),
     "square": _lift(np.square, jnp.square),
-    "not": _lift(np.logical_not, jnp.logical_not),
+    "not": _lift(np.invert, jnp.invert),  # bitwise, as lax.not_ (logical on booleans)
     "is_finite": _lift(np.isfinite, jnp.isfinite),
     "add": _lift(operator.add, _add),
     "add_any": _lift(operator.add, _add),
@@ -125,8 +121,8 @@ _ELEMENTWISE = {
     "ge": _lift(np.greater_equal, jnp.greater_equal),
     "eq": _lift(np.equal, jnp.equal),
     "ne": _lift(np.not_equal, jnp.not_equal),
-    "and": _lift(np.logical_and, jnp.logical_and),
-    "or": _lift(np.logical_or, jnp.logical_or),
+    "and": _lift(np.bitwise_and, jnp.bitwise_and),
+    "or": _lift(np.bitwise_or, jnp.bitwise_or),
     "select_n": _select,
 }
 
