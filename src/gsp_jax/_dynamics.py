@@ -276,7 +276,9 @@ def _map_in_blocks(fn, in_batched, args):
     """
     leaves, tree = jax.tree_util.tree_flatten(args)
     flags = jax.tree_util.tree_leaves(in_batched)
-    n = next(x for x, b in zip(leaves, flags, strict=True) if b).shape[0]
+
+    def batched_of(full):
+        return [x for x, b in zip(full, flags, strict=True) if b]
 
     def with_batched(values, full):
         values = iter(values)
@@ -285,14 +287,15 @@ def _map_in_blocks(fn, in_batched, args):
     def call(full):
         return fn(*jax.tree_util.tree_unflatten(tree, full))
 
+    n = batched_of(leaves)[0].shape[0]
+
     def vmapped(*full):
         def one(values):
             axes = [0 if b else None for b in flags]
             out = jax.vmap(lambda *xs: call(list(xs)), in_axes=axes)(*with_batched(values, full))
             return jax.tree_util.tree_leaves(out)
 
-        batched = [x for x, b in zip(full, flags, strict=True) if b]
-        return _in_blocks(one, batched, out_leaves, n, BLOCK)
+        return _in_blocks(one, batched_of(full), out_leaves, n, BLOCK)
 
     per_state = [
         jax.ShapeDtypeStruct(x.shape[1:] if b else x.shape, x.dtype)
@@ -317,8 +320,7 @@ def _map_in_blocks(fn, in_batched, args):
                 for o, s in zip(outs, out_leaves, strict=True)
             ]
 
-        batched = [x for x, b in zip(full, flags, strict=True) if b]
-        return _in_blocks(one, batched, out_leaves, n, ENTRYWISE_BLOCK)
+        return _in_blocks(one, batched_of(full), out_leaves, n, ENTRYWISE_BLOCK)
 
     fast = jax.custom_jvp(entrywise)
     fast.defjvp(lambda primals, tangents: jax.jvp(vmapped, primals, tangents))
@@ -326,15 +328,15 @@ def _map_in_blocks(fn, in_batched, args):
 
 
 @cache
-def _compiled_rule(method: str, treedef, flags: tuple[bool, ...]):
-    """The vmap rule's work, jitted once per method and argument structure: an eager
+def _compiled_rule(fn, treedef, flags: tuple[bool, ...]):
+    """The vmap rule's work for ``fn``, jitted once per argument structure: an eager
     ``jax.vmap(actuator_forces)`` would otherwise dispatch the entrywise evaluation one small
     operation at a time (measured: 2.4 s for 1,000 states)."""
 
     def run(*leaves):
         args = jax.tree_util.tree_unflatten(treedef, leaves)
         in_batched = jax.tree_util.tree_unflatten(treedef, list(flags))
-        return _map_in_blocks(partial(_state_forces, method=method), in_batched, args)
+        return _map_in_blocks(fn, in_batched, args)
 
     return jax.jit(run)
 
@@ -356,7 +358,7 @@ def _vmap_in_blocks(method: str):
     def _rule(axis_size, in_batched, *args):
         leaves, treedef = jax.tree_util.tree_flatten(args)
         flags = tuple(jax.tree_util.tree_leaves(in_batched))
-        return _compiled_rule(method, treedef, flags)(*leaves), True
+        return _compiled_rule(plain, treedef, flags)(*leaves), True
 
     @jax.custom_jvp
     def forces(*args):

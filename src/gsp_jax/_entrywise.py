@@ -274,31 +274,27 @@ def missing(jaxpr: jcore.Jaxpr) -> set[str]:
     return out
 
 
+def _split(x, shape) -> np.ndarray:
+    """An object array of ``shape`` holding ``x[idx]`` at each index ``idx``."""
+    out = np.empty(shape, object)
+    for idx in np.ndindex(shape):
+        out[idx] = x[idx]
+    return out
+
+
 def _constant(value) -> np.ndarray:
     value = np.asarray(value)
-    out = np.empty(value.shape, object)
-    for idx in np.ndindex(value.shape):
-        out[idx] = value[idx]  # a NumPy scalar of the array's dtype
-    return out
+    return _split(value, value.shape)  # NumPy scalars of the array's dtype
 
 
 def shared(x) -> np.ndarray:
     """Entries of a value shared by the whole batch: constants if concrete, else 0-d arrays."""
-    if isinstance(x, jax.core.Tracer):
-        out = np.empty(x.shape, object)
-        for idx in np.ndindex(x.shape):
-            out[idx] = x[idx]
-        return out
-    return _constant(x)
+    return _split(x, x.shape) if isinstance(x, jax.core.Tracer) else _constant(x)
 
 
 def batched(x_batch_last: jax.Array) -> np.ndarray:
     """Entries of a batched value held as ``(*shape, B)``: each a ``(B,)`` array."""
-    shape = x_batch_last.shape[:-1]
-    out = np.empty(shape, object)
-    for idx in np.ndindex(shape):
-        out[idx] = x_batch_last[idx]
-    return out
+    return _split(x_batch_last, x_batch_last.shape[:-1])
 
 
 def gather(entries: np.ndarray, size: int, dtype) -> jax.Array:
