@@ -187,3 +187,51 @@ def test_primitives_against_vmap():
     for o, r in zip(out, ref, strict=True):
         assert o.dtype == r.dtype
         np.testing.assert_allclose(o, r, rtol=1e-13, atol=1e-13)
+
+
+def _ulps(got, want):
+    got, want = np.asarray(got), np.asarray(want)
+    return np.abs(got - want) / np.spacing(np.abs(want))
+
+
+def test_sine_and_cosine_within_one_ulp():
+    """The evaluation's own float64 sine and cosine against NumPy's (glibc): within 1 ulp over
+    angles of every size up to the reduction's limit and next to multiples of π/2; -0 and
+    subnormals kept; NaN and ±inf give NaN."""
+    rng = np.random.default_rng(0)
+    multiples = np.arange(-5000, 5000) * np.pi / 2
+    x = np.concatenate(
+        [rng.uniform(-s, s, 200_000) for s in (1.0, 10.0, 1e3, _entrywise.SIN_COS_LIMIT)]
+        + [multiples, np.nextafter(multiples, np.inf), np.nextafter(multiples, -np.inf)]
+    )
+    sin, cos = jax.jit(_entrywise._sin_cos)(x)
+    assert _ulps(sin, np.sin(x)).max() <= 1
+    assert _ulps(cos, np.cos(x)).max() <= 1
+    special = np.array([0.0, -0.0, 5e-324, -1e-310, 1e-9, np.nan, np.inf, -np.inf])
+    sin, cos = (np.asarray(y) for y in jax.jit(_entrywise._sin_cos)(special))
+    np.testing.assert_array_equal(sin[:5], special[:5])
+    assert np.signbit(sin[1]) and not np.signbit(sin[0])
+    np.testing.assert_array_equal(cos[:4], 1.0)
+    assert np.isnan(sin[5:]).all() and np.isnan(cos[5:]).all()
+
+
+def test_sine_and_cosine_beyond_the_limit_are_jnps():
+    """A block with an angle past the limit takes jnp's sine and cosine, all of it."""
+    x = jnp.asarray([0.5, 2 * _entrywise.SIN_COS_LIMIT, -3e300])
+    sin, cos = jax.jit(_entrywise._sin_cos)(x)
+    np.testing.assert_array_equal(sin, jax.jit(jnp.sin)(x))
+    np.testing.assert_array_equal(cos, jax.jit(jnp.cos)(x))
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e7])
+def test_sine_and_cosine_in_the_evaluation(scale):
+    """sin and cos of one batched entry are computed once, together; against vmap."""
+
+    def fn(x):
+        return jnp.sin(x) * jnp.cos(x) + jnp.sin(x[::-1]), jnp.cos(x)
+
+    x = scale * jax.random.normal(jax.random.key(1), (64, 3))
+    out = jax.jit(lambda x: _map_in_blocks(fn, (True,), (x,)))(x)
+    ref = jax.vmap(fn)(x)
+    for o, r in zip(out, ref, strict=True):
+        np.testing.assert_allclose(o, r, rtol=1e-15, atol=4e-16)

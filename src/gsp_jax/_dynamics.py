@@ -309,15 +309,14 @@ def _map_in_blocks(fn, in_batched, args):
     def entrywise(*full):
         def one(values):
             size = values[0].shape[0]
-            values = _entrywise.materialise([jnp.moveaxis(x, 0, -1) for x in values])
+            entries = _entrywise.batched(values)
             inputs = [
-                _entrywise.batched(x) if b else _entrywise.shared(x)
-                for x, b in zip(with_batched(values, full), flags, strict=True)
+                x if b else _entrywise.shared(x)
+                for x, b in zip(with_batched(entries, full), flags, strict=True)
             ]
             outs = _entrywise.evaluate(closed.jaxpr, closed.consts, inputs)
             return [
-                jnp.moveaxis(_entrywise.gather(o, size, s.dtype), -1, 0)
-                for o, s in zip(outs, out_leaves, strict=True)
+                _entrywise.gather(o, size, s.dtype) for o, s in zip(outs, out_leaves, strict=True)
             ]
 
         return _in_blocks(one, batched_of(full), out_leaves, n, ENTRYWISE_BLOCK)

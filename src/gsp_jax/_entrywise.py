@@ -18,7 +18,9 @@ shape ``S`` whose entries are
 XLA's CPU fusion copies cheap producers into each of their consumers, so values used by many
 (the inputs, sines and cosines, square roots and quotients) would be recomputed dozens of
 times; :func:`materialise` makes XLA compute them once, and an elementwise operation asked for
-twice on the same entries (the sine of one angle in R, Γ1 and Γ̇1) is traced once. Programs
+twice on the same entries (the sine of one angle in R, Γ1 and Γ̇1) is traced once. The sine
+and cosine of a float64 entry are computed together by a vectorised kernel of this module
+(XLA's own float64 sine is not vectorised on CPU: measured 4x slower for both). Programs
 with a primitive outside :data:`PRIMITIVES` (loops, gathers, scatters) are not handled:
 :func:`missing` names them before anything is traced, and the caller maps them with ``vmap``.
 Derivatives are not taken through this evaluation: callers give it a ``custom_jvp`` whose rule
@@ -292,15 +294,25 @@ def shared(x) -> np.ndarray:
     return _split(x, x.shape) if isinstance(x, jax.core.Tracer) else _constant(x)
 
 
-def batched(x_batch_last: jax.Array) -> np.ndarray:
-    """Entries of a batched value held as ``(*shape, B)``: each a ``(B,)`` array."""
-    return _split(x_batch_last, x_batch_last.shape[:-1])
+def batched(xs: list[jax.Array]) -> list[np.ndarray]:
+    """Entries of batched values, each held as ``(B, *shape)``: ``(B,)`` arrays, the columns
+    ``x[:, *idx]``, materialised together (read once with a stride, then by each consumer
+    contiguously: measured faster than a transpose of each block, 2-core CPU)."""
+    columns = materialise([x[(slice(None), *idx)] for x in xs for idx in np.ndindex(x.shape[1:])])
+    columns = iter(columns)
+    out = []
+    for x in xs:
+        entries = np.empty(x.shape[1:], object)
+        for idx in np.ndindex(x.shape[1:]):
+            entries[idx] = next(columns)
+        out.append(entries)
+    return out
 
 
 def gather(entries: np.ndarray, size: int, dtype) -> jax.Array:
-    """The inverse of :func:`batched`: ``(*shape, size)`` from entries of any kind."""
+    """The inverse of :func:`batched`: ``(size, *shape)`` from entries of any kind."""
     flat = [jnp.broadcast_to(jnp.asarray(e, dtype), (size,)) for e in entries.reshape(-1)]
-    return jnp.stack(flat).reshape(*entries.shape, size)
+    return jnp.stack(flat, axis=-1).reshape(size, *entries.shape)
 
 
 def materialise(values: list) -> list:
@@ -316,9 +328,14 @@ def materialise(values: list) -> list:
     unknown = (probe != probe).astype(jnp.int32)  # 0, but only at run time
     zero = unknown.astype(values[0].dtype) * 0
 
+    def touch(v):  # rewrite one entry in place: the loop costs O(1), not a pass over v
+        at = (unknown,) * v.ndim
+        one = lax.dynamic_slice(v, at, (1,) * v.ndim)
+        return lax.dynamic_update_slice(v, one + zero.astype(v.dtype), at)
+
     def body(carry):
         trip, vals = carry
-        return trip + 1, [v + zero.astype(v.dtype) for v in vals]
+        return trip + 1, [touch(v) for v in vals]
 
     _, values = lax.while_loop(lambda c: c[0] < 1 + unknown, body, (jnp.int32(0), list(values)))
     return values
@@ -339,11 +356,17 @@ def _conform(x: np.ndarray, aval) -> np.ndarray:
 def _memoised(name: str, fn, memo: dict):
     """``fn`` on entries, computed once per distinct input (the same sine of the same angle is
     asked for by the rotation, Γ1 and its derivative), materialised if ``name`` is in
-    :data:`MATERIALISED`."""
+    :data:`MATERIALISED`. The sine and cosine of one batched float64 entry are computed
+    together by :func:`_sin_cos`."""
 
     def op(*xs):
         if all(_is_const(x) for x in xs):
             return fn(*xs)
+        if name in ("sin", "cos") and jnp.ndim(xs[0]) > 0 and xs[0].dtype == jnp.float64:
+            key = ("sin_cos", id(xs[0]))
+            if key not in memo:
+                memo[key] = (materialise(list(_sin_cos(xs[0]))), xs)
+            return memo[key][0][name == "cos"]
         key = (name, *map(id, xs))
         if key not in memo:
             out = fn(*xs)
@@ -353,6 +376,76 @@ def _memoised(name: str, fn, memo: dict):
         return memo[key][0]
 
     return op
+
+
+# Reduction by π/2 and kernels on [-π/4, π/4], after fdlibm (e_rem_pio2.c, k_sin.c, k_cos.c):
+# π/2 in three 33-bit parts (each with its tail), so fn · part is exact for |fn| < 2**20.
+_INV_PIO2 = 6.36619772367581382433e-01
+_PIO2 = (
+    (1.57079632673412561417e00, 6.07710050650619224932e-11),
+    (6.07710050630396597660e-11, 2.02226624879595063154e-21),
+    (2.02226624871116645580e-21, 8.47842766036889956997e-32),
+)
+_SIN = (
+    -1.66666666666666324348e-01,
+    8.33333333332248946124e-03,
+    -1.98412698298579493134e-04,
+    2.75573137070700676789e-06,
+    -2.50507602534068634195e-08,
+    1.58969099521155010221e-10,
+)
+_COS = (
+    4.16666666666666019037e-02,
+    -1.38888888888741095749e-03,
+    2.48015872894767294178e-05,
+    -2.75573143513906633035e-07,
+    2.08757232129817482790e-09,
+    -1.13596475577881948265e-11,
+)
+#: Largest |x| the fast sine and cosine reduce (fn < 2**20); beyond it a block uses jnp's.
+SIN_COS_LIMIT = 1e6
+
+
+def _sin_cos_reduced(x):
+    """sin and cos of float64 ``x`` with |x| <= :data:`SIN_COS_LIMIT`, within 1 ulp (tested
+    against NumPy): one reduction by π/2 and two polynomials, all multiply-adds that XLA
+    vectorises (its own float64 sine and cosine are several times slower on this CPU)."""
+    fn = jnp.round(x * _INV_PIO2)
+    r, w = x, 0.0
+    for part, tail in _PIO2:  # x - fn π/2 as y0 + y1, good to about 150 bits
+        t = r
+        w = fn * part
+        r = t - w
+        w = fn * tail - ((t - r) - w)
+    y0 = r - w
+    y1 = (r - y0) - w
+    z = y0 * y0
+    zz = z * z
+    rs = _SIN[1] + z * (_SIN[2] + z * _SIN[3]) + z * zz * (_SIN[4] + z * _SIN[5])
+    v = z * y0
+    s = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * _SIN[0])
+    rc = z * (_COS[0] + z * (_COS[1] + z * _COS[2])) + zz * zz * (
+        _COS[3] + z * (_COS[4] + z * _COS[5])
+    )
+    half_z = 0.5 * z
+    w = 1.0 - half_z
+    c = w + (((1.0 - w) - half_z) + (z * rc - y0 * y1))
+    quadrant = fn.astype(jnp.int32) & 3  # any value where x is NaN: then s and c are NaN
+    sin = lax.select_n(quadrant, s, c, -s, -c)
+    cos = lax.select_n(quadrant, c, -s, -c, s)
+    tiny = jnp.abs(x) < 2.0**-27  # sin x = x and cos x = 1 when rounded (keeps -0, subnormals)
+    return jnp.where(tiny, x, sin), jnp.where(tiny, 1.0, cos)
+
+
+def _sin_cos(x):
+    """(sin x, cos x) of a batched float64 entry: :func:`_sin_cos_reduced`, unless some |x|
+    in the block exceeds :data:`SIN_COS_LIMIT` (then jnp's, for the whole block)."""
+    return lax.cond(
+        jnp.any(jnp.abs(x) > SIN_COS_LIMIT),
+        lambda x: (jnp.sin(x), jnp.cos(x)),
+        _sin_cos_reduced,
+        x,
+    )
 
 
 def evaluate(
