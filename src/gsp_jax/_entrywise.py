@@ -1,8 +1,8 @@
-"""Evaluate a one-state JAX program entry by entry over a batch held on the last axis.
+"""Evaluate a one-state JAX program entry by entry, each entry a 1-D array over the batch.
 
 Why: XLA's CPU backend vectorises long 1-D elementwise loops well, and small-matrix code over
 a leading batch axis poorly (measured on the force solve, 2-core CPU, float64, N = 1e6: 7e5
-states/s vmapped; the same per-state program evaluated here 4.0e6/s). The per-state code stays
+states/s vmapped; the same per-state program evaluated here 4.8e6/s). The per-state code stays
 the one written for a single state (Ψ and the rest are not written twice): it is traced to a
 jaxpr, and
 :func:`evaluate` runs that jaxpr with every value of shape ``S`` held as a NumPy object array of
@@ -320,7 +320,8 @@ def materialise(values: list) -> list:
 
     They pass through a ``while_loop`` whose trip count (one) XLA cannot know at compile time,
     so it can neither fold the loop away nor fuse across it (``lax.optimization_barrier`` is
-    dropped by the CPU pipeline before fusion).
+    dropped by the CPU pipeline before fusion). The loop rewrites one entry of each value in
+    place, with itself plus a zero known only at run time, so it costs O(1) per value.
     """
     if not values:
         return values
@@ -328,7 +329,7 @@ def materialise(values: list) -> list:
     unknown = (probe != probe).astype(jnp.int32)  # 0, but only at run time
     zero = unknown.astype(values[0].dtype) * 0
 
-    def touch(v):  # rewrite one entry in place: the loop costs O(1), not a pass over v
+    def touch(v):
         at = (unknown,) * v.ndim
         one = lax.dynamic_slice(v, at, (1,) * v.ndim)
         return lax.dynamic_update_slice(v, one + zero.astype(v.dtype), at)
