@@ -118,6 +118,33 @@ def test_vmap_and_jit_agree_with_batch(paper):
     )
 
 
+@pytest.mark.parametrize("form", ["none", "shared", "per state", "broadcast"])
+def test_batch_wrench_forms(paper, form):
+    """No wrench and one shared wrench stay shared inside the batched kernel; one per state
+    and a broadcastable one are spread per state: all four against per-state calls."""
+    rng = np.random.default_rng(4)
+    rho = jnp.asarray(CENTER + rng.uniform(-0.1, 0.1, (3, 4, 6)))
+    rho_dot, rho_ddot = jnp.asarray(rng.normal(size=(2, 3, 4, 6)))
+    wrench = {
+        "none": None,
+        "shared": jnp.arange(6.0) - 2.0,
+        "per state": jnp.asarray(rng.normal(size=(3, 4, 6))),
+        "broadcast": jnp.asarray(rng.normal(size=(3, 1, 6))),
+    }[form]
+    each = jnp.broadcast_to(jnp.zeros(6) if wrench is None else wrench, rho.shape)
+    ref = jax.lax.map(
+        lambda s: actuator_forces(paper, *s[:3], external_wrench=s[3]),
+        tuple(x.reshape(-1, 6) for x in (rho, rho_dot, rho_ddot, each)),
+    )
+    ref = np.asarray(ref).reshape(3, 4, 6)
+    Q = actuator_forces_batch(paper, rho, rho_dot, rho_ddot, external_wrench=wrench)
+    analysis = force_analysis(paper, rho, rho_dot, rho_ddot, external_wrench=wrench)
+    scale = np.abs(ref).max()  # components near zero differ by rounding of the large ones
+    np.testing.assert_allclose(Q, ref, rtol=1e-12, atol=1e-12 * scale)
+    np.testing.assert_allclose(analysis.forces, ref, rtol=1e-10, atol=1e-10 * scale)
+    assert bool(analysis.finite.all())
+
+
 def test_leg_velocities_and_power(paper):
     t = jnp.asarray(0.4)
     rho, rho_dot, rho_ddot = _derivatives(t)

@@ -228,8 +228,8 @@ def _state_forces(platform, rho, rho_dot, rho_ddot, wrench, gravity, friction, l
 BLOCK = 8192
 
 #: States per block of the entrywise evaluation (see :func:`_map_in_blocks`): on a 2-core CPU,
-#: float64, N = 1e6, blocks of 125,000 states ran at 4.0e6 solves/s, of 62,500 at 3.7e6, of
-#: 40,000 at 3.2e6, and one block of 1e6 at 3.0e6.
+#: float64, N = 1e6, blocks of 125,000 states ran at 4.65e6 solves/s, of 100,000 at 4.8e6, of
+#: 62,500 at 4.6e6, of 32,768 at 4.3e6 and of 250,000 at 4.4e6 (one run each: ±5 % noise).
 ENTRYWISE_BLOCK = 131072
 
 
@@ -267,7 +267,7 @@ def _map_in_blocks(fn, in_batched, args):
     shared), evaluated entry by entry where :mod:`gsp_jax._entrywise` handles ``fn``.
 
     Entrywise: ``fn`` is traced once for one state and evaluated over blocks of
-    :data:`ENTRYWISE_BLOCK` states held batch-last (2-core CPU, float64, N = 1e6: about 4e6
+    :data:`ENTRYWISE_BLOCK` states held batch-last (2-core CPU, float64, N = 1e6: about 4.8e6
     force solves per second against 7e5 for vmapped blocks); its derivatives are those of the
     vmapped blocks (a ``custom_jvp``), so differentiated programs stay compact. Otherwise
     (a primitive the evaluation lacks: loops, gathers), vmapped blocks of :data:`BLOCK` states:
@@ -579,7 +579,8 @@ def _analysis_one(
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
     within = jnp.all((q >= platform.leg_min) & (q <= platform.leg_max))
-    inputs = jnp.concatenate([rho, rho_dot, rho_ddot, external_wrench])
+    wrench = () if external_wrench is None else (external_wrench,)
+    inputs = jnp.concatenate([rho, rho_dot, rho_ddot, *wrench])
     finite = jnp.all(jnp.isfinite(forces)) & jnp.all(jnp.isfinite(inputs))
     return ForceAnalysis(
         forces,
@@ -611,7 +612,9 @@ def _flat_kernel(
     platform_axis,
 ):
     """Map over flat states ``(N, 6)`` in blocks (:func:`_map_in_blocks`), and vmap over a
-    leading platform axis if asked."""
+    leading platform axis if asked. ``wrench``: ``(N, 6)`` one per state, ``(6,)`` shared by
+    all, or None (no external wrench: its zeros are folded away)."""
+    per_state = wrench is not None and wrench.ndim == 2
 
     def states(pl):
         def one(r, rd, rdd, w):
@@ -619,7 +622,8 @@ def _flat_kernel(
                 return _state_forces(pl, r, rd, rdd, w, gravity, friction, legs, method=method)
             return _analysis_one(pl, r, rd, rdd, w, gravity, method, threshold, friction, legs)
 
-        return _map_in_blocks(one, (True,) * 4, (rho, rho_dot, rho_ddot, wrench))
+        flags = (True, True, True, per_state if wrench is not None else None)
+        return _map_in_blocks(one, flags, (rho, rho_dot, rho_ddot, wrench))
 
     return jax.vmap(states)(platform) if platform_axis else states(platform)
 
@@ -639,15 +643,18 @@ def _batched(
     friction=None,
     legs=None,
 ):
-    """Flatten the leading dims, shard them over the devices, solve, restore the shape."""
+    """Flatten the leading dims, shard them over the devices, solve, restore the shape. A
+    wrench of shape ``(6,)`` (or None) stays shared by every state."""
     batch_shape = rho.shape[:-1]
 
     def flat(x):
         return jnp.broadcast_to(x, (*batch_shape, 6)).reshape(-1, 6)
 
-    (rho, rho_dot, rho_ddot, wrench), size = shard_batch(
-        flat(rho), flat(rho_dot), flat(rho_ddot), flat(wrench)
-    )
+    per_state = [flat(rho), flat(rho_dot), flat(rho_ddot)]
+    if wrench is not None and wrench.ndim > 1:
+        per_state.append(flat(wrench))
+    (rho, rho_dot, rho_ddot, *per_state_wrench), size = shard_batch(*per_state)
+    wrench = per_state_wrench[0] if per_state_wrench else wrench
     out = _flat_kernel(
         platform,
         rho,
@@ -676,7 +683,7 @@ def _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, *, f
     _check_state(rho, rho_dot, rho_ddot, external_wrench, finite=finite)
     rho = jnp.asarray(rho)
     dtype = rho.dtype
-    wrench = jnp.zeros(6, dtype) if external_wrench is None else jnp.asarray(external_wrench, dtype)
+    wrench = None if external_wrench is None else jnp.asarray(external_wrench, dtype)
     return rho, jnp.asarray(rho_dot), jnp.asarray(rho_ddot), wrench, jnp.asarray(gravity, dtype)
 
 
