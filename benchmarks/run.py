@@ -141,12 +141,13 @@ def jax_peak_bytes(lowered) -> float:
 def _batch_kernel(platform, rho, rho_dot, rho_ddot):
     """The compiled kernel behind actuator_forces_batch, lowered for these states (one
     device: no padding), and its arguments."""
-    from gsp_jax._dynamics import _flat_kernel
+    from gsp_jax._dynamics import _kernel
 
     dtype = rho.dtype
-    call = (platform, rho, rho_dot, rho_ddot, jnp.zeros_like(rho), jnp.asarray(G, dtype))
+    call = (platform, rho, rho_dot, rho_ddot, None, jnp.asarray(G, dtype))
     call += (jnp.asarray(gsp_jax.NEAR_SINGULAR_CONDITION, dtype), None, None)
-    return _flat_kernel.lower(*call, method="twist", analysis=False, platform_axis=False)
+    options = {"method": "twist", "analysis": False, "platform_axis": False}
+    return _kernel.lower(*call, **options, batch_shape=rho.shape[:-1])
 
 
 def numpy_peak_bytes(fn, call) -> float:

@@ -19,6 +19,7 @@ constraint ``Ψ(q, ρ) = 0`` gives (15). With ``∂Ψ/∂ρ = J K1`` (J: the twi
 side, regular at θ = 0 (``method="twist"``, the default).
 """
 
+import math
 import warnings
 from functools import cache, partial
 from typing import Literal, NamedTuple
@@ -595,8 +596,8 @@ def _analysis_one(
     )
 
 
-@partial(jax.jit, static_argnames=("method", "analysis", "platform_axis"))
-def _flat_kernel(
+@partial(jax.jit, static_argnames=("method", "analysis", "platform_axis", "batch_shape"))
+def _kernel(
     platform,
     rho,
     rho_dot,
@@ -610,11 +611,23 @@ def _flat_kernel(
     method,
     analysis,
     platform_axis,
+    batch_shape,
 ):
-    """Map over flat states ``(N, 6)`` in blocks (:func:`_map_in_blocks`), and vmap over a
-    leading platform axis if asked. ``wrench``: ``(N, 6)`` one per state, ``(6,)`` shared by
-    all, or None (no external wrench: its zeros are folded away)."""
-    per_state = wrench is not None and wrench.ndim == 2
+    """Flatten the states, map over them in blocks (:func:`_map_in_blocks`), vmap over a
+    leading platform axis if asked, and give the results the shape ``batch_shape``.
+
+    States: ``(*batch_shape, 6)``, or flat ``(N, 6)`` with N at least the batch's size (padded
+    for sharding: the padding is cut off). ``wrench``: one per state (shaped like the states or
+    broadcastable to them), ``(6,)`` shared by all, or None (no external wrench: its zeros are
+    folded away). One compiled call: flattening and reshaping eagerly would copy every array.
+    """
+    states_shape = (*rho.shape[:-1], 6)
+    rho, rho_dot, rho_ddot = (
+        jnp.broadcast_to(x, states_shape).reshape(-1, 6) for x in (rho, rho_dot, rho_ddot)
+    )
+    per_state = wrench is not None and wrench.ndim > 1
+    if per_state:
+        wrench = jnp.broadcast_to(wrench, states_shape).reshape(-1, 6)
 
     def states(pl):
         def one(r, rd, rdd, w):
@@ -625,7 +638,15 @@ def _flat_kernel(
         flags = (True, True, True, per_state if wrench is not None else None)
         return _map_in_blocks(one, flags, (rho, rho_dot, rho_ddot, wrench))
 
-    return jax.vmap(states)(platform) if platform_axis else states(platform)
+    out = jax.vmap(states)(platform) if platform_axis else states(platform)
+    lead = 1 if platform_axis else 0
+    size = math.prod(batch_shape)
+
+    def restore(x):
+        x = jax.lax.slice_in_dim(x, 0, size, axis=lead)
+        return x.reshape(*x.shape[:lead], *batch_shape, *x.shape[lead + 1 :])
+
+    return jax.tree_util.tree_map(restore, out)
 
 
 def _batched(
@@ -643,19 +664,21 @@ def _batched(
     friction=None,
     legs=None,
 ):
-    """Flatten the leading dims, shard them over the devices, solve, restore the shape. A
-    wrench of shape ``(6,)`` (or None) stays shared by every state."""
-    batch_shape = rho.shape[:-1]
+    """:func:`_kernel` on states of any leading dims; with several devices, the states are
+    flattened and sharded over them first. A wrench of shape ``(6,)`` (or None) stays shared
+    by every state."""
+    batch_shape = tuple(rho.shape[:-1])
+    if len(jax.local_devices()) > 1:
 
-    def flat(x):
-        return jnp.broadcast_to(x, (*batch_shape, 6)).reshape(-1, 6)
+        def flat(x):
+            return jnp.broadcast_to(x, (*batch_shape, 6)).reshape(-1, 6)
 
-    per_state = [flat(rho), flat(rho_dot), flat(rho_ddot)]
-    if wrench is not None and wrench.ndim > 1:
-        per_state.append(flat(wrench))
-    (rho, rho_dot, rho_ddot, *per_state_wrench), size = shard_batch(*per_state)
-    wrench = per_state_wrench[0] if per_state_wrench else wrench
-    out = _flat_kernel(
+        per_state = [flat(rho), flat(rho_dot), flat(rho_ddot)]
+        if wrench is not None and wrench.ndim > 1:
+            per_state.append(flat(wrench))
+        (rho, rho_dot, rho_ddot, *per_state_wrench), _ = shard_batch(*per_state)
+        wrench = per_state_wrench[0] if per_state_wrench else wrench
+    return _kernel(
         platform,
         rho,
         rho_dot,
@@ -668,14 +691,8 @@ def _batched(
         method=method,
         analysis=analysis,
         platform_axis=platform_axis,
+        batch_shape=batch_shape,
     )
-    lead = 1 if platform_axis else 0
-
-    def restore(x):
-        x = jax.lax.slice_in_dim(x, 0, size, axis=lead)
-        return x.reshape(*x.shape[:lead], *batch_shape, *x.shape[lead + 1 :])
-
-    return jax.tree_util.tree_map(restore, out)
 
 
 def _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, *, finite):
