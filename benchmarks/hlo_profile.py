@@ -1,6 +1,6 @@
 """Where the user's route spends its time: the compiled program's HLO and a per-thunk profile.
 
-    python benchmarks/profile.py [--n 250000] [--dtype float64] [--top 15]
+    python benchmarks/hlo_profile.py [--n 250000] [--dtype float64] [--top 15]
 
 For ``jax.jit(jax.vmap(actuator_forces))`` on the benchmark's random states, prints
 
