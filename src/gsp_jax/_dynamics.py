@@ -465,7 +465,7 @@ def actuator_forces(
     if _check_state(rho, rho_dot, rho_ddot, external_wrench) != ():
         raise ValueError(f"rho: expected shape (6,), got {np.shape(rho)}; batch with vmap")
     rho = jnp.asarray(rho)
-    wrench = jnp.zeros(6, rho.dtype) if external_wrench is None else jnp.asarray(external_wrench)
+    wrench = None if external_wrench is None else jnp.asarray(external_wrench)  # None: folded
     args = (jnp.asarray(rho_dot), jnp.asarray(rho_ddot), wrench, jnp.asarray(gravity, rho.dtype))
     forces = _vmap_in_blocks(method)(platform, rho, *args, friction, legs)
     if not isinstance(forces, jax.core.Tracer):  # eager: the stroke check and the warning
