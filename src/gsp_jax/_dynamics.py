@@ -268,9 +268,10 @@ def _map_in_blocks(fn, in_batched, args):
     shared), evaluated entry by entry where :mod:`gsp_jax._entrywise` handles ``fn``.
 
     Entrywise: ``fn`` is traced once for one state and evaluated over blocks of
-    :data:`ENTRYWISE_BLOCK` states held batch-last (2-core CPU, float64, N = 1e6: about 4.8e6
-    force solves per second against 7e5 for vmapped blocks); its derivatives are those of the
-    vmapped blocks (a ``custom_jvp``), so differentiated programs stay compact. Otherwise
+    :data:`ENTRYWISE_BLOCK` states, each entry one 1-D array over the block (2-core CPU,
+    float64, N = 1e6: about 4.8e6 force solves per second against 7e5 for vmapped blocks); its
+    derivatives are those of the vmapped blocks (a ``custom_jvp``), so differentiated programs
+    stay compact. Otherwise
     (a primitive the evaluation lacks: loops, gathers), vmapped blocks of :data:`BLOCK` states:
     one block's temporaries stay in cache and the memory is bounded (at N = 1e6 about 200 MiB
     instead of 2.2 GiB for one vmap). Blocks as in :func:`_in_blocks`.
@@ -437,8 +438,8 @@ def actuator_forces(
 
     Single state; jit-able and differentiable in every argument, the platform included; batch
     with ``jax.vmap`` (whose rule evaluates this same per-state program entry by entry over
-    blocks of states held batch-last, see :mod:`gsp_jax._entrywise`; derivatives come from the
-    plain program) or :func:`actuator_forces_batch`. Called eagerly
+    blocks of states, one 1-D array per entry, see :mod:`gsp_jax._entrywise`; derivatives
+    come from the plain program) or :func:`actuator_forces_batch`. Called eagerly
     (outside ``jit``) it raises ``ValueError`` for NaN/inf inputs or a pose outside the stroke
     limits, and warns :class:`NearSingularWarning` with the condition number at a
     near-singular pose; inside ``jit`` use :func:`force_analysis` for those flags.
