@@ -597,6 +597,11 @@ def _analysis_one(
     )
 
 
+def _flat_states(x, lead_shape) -> Array:
+    """``x`` broadcast to ``(*lead_shape, 6)`` and flattened to ``(N, 6)``."""
+    return jnp.broadcast_to(x, (*lead_shape, 6)).reshape(-1, 6)
+
+
 @partial(jax.jit, static_argnames=("method", "analysis", "platform_axis", "batch_shape"))
 def _kernel(
     platform,
@@ -622,13 +627,11 @@ def _kernel(
     broadcastable to them), ``(6,)`` shared by all, or None (no external wrench: its zeros are
     folded away). One compiled call: flattening and reshaping eagerly would copy every array.
     """
-    states_shape = (*rho.shape[:-1], 6)
-    rho, rho_dot, rho_ddot = (
-        jnp.broadcast_to(x, states_shape).reshape(-1, 6) for x in (rho, rho_dot, rho_ddot)
-    )
+    lead_shape = rho.shape[:-1]
+    rho, rho_dot, rho_ddot = (_flat_states(x, lead_shape) for x in (rho, rho_dot, rho_ddot))
     per_state = wrench is not None and wrench.ndim > 1
     if per_state:
-        wrench = jnp.broadcast_to(wrench, states_shape).reshape(-1, 6)
+        wrench = _flat_states(wrench, lead_shape)
 
     def states(pl):
         def one(r, rd, rdd, w):
@@ -670,13 +673,9 @@ def _batched(
     by every state."""
     batch_shape = tuple(rho.shape[:-1])
     if len(jax.local_devices()) > 1:
-
-        def flat(x):
-            return jnp.broadcast_to(x, (*batch_shape, 6)).reshape(-1, 6)
-
-        per_state = [flat(rho), flat(rho_dot), flat(rho_ddot)]
+        per_state = [_flat_states(x, batch_shape) for x in (rho, rho_dot, rho_ddot)]
         if wrench is not None and wrench.ndim > 1:
-            per_state.append(flat(wrench))
+            per_state.append(_flat_states(wrench, batch_shape))
         (rho, rho_dot, rho_ddot, *per_state_wrench), _ = shard_batch(*per_state)
         wrench = per_state_wrench[0] if per_state_wrench else wrench
     return _kernel(

@@ -412,7 +412,7 @@ def _sin_cos_reduced(x):
     against NumPy): one reduction by π/2 and two polynomials, all multiply-adds that XLA
     vectorises (its own float64 sine and cosine are several times slower on this CPU)."""
     fn = jnp.round(x * _INV_PIO2)
-    r, w = x, 0.0
+    r = x
     for part, tail in _PIO2:  # x - fn π/2 as y0 + y1, good to about 150 bits
         t = r
         w = fn * part
