@@ -695,13 +695,22 @@ def _batched(
     )
 
 
+def _as_array(x, dtype=None):
+    """``x`` as a JAX or NumPy array for a jitted call: a JAX array of the dtype passes as it is
+    and anything else goes through NumPy (``jnp.asarray`` costs an eager dispatch each, about a
+    third of an eager call at N = 100, measured); the jitted call converts."""
+    if isinstance(x, jax.Array) and (dtype is None or x.dtype == dtype):
+        return x
+    return np.asarray(x, dtype)
+
+
 def _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, *, finite):
     _check_options(method, gravity)
     _check_state(rho, rho_dot, rho_ddot, external_wrench, finite=finite)
-    rho = jnp.asarray(rho)
+    rho = _as_array(rho)
     dtype = rho.dtype
-    wrench = None if external_wrench is None else jnp.asarray(external_wrench, dtype)
-    return rho, jnp.asarray(rho_dot), jnp.asarray(rho_ddot), wrench, jnp.asarray(gravity, dtype)
+    wrench = None if external_wrench is None else _as_array(external_wrench, dtype)
+    return rho, _as_array(rho_dot), _as_array(rho_ddot), wrench, _as_array(gravity, dtype)
 
 
 def actuator_forces_batch(
@@ -751,7 +760,7 @@ def force_analysis(
     With ``friction``, ``power`` is the actuators' (friction losses included).
     """
     args = _batch_inputs(rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=False)
-    threshold = jnp.asarray(threshold, args[0].dtype)
+    threshold = _as_array(threshold, args[0].dtype)
     return _batched(
         platform, *args, threshold, method=method, analysis=True, friction=friction, legs=legs
     )
