@@ -9,23 +9,36 @@ For ``jax.jit(jax.vmap(actuator_forces))`` on the benchmark's random states, pri
   traced program: their ratio is how often XLA's fusion recomputes a value instead of reading
   it from memory;
 * from a ``jax.profiler`` trace of a few calls: the time the CPU threads spent in each kind of
-  thunk (a fusion's name without its number), and how busy the threads were over the calls.
+  thunk (a fusion's name without its number), and how busy the threads were over the calls;
+* the rate of the same calls in a child process pinned to one core (XLA then runs one
+  thread) beside the rate on all cores: the parallel speed-up. Read it rather than the
+  profiler's busy fraction, which tracing lowers: at N = 250,000 one run gave 53 % busy under
+  the profiler and a 1.84x speed-up on two cores without it. On this workplace's shared VM
+  the one-core rate held at 2.0e6/s over minutes while the two-core rate ranged from
+  2.1e6 to 3.6e6/s: the second core is shared with other load.
 
 Not a test; what it showed is summarised in the README's Performance section.
 """
 
-import argparse
-import collections
-import re
-import tempfile
-import time
-from pathlib import Path
+import os
+import sys
 
-import jax
-import jax.numpy as jnp
+if "--one-core" in sys.argv:  # before JAX starts: XLA sizes its CPU thread pool by the affinity
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+import argparse  # noqa: E402
+import collections  # noqa: E402
+import re  # noqa: E402
+import subprocess  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
-from run import states  # noqa: E402
+from run import states, timed  # noqa: E402
 
 import gsp_jax  # noqa: E402
 
@@ -80,11 +93,24 @@ def main():
     parser.add_argument("--dtype", default="float64", choices=["float64", "float32"])
     parser.add_argument("--top", type=int, default=15)
     parser.add_argument("--calls", type=int, default=3)
+    parser.add_argument("--one-core", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     platform = gsp_jax.paper_platform(dtype=args.dtype)
     call = (platform, *(jnp.asarray(x) for x in states(args.n, args.dtype)))
     user = jax.jit(jax.vmap(gsp_jax.actuator_forces, (None, 0, 0, 0)))
     compiled = user.lower(*call).compile()
+    rate = args.n / timed(compiled, call, 5)
+    if args.one_core:
+        print(rate)
+        return
+    child = [sys.executable, __file__, "--one-core", "--n", str(args.n), "--dtype", args.dtype]
+    one_core = subprocess.run(child, capture_output=True, text=True, check=True)
+    rate_one = float(one_core.stdout.split()[-1])
+    cores = len(os.sched_getaffinity(0))
+    print(
+        f"{rate:,.0f} solves/s on {cores} cores, {rate_one:,.0f} on one: speed-up "
+        f"{rate / rate_one:.2f}x ({rate / rate_one / cores:.0%} parallel efficiency)"
+    )
     fusions, loops, fused = hlo_summary(compiled.as_text())
     traced = traced_arithmetic(jax.make_jaxpr(user)(*call).jaxpr)
     print(f"N = {args.n:,}, {args.dtype}: {fusions} fusions, {loops} while loops")
