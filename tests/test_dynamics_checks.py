@@ -166,6 +166,39 @@ def test_float32_in_float32_out():
     assert result.condition_number.dtype == jnp.float32
 
 
+def test_batch_inputs_as_lists_numpy_or_jax(paper):
+    """Lists and NumPy arrays reach the compiled kernel through NumPy, JAX arrays as they are:
+    the same forces, and float32 states on a float32 platform stay float32."""
+    rho, rho_dot, rho_ddot = (
+        np.asarray(x) for x in jax.vmap(_derivatives)(jnp.linspace(0.0, 2.0, 5))
+    )
+    wrench = [1.0, -2.0, 3.0, 0.5, 0.0, -0.5]
+    ref = actuator_forces_batch(
+        paper,
+        jnp.asarray(rho),
+        jnp.asarray(rho_dot),
+        jnp.asarray(rho_ddot),
+        external_wrench=jnp.asarray(wrench),
+        gravity=jnp.asarray(G),
+    )
+    for form in (np.asarray, lambda x: np.asarray(x).tolist()):
+        got = actuator_forces_batch(
+            paper, form(rho), form(rho_dot), form(rho_ddot), external_wrench=wrench, gravity=G
+        )
+        np.testing.assert_array_equal(got, ref)
+        analysis = force_analysis(paper, form(rho), form(rho_dot), form(rho_ddot), threshold=1e3)
+        assert analysis.condition_number.shape == (5,)
+    platform = gsp_jax.paper_platform(dtype=jnp.float32)
+    single = actuator_forces_batch(
+        platform,
+        rho.astype(np.float32),
+        rho_dot.astype(np.float32),
+        rho_ddot.astype(np.float32),
+        gravity=G,
+    )
+    assert single.dtype == jnp.float32
+
+
 def test_singular_point_is_flagged_and_warned(paper):
     point4 = gsp_jax.paper_poses()[3]
     zeros = jnp.zeros(6)
