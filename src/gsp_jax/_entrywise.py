@@ -354,10 +354,11 @@ def _conform(x: np.ndarray, aval) -> np.ndarray:
     return _entries(cast, x) if x.size else x
 
 
-def _memoised(name: str, fn, memo: dict):
+def _memoised(name: str, fn, memo: dict, pending: list):
     """``fn`` on entries, computed once per distinct input (the same sine of the same angle is
-    asked for by the rotation, Γ1 and its derivative), materialised if ``name`` is in
-    :data:`MATERIALISED`. The sine and cosine of one batched float64 entry are computed
+    asked for by the rotation, Γ1 and its derivative). Results to materialise (``name`` in
+    :data:`MATERIALISED`, batched) are listed in ``pending`` by their memo keys, for
+    :func:`_materialise_pending`. The sine and cosine of one batched float64 entry are computed
     together by :func:`_sin_cos`."""
 
     def op(*xs):
@@ -366,17 +367,31 @@ def _memoised(name: str, fn, memo: dict):
         if name in ("sin", "cos") and jnp.ndim(xs[0]) > 0 and xs[0].dtype == jnp.float64:
             key = ("sin_cos", id(xs[0]))
             if key not in memo:
-                memo[key] = (materialise(list(_sin_cos(xs[0]))), xs)
+                memo[key] = (list(_sin_cos(xs[0])), xs)
+                pending.append(key)
             return memo[key][0][name == "cos"]
         key = (name, *map(id, xs))
         if key not in memo:
             out = fn(*xs)
+            memo[key] = ([out], xs)  # the inputs are kept alive so that their ids stay unique
             if name in MATERIALISED and not _is_const(out) and jnp.ndim(out) > 0:
-                (out,) = materialise([out])
-            memo[key] = (out, xs)  # the inputs are kept alive so that their ids stay unique
-        return memo[key][0]
+                pending.append(key)
+        return memo[key][0][0]
 
     return op
+
+
+def _materialise_pending(out: np.ndarray, pending: list, memo: dict) -> np.ndarray:
+    """The results listed in ``pending`` (by one equation over all its entries) materialised
+    together, in one loop rather than one per entry; ``out`` with them in place."""
+    if not pending:
+        return out
+    raw = [v for key in pending for v in memo[key][0]]
+    done = dict(zip(map(id, raw), materialise(raw), strict=True))
+    for key in pending:
+        values, xs = memo[key]
+        memo[key] = ([done[id(v)] for v in values], xs)
+    return _entries(lambda e: done.get(id(e), e), out)
 
 
 # Reduction by π/2 and kernels on [-π/4, π/4], after fdlibm (e_rem_pio2.c, k_sin.c, k_cos.c):
@@ -469,12 +484,14 @@ def evaluate(
         name, params = eqn.primitive.name, eqn.params
         ins = [read(v) for v in eqn.invars]
         if name in _ELEMENTWISE:
-            outs = [_entries(_memoised(name, _ELEMENTWISE[name], memo), *ins)]
+            pending = []
+            out = _entries(_memoised(name, _ELEMENTWISE[name], memo, pending), *ins)
+            outs = [_materialise_pending(out, pending, memo)]
         elif name in _STRUCTURAL:
             outs = [_STRUCTURAL[name](*ins, **params)]
         elif name == "integer_pow":
             y = params["y"]
-            outs = [_entries(_memoised(f"integer_pow{y}", _integer_pow(y), memo), ins[0])]
+            outs = [_entries(_memoised(f"integer_pow{y}", _integer_pow(y), memo, []), ins[0])]
         elif name == "convert_element_type":
             outs = [ins[0]]  # cast by _conform
         elif name == "iota":
