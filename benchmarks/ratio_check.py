@@ -3,11 +3,12 @@
     python benchmarks/ratio_check.py [--n 100000] [--min-ratio 2.5]
 
 Times ``jax.jit(jax.vmap(actuator_forces))`` and the vectorised NumPy implementation of
-``benchmarks/run.py`` on the same states, in this process, and fails (exit 1) only when the
-library falls below ``min_ratio`` times NumPy's throughput. On the 2-core machine this project
-is developed on the ratio is 8.7-9.5 at N = 1e5 (see results_float64.md); 2.5 leaves room for
-noisy CI machines and still catches the loss of the entrywise evaluation (the vmapped blocks it
-falls back to run at 1.6-1.8 times NumPy) or an accidental Python loop, never an absolute time.
+``benchmarks/run.py`` on the same states, in this process and in turns, and fails (exit 1)
+only when the library falls below ``min_ratio`` times NumPy's throughput. On the 2-core
+machine this project is developed on the ratio is 8.7-9.5 at N = 1e5 (see
+results_float64.md); 2.5 leaves room for noisy CI machines and still catches the loss of the
+entrywise evaluation (the vmapped blocks it falls back to run at 1.6-1.8 times NumPy) or an
+accidental Python loop, never an absolute time.
 """
 
 import argparse
@@ -17,7 +18,7 @@ import sys
 import jax
 import jax.numpy as jnp
 import numpy as np
-from run import numpy_vectorised, states, timed
+from run import numpy_vectorised, states, timed_together
 
 import gsp_jax
 
@@ -35,8 +36,9 @@ def main() -> int:
     ours = np.asarray(user(*call))
     ref = numpy_vectorised(platform, rho, rd, rdd)
     agree = np.max(np.abs(ours - ref)) / np.max(np.abs(ref))
-    library = timed(user, call, args.repeats)
-    baseline = timed(lambda *a: numpy_vectorised(platform, *a), (rho, rd, rdd), args.repeats)
+    numpy_call = (lambda *a: numpy_vectorised(platform, *a), (rho, rd, rdd))
+    seconds = timed_together({"library": (user, call), "numpy": numpy_call}, args.repeats)
+    library, baseline = seconds["library"], seconds["numpy"]
     ratio = baseline / library
     print(
         f"ratio check on {host.machine()}, N = {args.n:,}: library {args.n / library:,.0f}/s, "

@@ -120,13 +120,22 @@ def naive_jax(platform):
     return jax.jit(jax.vmap(one))
 
 
-def timed(fn, args, repeats):
-    times = []
+def timed_together(calls: dict, repeats: int) -> dict:
+    """Median seconds per call of each ``name: (fn, args)``, timed in turns (one call of each
+    per round): a shared machine's speed drifts over minutes (here by up to 25 %), and timing
+    the candidates in turns exposes them all to the same drift, so their ratios hold."""
+    times = {name: [] for name in calls}
     for _ in range(repeats):
-        start = time.perf_counter()
-        jax.block_until_ready(fn(*args))
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+        for name, (fn, args) in calls.items():
+            start = time.perf_counter()
+            jax.block_until_ready(fn(*args))
+            times[name].append(time.perf_counter() - start)
+    return {name: float(np.median(t)) for name, t in times.items()}
+
+
+def timed(fn, args, repeats):
+    """Median seconds per call of ``fn(*args)``."""
+    return timed_together({None: (fn, args)}, repeats)[None]
 
 
 def jax_peak_bytes(lowered) -> float:
@@ -189,13 +198,13 @@ def solve_forms(n, dtype, repeats):
             (A_last, b_last),
         ),
     }
-    rows = []
+    errors = {}
     for name, (fn, call) in forms.items():
         out = np.asarray(fn(*call))
         out = out.T if out.shape[0] == 6 and out.shape != ref.shape else out
-        err = float(np.max(np.abs(out - ref) / np.max(np.abs(ref), axis=1, keepdims=True)))
-        rows.append((name, n / timed(fn, call, repeats), err))
-    return rows
+        errors[name] = float(np.max(np.abs(out - ref) / np.max(np.abs(ref), axis=1, keepdims=True)))
+    seconds = timed_together(forms, repeats)
+    return [(name, n / seconds[name], errors[name]) for name in forms]
 
 
 def _scalar_solve(A, b, pivot=True):
@@ -337,20 +346,24 @@ def main():
                 start = time.perf_counter()
                 lower(*call).compile()
                 compile_times[name] = time.perf_counter() - start
+        errors = {}
         for name, (fn, call) in candidates.items():
             out = fn(*call)  # warm-up and compile
             out = np.asarray(getattr(out, "forces", out))
-            err = np.max(np.abs(out - ref)) / np.max(np.abs(ref))
-            seconds = timed(fn, call, args.repeats if n < 1e6 else 3)
+            errors[name] = np.max(np.abs(out - ref)) / np.max(np.abs(ref))
+        seconds = timed_together(candidates, args.repeats if n < 1e6 else 3)
+        for name, (fn, call) in candidates.items():
+            err = errors[name]
             if name.startswith("numpy"):
                 memory = numpy_peak_bytes(fn, call)
             elif name == "actuator_forces_batch":
                 memory = jax_peak_bytes(_batch_kernel(platform, jrho, jrd, jrdd))
             else:
                 memory = jax_peak_bytes(jax.jit(fn).lower(*call))
-            rows.append((n, name, n / seconds, err, memory))
+            rate = n / seconds[name]
+            rows.append((n, name, rate, err, memory))
             print(
-                f"N={n:>9,} {name:<28} {n / seconds:>12,.0f} solves/s  (max rel. diff {err:.1e}, "
+                f"N={n:>9,} {name:<28} {rate:>12,.0f} solves/s  (max rel. diff {err:.1e}, "
                 f"peak {memory / 2**20:.1f} MiB)",
                 flush=True,
             )
@@ -361,7 +374,8 @@ def main():
         f"# Force-solve throughput ({args.dtype})",
         "",
         f"Machine: {machine}; {versions}; device: {jax.devices()[0].device_kind}.",
-        "Median of repeats after compilation; ratios against vectorised NumPy in the same run.",
+        "Median of repeats after compilation, the candidates timed in turns; ratios against "
+        "vectorised NumPy in the same run.",
         "",
         "| N | implementation | solves/s | × NumPy vectorised | max rel. diff | peak MiB |",
         "| ---: | --- | ---: | ---: | ---: | ---: |",
