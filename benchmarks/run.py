@@ -121,12 +121,16 @@ def naive_jax(platform):
 
 
 def timed_together(calls: dict, repeats: int) -> dict:
-    """Median seconds per call of each ``name: (fn, args)``, timed in turns (one call of each
-    per round): a shared machine's speed drifts over minutes (here by up to 25 %), and timing
-    the candidates in turns exposes them all to the same drift, so their ratios hold."""
+    """Median seconds per call of each ``name: (fn, args)``, timed in turns: a shared machine's
+    speed drifts over minutes (here by up to 25 %), and rounds of one timed call of each expose
+    them all to the same drift, so their ratios hold. Each timed call follows an untimed one
+    of the same candidate: the first call after another candidate pays for the memory that one
+    freed (measured: 0.42 s against 0.225 s for the user's route at N = 1e6 after the naive
+    route's 4.8 GB, in system time)."""
     times = {name: [] for name in calls}
     for _ in range(repeats):
         for name, (fn, args) in calls.items():
+            jax.block_until_ready(fn(*args))
             start = time.perf_counter()
             jax.block_until_ready(fn(*args))
             times[name].append(time.perf_counter() - start)
