@@ -602,6 +602,11 @@ def _flat_states(x, lead_shape) -> Array:
     return jnp.broadcast_to(x, (*lead_shape, 6)).reshape(-1, 6)
 
 
+def _per_state(wrench) -> bool:
+    """Whether a batch's wrench is given per state (else None or one ``(6,)`` for all)."""
+    return wrench is not None and wrench.ndim > 1
+
+
 @partial(jax.jit, static_argnames=("method", "analysis", "platform_axis", "batch_shape"))
 def _kernel(
     platform,
@@ -629,7 +634,7 @@ def _kernel(
     """
     lead_shape = rho.shape[:-1]
     rho, rho_dot, rho_ddot = (_flat_states(x, lead_shape) for x in (rho, rho_dot, rho_ddot))
-    per_state = wrench is not None and wrench.ndim > 1
+    per_state = _per_state(wrench)
     if per_state:
         wrench = _flat_states(wrench, lead_shape)
 
@@ -674,7 +679,7 @@ def _batched(
     batch_shape = tuple(rho.shape[:-1])
     if len(jax.local_devices()) > 1:
         per_state = [_flat_states(x, batch_shape) for x in (rho, rho_dot, rho_ddot)]
-        if wrench is not None and wrench.ndim > 1:
+        if _per_state(wrench):
             per_state.append(_flat_states(wrench, batch_shape))
         (rho, rho_dot, rho_ddot, *per_state_wrench), _ = shard_batch(*per_state)
         wrench = per_state_wrench[0] if per_state_wrench else wrench
