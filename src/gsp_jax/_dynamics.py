@@ -230,7 +230,9 @@ BLOCK = 8192
 
 #: States per block of the entrywise evaluation (see :func:`_map_in_blocks`): on a 2-core CPU,
 #: float64, N = 1e6, blocks of 125,000 states ran at 4.65e6 solves/s, of 100,000 at 4.8e6, of
-#: 62,500 at 4.6e6, of 32,768 at 4.3e6 and of 250,000 at 4.4e6 (one run each: ±5 % noise).
+#: 62,500 at 4.6e6, of 32,768 at 4.3e6 and of 250,000 at 4.4e6 (one run each). Alternating
+#: runs of 62,500 against 125,000 later favoured either by 9 %, depending on the order: this
+#: machine drifts by up to 25 %, so no block size from 62,500 to 125,000 is known to be best.
 ENTRYWISE_BLOCK = 131072
 
 
@@ -269,7 +271,7 @@ def _map_in_blocks(fn, in_batched, args):
 
     Entrywise: ``fn`` is traced once for one state and evaluated over blocks of
     :data:`ENTRYWISE_BLOCK` states, each entry one 1-D array over the block (2-core CPU,
-    float64, N = 1e6: about 4.8e6 force solves per second against 7e5 for vmapped blocks); its
+    float64, N = 1e6: 4.0e6 to 4.9e6 force solves per second against 7e5 for vmapped blocks); its
     derivatives are those of the vmapped blocks (a ``custom_jvp``), so differentiated programs
     stay compact. Otherwise
     (a primitive the evaluation lacks: loops, gathers), vmapped blocks of :data:`BLOCK` states:

@@ -2,7 +2,7 @@
 
 Why: XLA's CPU backend vectorises long 1-D elementwise loops well, and small-matrix code over
 a leading batch axis poorly (measured on the force solve, 2-core CPU, float64, N = 1e6: 7e5
-states/s vmapped; the same per-state program evaluated here 4.8e6/s). The per-state code stays
+states/s vmapped; the same per-state program evaluated here 4.0e6-4.9e6/s). The per-state code stays
 the one written for a single state (Ψ and the rest are not written twice): it is traced to a
 jaxpr, and
 :func:`evaluate` runs that jaxpr with every value of shape ``S`` held as a NumPy object array of
