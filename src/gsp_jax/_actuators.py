@@ -55,7 +55,7 @@ class DriveRequirements(NamedTuple):
     electrical_power: Array
 
 
-def _check_drive(drive: BallScrewDrive) -> None:
+def check_drive(drive: BallScrewDrive) -> None:
     """Concrete values only: finite scalars or (6,), inertias >= 0, the rest > 0, η <= 1."""
     for name, value in drive._asdict().items():
         if isinstance(value, jax.core.Tracer):
@@ -88,7 +88,7 @@ def drive_requirements(
         force: actuator force Q along each leg, N (pushing-positive), ``(..., 6)``.
         leg_velocity, leg_acceleration: q̇ in m/s and q̈ in m/s², ``(..., 6)``.
     """
-    _check_drive(drive)
+    check_drive(drive)
     Q, q_dot, q_ddot = (jnp.asarray(x) for x in (force, leg_velocity, leg_acceleration))
     ratio = 2 * jnp.pi / jnp.asarray(drive.lead, Q.dtype)  # rad per metre
     speed, accel = ratio * q_dot, ratio * q_ddot

@@ -18,10 +18,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._actuators import BallScrewDrive, _check_drive, drive_requirements
+from ._actuators import BallScrewDrive, check_drive, drive_requirements
 from ._dynamics import JointFriction
 from ._legs import Legs
-from ._platform import _FIELDS, Platform
+from ._platform import FIELDS, Platform
 
 REQUIRED = ("base_anchors", "platform_anchors")
 SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive}
@@ -91,7 +91,7 @@ def _section(path: Path, name: str, data) -> NamedTuple:
     section = cls(**values)
     if name == "drive":
         try:
-            _check_drive(section)
+            check_drive(section)
         except ValueError as err:
             raise ValueError(f"{path}: {err}") from None
     return section
@@ -115,8 +115,8 @@ def load_machine(path) -> Machine:
     path = Path(path)
     data = _read_object(path)
     sections = {name: _section(path, name, data.pop(name)) for name in SECTIONS if name in data}
-    allowed = (*_FIELDS, *SECTIONS)
-    unknown = sorted(set(data) - set(_FIELDS))
+    allowed = (*FIELDS, *SECTIONS)
+    unknown = sorted(set(data) - set(FIELDS))
     if unknown:
         raise ValueError(
             f"{path}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}"
@@ -145,7 +145,7 @@ def load_platform(path) -> Platform:
 
 def platform_to_dict(platform: Platform) -> dict:
     """The platform-file object of a platform (lists of floats)."""
-    return {name: np.asarray(getattr(platform, name)).tolist() for name in _FIELDS}
+    return {name: np.asarray(getattr(platform, name)).tolist() for name in FIELDS}
 
 
 def machine_to_dict(machine: Machine) -> dict:

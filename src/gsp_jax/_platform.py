@@ -4,23 +4,17 @@ Frames: ``world`` is the base frame (z up, gravity along -z); ``platform`` is th
 the moving plate, origin at the plate centre P. Lengths in metres, masses in kilograms.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-_FIELDS = ("base_anchors", "platform_anchors", "mass", "inertia", "com", "leg_min", "leg_max")
-_SHAPES = {
-    "base_anchors": (6, 3),
-    "platform_anchors": (6, 3),
-    "mass": (),
-    "inertia": (3, 3),
-    "com": (3,),
-    "leg_min": (6,),
-    "leg_max": (6,),
-}
+
+def _leaf(shape: tuple[int, ...]):
+    """A Platform field: an array leaf of the pytree with the shape it must have."""
+    return field(metadata={"shape": shape})
 
 
 def _is_concrete(x) -> bool:
@@ -48,13 +42,13 @@ class Platform:
             broadcast), ``0 < leg_min < leg_max``.
     """
 
-    base_anchors: Array
-    platform_anchors: Array
-    mass: Array
-    inertia: Array
-    com: Array
-    leg_min: Array
-    leg_max: Array
+    base_anchors: Array = _leaf((6, 3))
+    platform_anchors: Array = _leaf((6, 3))
+    mass: Array = _leaf(())
+    inertia: Array = _leaf((3, 3))
+    com: Array = _leaf((3,))
+    leg_min: Array = _leaf((6,))
+    leg_max: Array = _leaf((6,))
 
     def __init__(
         self,
@@ -87,24 +81,29 @@ class Platform:
             _check_physics(values)
 
     def tree_flatten(self):
-        return tuple(getattr(self, f) for f in _FIELDS), None
+        return tuple(getattr(self, f) for f in FIELDS), None
 
     @classmethod
     def tree_unflatten(cls, aux, children):
         # Bypasses __init__: jax transformations rebuild platforms from tracers or placeholders.
         obj = object.__new__(cls)
-        for name, child in zip(_FIELDS, children, strict=True):
+        for name, child in zip(FIELDS, children, strict=True):
             object.__setattr__(obj, name, child)
         return obj
 
     def replace(self, **changes) -> "Platform":
         """A copy with some fields changed (validated like a new platform)."""
-        values = {f: getattr(self, f) for f in _FIELDS} | changes
+        values = {f: getattr(self, f) for f in FIELDS} | changes
         return Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
 
     def __repr__(self) -> str:
-        shapes = ", ".join(f"{f}={getattr(self, f).shape}" for f in _FIELDS)
+        shapes = ", ".join(f"{f}={getattr(self, f).shape}" for f in FIELDS)
         return f"Platform({shapes})"
+
+
+#: The fields in pytree order and the shape of each, both from the one declaration above.
+SHAPES = {f.name: f.metadata["shape"] for f in fields(Platform)}
+FIELDS = tuple(SHAPES)
 
 
 def _check_array(name: str, value) -> None:
@@ -112,8 +111,8 @@ def _check_array(name: str, value) -> None:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:
         raise ValueError(f"Platform.{name}: not a numeric array ({err})") from None
-    if arr.shape != _SHAPES[name]:
-        raise ValueError(f"Platform.{name}: expected shape {_SHAPES[name]}, got {arr.shape}")
+    if arr.shape != SHAPES[name]:
+        raise ValueError(f"Platform.{name}: expected shape {SHAPES[name]}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"Platform.{name}: contains NaN or inf")
 

@@ -210,7 +210,7 @@ def runs(mask) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
-def _intervals(x, mask) -> list[list[float]]:
+def intervals(x, mask) -> list[list[float]]:
     """``[x_first, x_last]`` of each run of True in mask."""
     return [[float(x[a]), float(x[b])] for a, b in runs(mask)]
 
@@ -246,8 +246,8 @@ def check_trajectory(
     return TrajectoryCheck(
         times=times,
         analysis=analysis,
-        near_singular_intervals=_intervals(times, np.asarray(analysis.near_singular)),
-        out_of_stroke_intervals=_intervals(times, ~np.asarray(analysis.within_stroke)),
+        near_singular_intervals=intervals(times, np.asarray(analysis.near_singular)),
+        out_of_stroke_intervals=intervals(times, ~np.asarray(analysis.within_stroke)),
     )
 
 

@@ -32,7 +32,7 @@ CONVENTIONS = {
 def _paper_data(out_dir: Path, plot: bool, legs=None) -> dict:
     from . import NEAR_SINGULAR_CONDITION, plotting
     from ._paper import ILLUSTRATIVE_LEGS, SINGULAR_POINT, paper_example
-    from ._sweeps import _intervals
+    from ._sweeps import intervals
 
     r = paper_example(legs=ILLUSTRATIVE_LEGS if legs is None else legs)
     variants = {}
@@ -77,7 +77,7 @@ def _paper_data(out_dir: Path, plot: bool, legs=None) -> dict:
             "max_condition_number": float(r.track_condition.max()),
             "max_abs_force": float(np.abs(r.track_forces).max()),
             "near_singular_fraction": float(np.mean(r.track_condition > NEAR_SINGULAR_CONDITION)),
-            "near_singular_stretches": _intervals(
+            "near_singular_stretches": intervals(
                 r.track_s, r.track_condition > NEAR_SINGULAR_CONDITION
             ),
         },
