@@ -153,14 +153,15 @@ def jax_peak_bytes(lowered) -> float:
 
 def _batch_kernel(platform, rho, rho_dot, rho_ddot):
     """The compiled kernel behind actuator_forces_batch, lowered for these states (one
-    device: no padding), and its arguments."""
-    from gsp_jax._dynamics import _kernel
+    device: no sharding)."""
+    from gsp_jax._batching import _kernel
+    from gsp_jax._forces import _row_program
 
-    dtype = rho.dtype
-    call = (platform, rho, rho_dot, rho_ddot, None, jnp.asarray(G, dtype))
-    call += (jnp.asarray(gsp_jax.NEAR_SINGULAR_CONDITION, dtype), None, None)
-    options = {"method": "twist", "analysis": False, "platform_axis": False}
-    return _kernel.lower(*call, **options, batch_shape=rho.shape[:-1])
+    loads = gsp_jax.Loads(None, jnp.asarray(G, rho.dtype))
+    options = {"platform_axis": False, "backend": "auto", "batch_shape": rho.shape[:-1]}
+    return _kernel.lower(
+        _row_program("twist"), platform, (rho, rho_dot, rho_ddot), loads, None, **options
+    )
 
 
 def numpy_peak_bytes(fn, call) -> float:
@@ -174,7 +175,7 @@ def numpy_peak_bytes(fn, call) -> float:
 
 def solve_forms(n, dtype, repeats):
     """The 6x6 solve alone, batched: rows (name, solves/s, max rel. error against LAPACK)."""
-    from gsp_jax._dynamics import _map_in_blocks
+    from gsp_jax._batching import map_states
     from gsp_jax._linalg import solve
 
     rng = np.random.default_rng(1)
@@ -188,7 +189,7 @@ def solve_forms(n, dtype, repeats):
             (jnp.asarray(A), jnp.asarray(b)),
         ),
         "library solve evaluated entrywise (as inside vmap(actuator_forces))": (
-            jax.jit(lambda A, b: _map_in_blocks(solve, (True, True), (A, b))),
+            jax.jit(lambda A, b: map_states(solve, (True, True), (A, b))),
             (jnp.asarray(A), jnp.asarray(b)),
         ),
         "jnp.linalg.solve (LAPACK)": (

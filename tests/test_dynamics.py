@@ -189,7 +189,9 @@ def test_vmap_maps_in_blocks_with_unchanged_values_and_derivatives():
     """Over more than one block, jax.vmap(actuator_forces) takes its custom batching rule (equal
     blocks, one padded state); values, grad through the vmap and jacfwd inside it equal the
     plain, unblocked computation."""
-    from gsp_jax._dynamics import BLOCK, _state_forces
+    from gsp_jax._batching import BLOCK
+    from gsp_jax._loads import Loads
+    from gsp_jax._solve import state_forces
 
     platform = random_platform(8)
     n = BLOCK + 101
@@ -199,7 +201,7 @@ def test_vmap_maps_in_blocks_with_unchanged_values_and_derivatives():
     gravity = jnp.asarray(gsp_jax.STANDARD_GRAVITY)
 
     def plain(pl, r, rd, rdd):
-        return _state_forces(pl, r, rd, rdd, jnp.zeros(6), gravity, None, None, method="twist")
+        return state_forces(pl, r, rd, rdd, Loads(jnp.zeros(6), gravity), method="twist")
 
     def blocked(pl, r, rd, rdd):
         return actuator_forces(pl, r, rd, rdd)

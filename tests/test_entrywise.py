@@ -11,7 +11,9 @@ import pytest
 
 import gsp_jax
 from gsp_jax import _entrywise
-from gsp_jax._dynamics import ENTRYWISE_BLOCK, _map_in_blocks, _state_forces
+from gsp_jax._batching import ENTRYWISE_BLOCK, map_states
+from gsp_jax._loads import Loads
+from gsp_jax._solve import state_forces
 
 FRICTION = gsp_jax.JointFriction(viscous=40.0, coulomb=8.0, spherical_viscous=1.5)
 LEGS = gsp_jax.Legs()
@@ -68,15 +70,15 @@ def test_every_option_is_evaluated_entrywise(paper):
         (FRICTION, LEGS, "twist"),
     ]:
         closed = jax.make_jaxpr(
-            lambda r, f=friction, g=legs, m=method: _state_forces(
-                paper, r, x, x, x, 9.8, f, g, method=m
+            lambda r, f=friction, g=legs, m=method: state_forces(
+                paper, r, x, x, Loads(x, 9.8, f, g), method=m
             )
         )(x + jnp.asarray([0, 0, 2, 0.1, 0.2, 0.3]))
-        assert not _entrywise.missing(closed.jaxpr), (friction, legs, method)
+        assert not _entrywise.unsupported(closed.jaxpr), (friction, legs, method)
     closed = jax.make_jaxpr(lambda r: gsp_jax.singularity_measures(paper, r).condition_number)(
         jnp.asarray(gsp_jax.paper_poses()[1])
     )
-    assert _entrywise.missing(closed.jaxpr) == {"scan", "sort"}
+    assert _entrywise.unsupported(closed.jaxpr) == {"scan", "sort"}
 
 
 @pytest.mark.parametrize("n", [ENTRYWISE_BLOCK + 37, 2 * ENTRYWISE_BLOCK + 2, 1001])
@@ -182,7 +184,7 @@ def test_primitives_against_vmap():
 
     x = jax.random.normal(jax.random.key(0), (100, 18))
     w = jnp.linspace(-1.0, 1.0, 18)
-    out = jax.jit(lambda x, w: _map_in_blocks(fn, (True, False), (x, w)))(x, w)
+    out = jax.jit(lambda x, w: map_states(fn, (True, False), (x, w)))(x, w)
     ref = jax.vmap(fn, (0, None))(x, w)
     for o, r in zip(out, ref, strict=True):
         assert o.dtype == r.dtype
@@ -204,11 +206,11 @@ def test_sine_and_cosine_within_one_ulp():
         [rng.uniform(-s, s, 200_000) for s in (1.0, 10.0, 1e3, _entrywise.SIN_COS_LIMIT)]
         + [multiples, np.nextafter(multiples, np.inf), np.nextafter(multiples, -np.inf)]
     )
-    sin, cos = jax.jit(_entrywise._sin_cos)(x)
+    sin, cos = jax.jit(_entrywise.sin_cos)(x)
     assert _ulps(sin, np.sin(x)).max() <= 1
     assert _ulps(cos, np.cos(x)).max() <= 1
     special = np.array([0.0, -0.0, 5e-324, -1e-310, 1e-9, np.nan, np.inf, -np.inf])
-    sin, cos = (np.asarray(y) for y in jax.jit(_entrywise._sin_cos)(special))
+    sin, cos = (np.asarray(y) for y in jax.jit(_entrywise.sin_cos)(special))
     np.testing.assert_array_equal(sin[:5], special[:5])
     assert np.signbit(sin[1]) and not np.signbit(sin[0])
     np.testing.assert_array_equal(cos[:4], 1.0)
@@ -218,7 +220,7 @@ def test_sine_and_cosine_within_one_ulp():
 def test_sine_and_cosine_beyond_the_limit_are_jnps():
     """A block with an angle past the limit takes jnp's sine and cosine, all of it."""
     x = jnp.asarray([0.5, 2 * _entrywise.SIN_COS_LIMIT, -3e300])
-    sin, cos = jax.jit(_entrywise._sin_cos)(x)
+    sin, cos = jax.jit(_entrywise.sin_cos)(x)
     np.testing.assert_array_equal(sin, jax.jit(jnp.sin)(x))
     np.testing.assert_array_equal(cos, jax.jit(jnp.cos)(x))
 
@@ -231,7 +233,7 @@ def test_sine_and_cosine_in_the_evaluation(scale):
         return jnp.sin(x) * jnp.cos(x) + jnp.sin(x[::-1]), jnp.cos(x)
 
     x = scale * jax.random.normal(jax.random.key(1), (64, 3))
-    out = jax.jit(lambda x: _map_in_blocks(fn, (True,), (x,)))(x)
+    out = jax.jit(lambda x: map_states(fn, (True,), (x,)))(x)
     ref = jax.vmap(fn)(x)
     for o, r in zip(out, ref, strict=True):
         np.testing.assert_allclose(o, r, rtol=1e-15, atol=4e-16)

@@ -106,7 +106,7 @@ def test_sizing_report(paper):
 def test_blocked_kernel_pads_and_cuts_back(paper):
     """More states than one block, not a whole number of blocks: the padded tail is cut off and
     every state equals the user's jit(vmap(actuator_forces))."""
-    from gsp_jax._dynamics import BLOCK
+    from gsp_jax._batching import BLOCK
 
     n = 2 * BLOCK + 37
     rho = gsp_jax.sample_poses(jax.random.key(3), n, jnp.asarray(gsp_jax.paper_poses()[1]))

@@ -5,6 +5,9 @@ from importlib.metadata import PackageNotFoundError, version
 from ._actuators import BallScrewDrive as BallScrewDrive
 from ._actuators import DriveRequirements as DriveRequirements
 from ._actuators import drive_requirements as drive_requirements
+from ._analysis import ForceAnalysis as ForceAnalysis
+from ._analysis import force_analysis as force_analysis
+from ._batching import EntrywiseFallbackWarning as EntrywiseFallbackWarning
 from ._design import DesignObjective as DesignObjective
 from ._design import DesignProblem as DesignProblem
 from ._design import DesignResult as DesignResult
@@ -16,18 +19,10 @@ from ._design import design_terms as design_terms
 from ._design import evaluate_design as evaluate_design
 from ._design import optimise_design as optimise_design
 from ._design import smooth_max as smooth_max
-from ._dynamics import STANDARD_GRAVITY as STANDARD_GRAVITY
-from ._dynamics import ForceAnalysis as ForceAnalysis
-from ._dynamics import JointFriction as JointFriction
-from ._dynamics import NearSingularWarning as NearSingularWarning
-from ._dynamics import RigidMotion as RigidMotion
-from ._dynamics import actuator_forces as actuator_forces
-from ._dynamics import actuator_forces_batch as actuator_forces_batch
-from ._dynamics import actuator_forces_twist as actuator_forces_twist
-from ._dynamics import force_analysis as force_analysis
-from ._dynamics import k1_matrix as k1_matrix
-from ._dynamics import motion_from_euler as motion_from_euler
-from ._dynamics import platform_wrench as platform_wrench
+from ._forces import actuator_forces as actuator_forces
+from ._forces import actuator_forces_batch as actuator_forces_batch
+from ._forces import actuator_forces_twist as actuator_forces_twist
+from ._friction import JointFriction as JointFriction
 from ._io import Machine as Machine
 from ._io import load_machine as load_machine
 from ._io import load_platform as load_platform
@@ -66,6 +61,11 @@ from ._layouts import initial_layout as initial_layout
 from ._layouts import layout_platform as layout_platform
 from ._layouts import semi_regular_platform as semi_regular_platform
 from ._legs import Legs as Legs
+from ._loads import STANDARD_GRAVITY as STANDARD_GRAVITY
+from ._loads import Loads as Loads
+from ._motion import RigidMotion as RigidMotion
+from ._motion import k1_matrix as k1_matrix
+from ._motion import motion_from_euler as motion_from_euler
 from ._paper import ILLUSTRATIVE_LEGS as ILLUSTRATIVE_LEGS
 from ._paper import PAPER_TABLE2 as PAPER_TABLE2
 from ._paper import PAPER_TABLE3 as PAPER_TABLE3
@@ -78,17 +78,18 @@ from ._rotations import euler_angles as euler_angles
 from ._rotations import euler_rate_matrix as euler_rate_matrix
 from ._rotations import rotation_matrix as rotation_matrix
 from ._rotations import so3_exp as so3_exp
+from ._sizing import DriveSizing as DriveSizing
+from ._sizing import SizingReport as SizingReport
+from ._sizing import sizing_report as sizing_report
+from ._state_checks import NearSingularWarning as NearSingularWarning
 from ._stiffness import cartesian_compliance as cartesian_compliance
 from ._stiffness import cartesian_stiffness as cartesian_stiffness
-from ._sweeps import DriveSizing as DriveSizing
-from ._sweeps import SizingReport as SizingReport
 from ._sweeps import TrajectoryCheck as TrajectoryCheck
 from ._sweeps import WorkspaceMap as WorkspaceMap
 from ._sweeps import check_trajectory as check_trajectory
 from ._sweeps import orientation_grid as orientation_grid
 from ._sweeps import platform_sweep as platform_sweep
 from ._sweeps import position_grid as position_grid
-from ._sweeps import sizing_report as sizing_report
 from ._sweeps import stack_platforms as stack_platforms
 from ._sweeps import sweep as sweep
 from ._sweeps import workspace_map as workspace_map
@@ -100,6 +101,7 @@ from ._trajectory import paper_track as paper_track
 from ._trajectory import read_trajectory_csv as read_trajectory_csv
 from ._trajectory import sample_spline as sample_spline
 from ._trajectory import trajectory_from_csv as trajectory_from_csv
+from ._wrench import platform_wrench as platform_wrench
 
 try:
     __version__ = version("gsp_jax")

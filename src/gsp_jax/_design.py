@@ -27,12 +27,14 @@ import optax
 from jax import Array
 from tqdm import tqdm
 
+from ._batching import map_states
 from ._checks import check_array
-from ._dynamics import STANDARD_GRAVITY, _forces, _legs_and_jacobian, motion_from_euler
-from ._kinematics import _homogenised_jacobian, characteristic_length
+from ._kinematics import characteristic_length, homogenised_jacobian
 from ._layouts import Layout, layout_platform
 from ._linalg import singular_values
+from ._loads import STANDARD_GRAVITY, Loads
 from ._platform import Platform
+from ._solve import solve_state
 from ._trajectory import Spline, dense_times, sample_spline
 
 
@@ -193,18 +195,20 @@ class DesignTerms(NamedTuple):
 
 
 def _condition_and_forces(platform, problem, kind):
-    """log condition number ``(N,)``, forces ``(N, 6)`` and leg lengths ``(N, 6)``."""
-    length = characteristic_length(platform)
+    """log condition number ``(N,)``, forces ``(N, 6)`` and leg lengths ``(N, 6)``, mapped over
+    the states by :func:`gsp_jax._batching.map_states`."""
 
-    def one(rho, rho_dot, rho_ddot):
-        motion = motion_from_euler(rho, rho_dot, rho_ddot)
-        q, J = _legs_and_jacobian(platform, motion)
-        Q = _forces(platform, motion, rho, q, J, problem.external_wrench, problem.gravity, "twist")
-        A = _homogenised_jacobian(J, q, length) if kind == "homogenised" else J
-        s = singular_values(A)
+    def one(platform, rho, rho_dot, rho_ddot, loads):
+        _, q, J, Q = solve_state(platform, rho, rho_dot, rho_ddot, loads)
+        if kind == "homogenised":
+            J = homogenised_jacobian(J, q, characteristic_length(platform))
+        s = singular_values(J)
         return jnp.log(s[0]) - jnp.log(s[-1]), Q, q
 
-    return jax.vmap(one)(problem.rho, problem.rho_dot, problem.rho_ddot)
+    loads = Loads(problem.external_wrench, problem.gravity)
+    args = (platform, problem.rho, problem.rho_dot, problem.rho_ddot, loads)
+    shared = jax.tree_util.tree_map(lambda _: False, (platform, loads))
+    return map_states(one, (shared[0], True, True, True, shared[1]), args)
 
 
 def _pair_distances_sq(points: Array) -> Array:

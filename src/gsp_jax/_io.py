@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._actuators import BallScrewDrive, check_drive, drive_requirements
-from ._dynamics import JointFriction
+from ._friction import JointFriction
 from ._legs import Legs
 from ._platform import FIELDS, Platform
 

@@ -25,14 +25,14 @@ from ._rotations import euler_angles, hat, rotation_matrix, so3_exp
 NEAR_SINGULAR_CONDITION = 1e3
 
 
-def _leg_vectors_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
+def leg_vectors_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
     """l_i = r0 + R01 r_Bi - r_Ai, world frame, shape (6, 3)."""
     return p_world[None, :] + platform.platform_anchors @ R_world_platform.T - platform.base_anchors
 
 
-def _psi_pose(platform: Platform, q: Array, p_world: Array, R_world_platform: Array) -> Array:
+def psi_pose(platform: Platform, q: Array, p_world: Array, R_world_platform: Array) -> Array:
     """Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i², the paper's eq. (1) expanded, at a pose (p, R)."""
-    legs_world = _leg_vectors_pose(platform, p_world, R_world_platform)
+    legs_world = leg_vectors_pose(platform, p_world, R_world_platform)
     return jnp.sum(legs_world**2, axis=-1) - q**2
 
 
@@ -56,7 +56,7 @@ def psi(
     check_array("q", q, (6,))
     _check_pose(rho)
     rho = jnp.asarray(rho)
-    return _psi_pose(platform, jnp.asarray(q), rho[:3], rotation_matrix(rho[3:]))
+    return psi_pose(platform, jnp.asarray(q), rho[:3], rotation_matrix(rho[3:]))
 
 
 def jacobians(
@@ -75,7 +75,7 @@ def leg_vectors(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, 
     """Inverse kinematics: the leg vectors ``l_i = B_i - A_i`` in the world frame, metres."""
     _check_pose(rho)
     rho = jnp.asarray(rho)
-    return _leg_vectors_pose(platform, rho[:3], rotation_matrix(rho[3:]))
+    return leg_vectors_pose(platform, rho[:3], rotation_matrix(rho[3:]))
 
 
 def leg_lengths(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6"]:
@@ -83,9 +83,9 @@ def leg_lengths(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, 
     return jnp.linalg.norm(leg_vectors(platform, rho), axis=-1)
 
 
-def _twist_jacobian_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
+def twist_jacobian_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
     def perturbed(dx):
-        return _psi_pose(
+        return psi_pose(
             platform, jnp.zeros(6, dx.dtype), p_world + dx[:3], R_world_platform @ so3_exp(dx[3:])
         )
 
@@ -103,7 +103,7 @@ def twist_jacobian(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Arra
     """
     _check_pose(rho)
     rho = jnp.asarray(rho)
-    return _twist_jacobian_pose(platform, rho[:3], rotation_matrix(rho[3:]))
+    return twist_jacobian_pose(platform, rho[:3], rotation_matrix(rho[3:]))
 
 
 def analytic_jacobian(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 6"]:
@@ -115,7 +115,7 @@ def analytic_jacobian(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[A
     _check_pose(rho)
     rho = jnp.asarray(rho)
     R = rotation_matrix(rho[3:])
-    legs_world = _leg_vectors_pose(platform, rho[:3], R)
+    legs_world = leg_vectors_pose(platform, rho[:3], R)
     u_world = legs_world / jnp.linalg.norm(legs_world, axis=-1, keepdims=True)
     arms_world = platform.platform_anchors @ R.T
     return jnp.concatenate([u_world, jnp.cross(arms_world, u_world)], axis=-1)
@@ -144,19 +144,19 @@ class SingularityMeasures(NamedTuple):
     near_singular: Array
 
 
-def _homogenised_jacobian(J: Array, q: Array, length) -> Array:
+def homogenised_jacobian(J: Array, q: Array, length) -> Array:
     """``diag(1/(2q)) @ J @ blockdiag(I3, I3/L)``: dimensionless rows of the twist Jacobian."""
     scale = jnp.concatenate([jnp.ones(3, J.dtype), jnp.full(3, 1 / length, J.dtype)])
     return J / (2 * q)[:, None] * scale[None, :]
 
 
 @jax.jit
-def _measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures:
+def measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures:
     def cond_and_min(A):
         s = singular_values(A)
         return s[0] / s[-1], s[-1]
 
-    cond, smin = cond_and_min(_homogenised_jacobian(J, q, length))
+    cond, smin = cond_and_min(homogenised_jacobian(J, q, length))
     raw_cond, raw_smin = cond_and_min(J)
     near = ~(cond <= threshold)
     return SingularityMeasures(cond, smin, raw_cond, raw_smin, near)
@@ -184,7 +184,7 @@ def singularity_measures(
     length = characteristic_length(platform) if length_scale is None else length_scale
     rho = jnp.asarray(rho)
     J = twist_jacobian(platform, rho)
-    return _measures_from_twist_jacobian(J, leg_lengths(platform, rho), length, threshold)
+    return measures_from_twist_jacobian(J, leg_lengths(platform, rho), length, threshold)
 
 
 class ForwardKinematicsResult(NamedTuple):
@@ -211,7 +211,7 @@ class ForwardKinematicsResult(NamedTuple):
 @partial(jax.custom_jvp, nondiff_argnums=(0,))
 def _newton(max_iter, tol, platform, q, p0, R0):
     def residual(p, R):
-        return jnp.max(jnp.abs(jnp.linalg.norm(_leg_vectors_pose(platform, p, R), axis=-1) - q))
+        return jnp.max(jnp.abs(jnp.linalg.norm(leg_vectors_pose(platform, p, R), axis=-1) - q))
 
     def cond(state):
         p, R, it, res = state
@@ -219,8 +219,8 @@ def _newton(max_iter, tol, platform, q, p0, R0):
 
     def body(state):
         p, R, it, _ = state
-        J = _twist_jacobian_pose(platform, p, R)
-        dx = -solve(J, _psi_pose(platform, q, p, R))
+        J = twist_jacobian_pose(platform, p, R)
+        dx = -solve(J, psi_pose(platform, q, p, R))
         p, R = p + dx[:3], R @ so3_exp(dx[3:])
         return p, R, it + 1, residual(p, R)
 
@@ -234,8 +234,8 @@ def _newton_jvp(max_iter, primals, tangents):
     tol, platform, q, p0, R0 = primals
     _, d_platform, d_q, _, _ = tangents
     p, R, it = _newton(max_iter, tol, platform, q, p0, R0)
-    _, d_psi = jax.jvp(lambda pl, qq: _psi_pose(pl, qq, p, R), (platform, q), (d_platform, d_q))
-    dx = -solve(_twist_jacobian_pose(platform, p, R), d_psi)
+    _, d_psi = jax.jvp(lambda pl, qq: psi_pose(pl, qq, p, R), (platform, q), (d_platform, d_q))
+    dx = -solve(twist_jacobian_pose(platform, p, R), d_psi)
     d_it = jnp.zeros((), dtype=jax.dtypes.float0)
     return (p, R, it), (dx[:3], R @ hat(dx[3:]), d_it)
 
@@ -280,7 +280,7 @@ def forward_kinematics(
 @partial(jax.jit, static_argnums=(4,))
 def _forward_kinematics(platform, q, rho0, tol, max_iter) -> ForwardKinematicsResult:
     p, R, it = _newton(max_iter, tol, platform, q, rho0[:3], rotation_matrix(rho0[3:]))
-    residual = jnp.max(jnp.abs(jnp.linalg.norm(_leg_vectors_pose(platform, p, R), axis=-1) - q))
+    residual = jnp.max(jnp.abs(jnp.linalg.norm(leg_vectors_pose(platform, p, R), axis=-1) - q))
     converged = residual <= tol
     rho = jnp.concatenate([p, euler_angles(R, rho0[3:])])
     return ForwardKinematicsResult(rho, p, R, converged, residual, it)

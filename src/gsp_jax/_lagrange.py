@@ -23,29 +23,26 @@ import jax.numpy as jnp
 from jax import Array
 from jaxtyping import ArrayLike, Float
 
+from ._batching import vmap_in_blocks
 from ._checks import check_array
-from ._dynamics import (
-    STANDARD_GRAVITY,
-    JointFriction,
-    _friction_terms,
-    _legs_and_jacobian,
-    k1_matrix,
-    motion_from_euler,
-)
+from ._friction import JointFriction, friction_terms
 from ._kinematics import leg_lengths
-from ._legs import Legs, _centres_of_mass, _leg_geometry, _per_leg
+from ._legs import Legs, centres_of_mass, leg_geometry, per_leg
 from ._linalg import solve
+from ._loads import STANDARD_GRAVITY, Loads
+from ._motion import k1_matrix, motion_from_euler
 from ._platform import Platform
 from ._rotations import euler_rate_matrix, rotation_matrix
+from ._solve import legs_and_jacobian
 
 
 def _leg_states(platform, rho, rho_dot, legs):
     """Per leg: u, ω = u × u̇, and the two centres of mass with their velocities (world)."""
-    legs = _per_leg(legs, rho.dtype)
+    legs = per_leg(legs, rho.dtype)
 
     def geometry(r):
-        u, B = _leg_geometry(platform, r[:3], rotation_matrix(r[3:]))
-        return u, *_centres_of_mass(platform, legs, u, B)
+        u, B = leg_geometry(platform, r[:3], rotation_matrix(r[3:]))
+        return u, *centres_of_mass(platform, legs, u, B)
 
     (u, c1, c2), (u_dot, v1, v2) = jax.jvp(geometry, (rho,), (rho_dot,))
     return legs, jnp.cross(u, u_dot), (c1, v1), (c2, v2)
@@ -136,8 +133,8 @@ def _friction(platform, rho, rho_dot, friction):
     if friction is None:
         return jnp.zeros_like(rho)
     motion = motion_from_euler(rho, rho_dot, jnp.zeros_like(rho))
-    q, J = _legs_and_jacobian(platform, motion)
-    spherical_wrench, prismatic = _friction_terms(platform, motion, q, J, friction)
+    q, J = legs_and_jacobian(platform, motion)
+    spherical_wrench, prismatic = friction_terms(platform, motion, q, J, friction)
     return k1_matrix(rho[3:]).T @ spherical_wrench - _leg_jacobian(platform, rho).T @ prismatic
 
 
@@ -161,24 +158,35 @@ def actuator_forces_lagrange(
     for name, value in [("rho", rho), ("rho_dot", rho_dot), ("rho_ddot", rho_ddot)]:
         check_array(name, value, (6,))
     rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
+    loads = Loads(_wrench(rho, external_wrench), jnp.asarray(gravity, rho.dtype), friction, legs)
+    return _vmappable_lagrange_forces(platform, rho, rho_dot, rho_ddot, loads)
+
+
+def _lagrange_state_forces(platform, rho, rho_dot, rho_ddot, loads):
+    """The per-state program of :func:`actuator_forces_lagrange`."""
     tau = (
-        mass_matrix(platform, rho, legs) @ rho_ddot
-        + bias_forces(platform, rho, rho_dot, gravity=gravity, legs=legs)
-        - _external(rho, _wrench(rho, external_wrench))
-        - _friction(platform, rho, rho_dot, friction)
+        mass_matrix(platform, rho, loads.legs) @ rho_ddot
+        + bias_forces(platform, rho, rho_dot, gravity=loads.gravity, legs=loads.legs)
+        - _external(rho, loads.external_wrench)
+        - _friction(platform, rho, rho_dot, loads.friction)
     )
     return solve(_leg_jacobian(platform, rho).T, tau)
 
 
-def _acceleration(platform, rho, rho_dot, forces, wrench, gravity, legs, friction):
+# A cross-check, nested autodiff of the Lagrangian: its batches are vmapped blocks (the
+# entrywise evaluation would unroll second derivatives into a very large program).
+_vmappable_lagrange_forces = vmap_in_blocks(_lagrange_state_forces, backend="vmap")
+
+
+def _acceleration(platform, rho, rho_dot, forces, loads: Loads):
     """ρ̈ = M⁻¹ (τ_Q + τ_H + τ_F - h)."""
     tau = (
         _leg_jacobian(platform, rho).T @ forces
-        + _external(rho, wrench)
-        + _friction(platform, rho, rho_dot, friction)
-        - bias_forces(platform, rho, rho_dot, gravity=gravity, legs=legs)
+        + _external(rho, loads.external_wrench)
+        + _friction(platform, rho, rho_dot, loads.friction)
+        - bias_forces(platform, rho, rho_dot, gravity=loads.gravity, legs=loads.legs)
     )
-    return solve(mass_matrix(platform, rho, legs), tau)
+    return solve(mass_matrix(platform, rho, loads.legs), tau)
 
 
 def forward_dynamics(
@@ -222,29 +230,15 @@ def forward_dynamics(
     if steps < 1 or not dt > 0:
         raise ValueError(f"steps must be >= 1 and dt > 0, got steps={steps}, dt={dt}")
     rho0 = jnp.asarray(rho0)
-    wrench = _wrench(rho0, external_wrench)
-    return _integrate(
-        platform,
-        rho0,
-        jnp.asarray(rho_dot0),
-        forces,
-        dt,
-        steps,
-        t0,
-        wrench,
-        gravity,
-        legs,
-        friction,
-    )
+    loads = Loads(_wrench(rho0, external_wrench), gravity, friction, legs)
+    return _integrate(platform, rho0, jnp.asarray(rho_dot0), forces, dt, steps, t0, loads)
 
 
 @partial(jax.jit, static_argnames=("forces", "steps"))
-def _integrate(platform, rho0, rho_dot0, forces, dt, steps, t0, wrench, gravity, legs, friction):
+def _integrate(platform, rho0, rho_dot0, forces, dt, steps, t0, loads):
     def deriv(t, state):
         rho, rho_dot = state
-        return rho_dot, _acceleration(
-            platform, rho, rho_dot, forces(t), wrench, gravity, legs, friction
-        )
+        return rho_dot, _acceleration(platform, rho, rho_dot, forces(t), loads)
 
     def step(carry, k):
         t = t0 + k * dt

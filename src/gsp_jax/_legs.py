@@ -20,7 +20,7 @@ import jax.numpy as jnp
 from jax import Array
 from jaxtyping import ArrayLike
 
-from ._kinematics import _leg_vectors_pose
+from ._kinematics import leg_vectors_pose
 from ._rotations import so3_exp
 
 
@@ -45,19 +45,19 @@ class Legs(NamedTuple):
     i2_axial: ArrayLike = 0.0
 
 
-def _per_leg(params, dtype):
+def per_leg(params, dtype):
     """A NamedTuple of scalars or ``(6,)`` values with every field broadcast to ``(6,)``."""
     return type(params)(*(jnp.broadcast_to(jnp.asarray(x, dtype), (6,)) for x in params))
 
 
-def _leg_geometry(platform, p_world, R_world_platform):
+def leg_geometry(platform, p_world, R_world_platform):
     """Unit leg vectors u_i and the platform anchors B_i, both world frame, ``(6, 3)``."""
-    legs_world = _leg_vectors_pose(platform, p_world, R_world_platform)
+    legs_world = leg_vectors_pose(platform, p_world, R_world_platform)
     B_world = legs_world + platform.base_anchors
     return legs_world / jnp.linalg.norm(legs_world, axis=-1, keepdims=True), B_world
 
 
-def _centres_of_mass(platform, legs, u_world, B_world):
+def centres_of_mass(platform, legs, u_world, B_world):
     """The cylinders' and pistons' centres of mass, ``A_i + e1 u_i`` and ``B_i - e2 u_i``,
     world frame, ``(6, 3)`` each (``legs`` broadcast per leg)."""
     c1 = platform.base_anchors + legs.e1[:, None] * u_world
@@ -71,12 +71,12 @@ def legs_wrench(platform, motion, legs: Legs, gravity) -> Array:
     legs' gravity and inertia forces under the leg motion that ``δx`` induces.
     """
     R, dtype = motion.rotation, motion.rotation.dtype
-    legs = _per_leg(legs, dtype)
+    legs = per_leg(legs, dtype)
 
     def geometry_at(t):  # second-order motion of the platform about this instant
         p = motion.position + motion.velocity * t + 0.5 * motion.acceleration * t**2
         rot = R @ so3_exp(motion.omega_body * t + 0.5 * motion.epsilon_body * t**2)
-        return _leg_geometry(platform, p, rot)
+        return leg_geometry(platform, p, rot)
 
     def rates(t):
         return jax.jvp(geometry_at, (t,), (jnp.ones_like(t),))
@@ -104,8 +104,8 @@ def legs_wrench(platform, motion, legs: Legs, gravity) -> Array:
     )
 
     def bodies(dx):  # centres of mass and leg directions after a small platform twist dx
-        u_dx, B_dx = _leg_geometry(platform, motion.position + dx[:3], R @ so3_exp(dx[3:]))
-        return *_centres_of_mass(platform, legs, u_dx, B_dx), u_dx
+        u_dx, B_dx = leg_geometry(platform, motion.position + dx[:3], R @ so3_exp(dx[3:]))
+        return *centres_of_mass(platform, legs, u_dx, B_dx), u_dx
 
     _, pullback = jax.vjp(bodies, jnp.zeros(6, dtype))
     # Virtual work of a moment M on the leg rotation δθ = u × δu is δu · (M × u).

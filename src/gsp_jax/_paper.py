@@ -14,9 +14,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._dynamics import STANDARD_GRAVITY, actuator_forces_twist
+from ._forces import actuator_forces_twist
 from ._kinematics import jacobians, leg_lengths, singularity_measures
 from ._legs import Legs
+from ._loads import STANDARD_GRAVITY
 from ._platform import paper_platform, paper_poses
 from ._rotations import rotation_matrix
 

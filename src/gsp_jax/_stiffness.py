@@ -18,7 +18,7 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 from ._checks import check_array
-from ._kinematics import _leg_vectors_pose, _twist_jacobian_pose
+from ._kinematics import leg_vectors_pose, twist_jacobian_pose
 from ._linalg import solve
 from ._platform import Platform
 from ._rotations import rotation_matrix
@@ -63,8 +63,8 @@ def cartesian_stiffness(
 @partial(jax.jit, static_argnames=("frame",))
 def _stiffness(platform, rho, k, frame):
     p, R = rho[:3], rotation_matrix(rho[3:])
-    q = jnp.linalg.norm(_leg_vectors_pose(platform, p, R), axis=-1)
-    J_u = _twist_jacobian_pose(platform, p, R) / (2 * q)[:, None]
+    q = jnp.linalg.norm(leg_vectors_pose(platform, p, R), axis=-1)
+    J_u = twist_jacobian_pose(platform, p, R) / (2 * q)[:, None]
     if frame == "world":  # δθ_body = Rᵀ δθ_world
         J_u = jnp.concatenate([J_u[:, :3], J_u[:, 3:] @ R.T], axis=1)
     return J_u.T @ (k[:, None] * J_u)

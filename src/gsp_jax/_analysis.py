@@ -1,0 +1,150 @@
+"""Force analysis: actuator forces with what is needed to trust them (condition number,
+stroke and finiteness flags, leg rates and power), per state and over batches."""
+
+from functools import cache, partial
+from typing import NamedTuple
+
+import jax.numpy as jnp
+from jax import Array
+from jaxtyping import ArrayLike, Float
+
+from ._batching import Backend, map_batch
+from ._friction import JointFriction
+from ._kinematics import (
+    NEAR_SINGULAR_CONDITION,
+    characteristic_length,
+    leg_accelerations,
+    measures_from_twist_jacobian,
+)
+from ._legs import Legs
+from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
+from ._platform import Platform
+from ._solve import Method, solve_state
+from ._state_checks import as_array, batch_inputs
+
+
+class ForceAnalysis(NamedTuple):
+    """Actuator forces with what is needed to trust them, per state.
+
+    Attributes:
+        forces: Q in N, ``(..., 6)``.
+        condition_number: homogenised condition number of the twist Jacobian (see
+            :func:`gsp_jax.singularity_measures`), ``(...)``.
+        near_singular: ``condition_number > threshold`` or non-finite, ``(...)``.
+        within_stroke: every leg within ``[leg_min, leg_max]``, ``(...)``.
+        finite: every input and force finite, ``(...)``.
+        leg_lengths: q in m, ``(..., 6)``.
+        leg_velocities: q̇ in m/s, ``(..., 6)``.
+        leg_accelerations: q̈ in m/s², ``(..., 6)``.
+        power: mechanical power of each actuator ``Q_i q̇_i`` in W, ``(..., 6)``.
+    """
+
+    forces: Array
+    condition_number: Array
+    near_singular: Array
+    within_stroke: Array
+    finite: Array
+    leg_lengths: Array
+    leg_velocities: Array
+    leg_accelerations: Array
+    power: Array
+
+    @property
+    def ok(self) -> Array:
+        """Finite, within stroke and not near-singular."""
+        return self.finite & self.within_stroke & ~self.near_singular
+
+
+def analyse_state(
+    platform: Platform, rho, rho_dot, rho_ddot, loads: Loads, threshold, *, method: Method
+) -> ForceAnalysis:
+    """:class:`ForceAnalysis` of one state given by its pose rates (``(6,)`` each)."""
+    solution = solve_state(platform, rho, rho_dot, rho_ddot, loads, method=method)
+    motion, q, J, forces = solution
+    measures = measures_from_twist_jacobian(J, q, characteristic_length(platform), threshold)
+    # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
+    q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
+    within = jnp.all((q >= platform.leg_min) & (q <= platform.leg_max))
+    wrench = () if loads.external_wrench is None else (loads.external_wrench,)
+    inputs = jnp.concatenate([rho, rho_dot, rho_ddot, *wrench])
+    finite = jnp.all(jnp.isfinite(forces)) & jnp.all(jnp.isfinite(inputs))
+    return ForceAnalysis(
+        forces,
+        measures.condition_number,
+        measures.near_singular,
+        within,
+        finite,
+        q,
+        q_dot,
+        leg_accelerations(platform, rho, rho_dot, rho_ddot),
+        forces * q_dot,
+    )
+
+
+def _analysis_of_row(platform, states, shared, *, method):
+    loads, threshold = shared
+    rho, rho_dot, rho_ddot, loads = state_of(states, loads)
+    return analyse_state(platform, rho, rho_dot, rho_ddot, loads, threshold, method=method)
+
+
+@cache
+def _row_program(method: str):
+    return partial(_analysis_of_row, method=method)
+
+
+def analyse_batch(
+    platform: Platform,
+    rho,
+    rho_dot,
+    rho_ddot,
+    loads: Loads,
+    threshold,
+    *,
+    method: Method = "twist",
+    platform_axis: bool = False,
+    backend: Backend = "auto",
+) -> ForceAnalysis:
+    """:func:`analyse_state` over states ``(..., 6)`` (and platforms along a leading axis if
+    ``platform_axis``), through :func:`gsp_jax._batching.map_batch`; inputs already checked."""
+    states, shared_loads = batch_states(rho, rho_dot, rho_ddot, loads)
+    return map_batch(
+        _row_program(method),
+        platform,
+        states,
+        (shared_loads, threshold),
+        platform_axis=platform_axis,
+        backend=backend,
+    )
+
+
+def force_analysis(
+    platform: Platform,
+    rho: Float[ArrayLike, "*batch 6"],
+    rho_dot: Float[ArrayLike, "*batch 6"],
+    rho_ddot: Float[ArrayLike, "*batch 6"],
+    *,
+    external_wrench: Float[ArrayLike, "*#batch 6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+    method: Method = "twist",
+    threshold: float = NEAR_SINGULAR_CONDITION,
+    friction: JointFriction | None = None,
+    legs: Legs | None = None,
+    backend: Backend = "auto",
+) -> ForceAnalysis:
+    """Actuator forces with condition number and flags for each state (any leading dims).
+
+    Never raises on values: a NaN, an out-of-stroke pose or a singular one comes back as the
+    ``finite``, ``within_stroke`` and ``near_singular`` flags (``ok`` combines them).
+    Arguments as in :func:`gsp_jax.actuator_forces`; ``threshold`` on the homogenised
+    condition number; ``backend`` chooses the evaluator (see :mod:`gsp_jax._batching`: the
+    same values either way). With ``friction``, ``power`` is the actuators' (friction losses
+    included).
+    """
+    rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
+        rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=False
+    )
+    loads = Loads(wrench, gravity, friction, legs)
+    threshold = as_array(threshold, rho.dtype)
+    return analyse_batch(
+        platform, rho, rho_dot, rho_ddot, loads, threshold, method=method, backend=backend
+    )

@@ -1,0 +1,347 @@
+"""Batching: many states through one per-state program, with ``jax.vmap``'s contract and
+faster.
+
+Every batched route of the library goes through this module: the custom vmap rule behind
+``jax.vmap(actuator_forces)`` (:func:`vmap_in_blocks`), the compiled batch calls
+(:func:`map_batch`: forces, analyses, sweeps over states and platforms), the chunked calls with
+a progress bar (:func:`map_chunks`) and the sharding over devices. It chooses the evaluator:
+
+* ``"vmap"``: ``jax.vmap`` of the per-state program over blocks of :data:`BLOCK` states (one
+  block's temporaries stay in cache, and memory is bounded);
+* ``"entrywise"``: the per-state program traced once and evaluated entry by entry over blocks of
+  :data:`ENTRYWISE_BLOCK` states (:mod:`gsp_jax._entrywise`), its derivatives those of the
+  vmapped blocks (a ``custom_jvp``). A program outside its subset falls back to ``"vmap"`` with
+  an :class:`EntrywiseFallbackWarning` naming the primitives, or raises under ``strict=True``;
+* ``"auto"`` (default): entrywise where the program is in the subset, else vmap, silently (the
+  tests check that every per-state force program the library ships is entrywise).
+
+Either way the values are vmap's, up to the order of sums.
+
+One padding policy for blocks, chunks and shards alike (:func:`piece_rows`): a batch is cut
+into pieces of equal size; the last piece ends at the batch's end, overlapping the one before
+(the overlapped states are computed twice, with the same values, and kept once); only a batch
+smaller than one piece is completed with copies of its last state, whose results are dropped.
+No filler state is ever invented, so no NaN or singular filler enters a solve.
+"""
+
+import warnings
+from functools import cache, partial
+from typing import Literal
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+from tqdm import tqdm
+
+from . import _entrywise
+
+Backend = Literal["auto", "vmap", "entrywise"]
+BACKENDS = ("auto", "vmap", "entrywise")
+
+#: States per vmapped block.
+BLOCK = 8192
+
+#: States per block of the entrywise evaluation: large enough that the loop over blocks costs
+#: nothing, small enough that a block's entries stay within the CPU's caches (see
+#: ``benchmarks/results_float64.md`` for the block sizes tried).
+ENTRYWISE_BLOCK = 131072
+
+
+class EntrywiseFallbackWarning(UserWarning):
+    """The entrywise evaluation was asked for, and the program uses a primitive outside its
+    subset: the batch is mapped with vmap instead (same values, slower)."""
+
+
+def check_backend(backend) -> None:
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+
+
+def piece_layout(n: int, most: int, *, even: bool = False) -> tuple[int, int]:
+    """``(count, size)`` of the equal pieces of at most ``most`` states that cover ``n``
+    (``size`` rounded up to even if asked: odd sizes cost XLA's CPU loops their vectorisation).
+    """
+    count = -(-n // most)
+    size = -(-n // count)
+    return count, (size + size % 2 if even else size)
+
+
+def piece_starts(n: int, count: int, size: int) -> np.ndarray:
+    """First state of each piece: ``i · size``, the last ones shifted back to end at ``n``."""
+    return np.minimum(np.arange(count) * size, max(n - size, 0))
+
+
+def piece_rows(n: int, count: int, size: int) -> np.ndarray:
+    """The state at each of the ``count · size`` positions of the pieces (the policy above)."""
+    rows = piece_starts(n, count, size)[:, None] + np.arange(size)[None, :]
+    return np.minimum(rows, n - 1).reshape(-1)
+
+
+def kept_positions(n: int, count: int, size: int) -> np.ndarray:
+    """For each of the ``n`` states, the position in the pieces whose result it keeps."""
+    state = np.arange(n)
+    piece = np.minimum(state // size, count - 1)
+    return piece * size + state - piece_starts(n, count, size)[piece]
+
+
+def in_blocks(one, batched: list, out_shapes: list, n: int, most: int) -> list:
+    """``one`` (a list of arrays -> a list of arrays) on equal blocks of even size, at most
+    ``most``, of the leading axis of every array in ``batched``, assembled into outputs
+    ``(n, *shape)`` for each of ``out_shapes``; blocks as in :func:`piece_rows`, by dynamic
+    slices (nothing copied) rather than gathers."""
+    count, size = piece_layout(n, most, even=True)
+    if size > n:  # one block, larger than the batch: completed with copies of the last state
+        rows = piece_rows(n, 1, size)
+        return [y[:n] for y in one([x[rows] for x in batched])]
+    if count == 1:
+        return one(batched)
+
+    def body(i, outs):
+        start = jnp.minimum(i * size, n - size)
+        ys = one([jax.lax.dynamic_slice_in_dim(x, start, size) for x in batched])
+        pairs = zip(outs, ys, strict=True)
+        return [jax.lax.dynamic_update_slice_in_dim(o, y, start, 0) for o, y in pairs]
+
+    init = [jnp.zeros((n, *s.shape), s.dtype) for s in out_shapes]
+    return jax.lax.fori_loop(0, count, body, init)
+
+
+def _per_state_program(fn, in_batched, args):
+    """``fn`` traced for one state: its jaxpr, the output structure, and the argument leaves
+    split by whether they are batched."""
+    leaves, tree = jax.tree_util.tree_flatten(args)
+    flags = jax.tree_util.tree_leaves(in_batched)
+    if len(flags) != len(leaves):
+        raise ValueError("in_batched: expected one flag per leaf of args")
+
+    def call(full):
+        return fn(*jax.tree_util.tree_unflatten(tree, full))
+
+    per_state = [
+        jax.ShapeDtypeStruct(x.shape[1:] if b else x.shape, x.dtype)
+        for x, b in zip(leaves, flags, strict=True)
+    ]
+    closed, out_shapes = jax.make_jaxpr(lambda *xs: call(list(xs)), return_shape=True)(*per_state)
+    return closed, out_shapes, leaves, flags, call
+
+
+def evaluator(fn, in_batched, args, backend: Backend = "auto") -> tuple[str, frozenset]:
+    """Which evaluator :func:`map_states` uses for ``fn`` on ``args`` (``"entrywise"`` or
+    ``"vmap"``), and the primitives of ``fn`` outside the entrywise subset."""
+    check_backend(backend)
+    closed = _per_state_program(fn, in_batched, args)[0]
+    missing = frozenset(_entrywise.unsupported(closed.jaxpr))
+    return ("vmap" if backend == "vmap" or missing else "entrywise"), missing
+
+
+def map_states(fn, in_batched, args, *, backend: Backend = "auto", strict: bool = False):
+    """``jax.vmap(fn)`` over the leading axis of the leaves of ``args`` flagged in
+    ``in_batched`` (a matching pytree of bools; the others are shared), by the evaluator that
+    ``backend`` chooses (see the module docstring), in blocks. Call inside ``jit``."""
+    check_backend(backend)
+    closed, out_shapes, leaves, flags, call = _per_state_program(fn, in_batched, args)
+    out_leaves, out_tree = jax.tree_util.tree_flatten(out_shapes)
+    n = next(x for x, b in zip(leaves, flags, strict=True) if b).shape[0]
+
+    def batched_of(full):
+        return [x for x, b in zip(full, flags, strict=True) if b]
+
+    def with_batched(values, full):
+        values = iter(values)
+        return [next(values) if b else x for x, b in zip(full, flags, strict=True)]
+
+    def vmapped(*full):
+        def one(values):
+            axes = [0 if b else None for b in flags]
+            out = jax.vmap(lambda *xs: call(list(xs)), in_axes=axes)(*with_batched(values, full))
+            return jax.tree_util.tree_leaves(out)
+
+        return in_blocks(one, batched_of(full), out_leaves, n, BLOCK)
+
+    missing = _entrywise.unsupported(closed.jaxpr) if backend != "vmap" else set()
+    if missing and backend == "entrywise":
+        name = getattr(fn, "__qualname__", repr(fn))
+        message = (
+            f"entrywise evaluation of {name}: primitives {sorted(missing)} are outside the "
+            "supported subset (see gsp_jax._entrywise)"
+        )
+        if strict:
+            raise ValueError(message)
+        warnings.warn(message + "; mapped with vmap instead", EntrywiseFallbackWarning, 3)
+    if backend == "vmap" or missing:
+        return jax.tree_util.tree_unflatten(out_tree, vmapped(*leaves))
+
+    def entrywise(*full):
+        def one(values):
+            size = values[0].shape[0]
+            entries = _entrywise.batch_entries(values)
+            inputs = [
+                x if b else _entrywise.shared_entries(x)
+                for x, b in zip(with_batched(entries, full), flags, strict=True)
+            ]
+            outs = _entrywise.evaluate(closed.jaxpr, closed.consts, inputs)
+            return [
+                _entrywise.stack_entries(o, size, s.dtype)
+                for o, s in zip(outs, out_leaves, strict=True)
+            ]
+
+        return in_blocks(one, batched_of(full), out_leaves, n, ENTRYWISE_BLOCK)
+
+    fast = jax.custom_jvp(entrywise)
+    fast.defjvp(lambda primals, tangents: jax.jvp(vmapped, primals, tangents))
+    return jax.tree_util.tree_unflatten(out_tree, fast(*leaves))
+
+
+@cache
+def _compiled_rule(fn, treedef, flags: tuple[bool, ...], backend: str):
+    """The vmap rule's work for ``fn``, jitted once per argument structure: an eager
+    ``jax.vmap`` would otherwise dispatch the entrywise evaluation one small operation at a
+    time."""
+
+    def run(*leaves):
+        args = jax.tree_util.tree_unflatten(treedef, leaves)
+        in_batched = jax.tree_util.tree_unflatten(treedef, list(flags))
+        return map_states(fn, in_batched, args, backend=backend)
+
+    return jax.jit(run)
+
+
+@cache
+def vmap_in_blocks(fn, backend: Backend = "auto"):
+    """``fn`` (a per-state function of positional pytrees) such that ``jax.vmap`` maps it by
+    :func:`map_states` instead of vectorising it over the whole batch at once; its derivatives
+    are those of ``fn`` itself (forward and reverse mode, any order). ``fn`` must be hashable
+    and stable (a module-level function, or a partial kept in a module-level table): the
+    wrapper and its compiled rules are cached by it."""
+
+    @jax.custom_batching.custom_vmap
+    def blocked(*args):
+        return fn(*args)
+
+    @blocked.def_vmap
+    def _rule(axis_size, in_batched, *args):
+        leaves, treedef = jax.tree_util.tree_flatten(args)
+        flags = tuple(jax.tree_util.tree_leaves(in_batched))
+        return _compiled_rule(fn, treedef, flags, backend)(*leaves), True
+
+    @jax.custom_jvp
+    def wrapped(*args):
+        return blocked(*args)
+
+    @wrapped.defjvp
+    def _jvp(primals, tangents):
+        return jax.jvp(fn, primals, tangents)
+
+    return wrapped
+
+
+def _flat(x, batch_shape) -> jax.Array:
+    """``x`` broadcast to ``(*batch_shape, k)`` and flattened to ``(N, k)``."""
+    return jnp.broadcast_to(x, (*batch_shape, x.shape[-1])).reshape(-1, x.shape[-1])
+
+
+@partial(jax.jit, static_argnames=("fn", "platform_axis", "batch_shape", "backend"))
+def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, backend):
+    """Flatten the states, map ``fn`` over them (:func:`map_states`), vmap over a leading
+    platform axis if asked, and give the results the shape ``batch_shape``, in one compiled
+    call (flattening and reshaping eagerly would copy every array).
+
+    ``states``: arrays ``(*batch_shape, k)`` (or broadcastable to it), or flat ``(M, k)`` in
+    pieces whose results ``kept`` picks (sharded over devices)."""
+    lead_shape = batch_shape if kept is None else (states[0].shape[0],)
+    states = tuple(_flat(x, lead_shape) for x in states)
+
+    def over_states(pl):
+        def one(pl, st, sh):
+            return fn(pl, st, sh)
+
+        in_batched = (
+            jax.tree_util.tree_map(lambda _: False, pl),
+            tuple(True for _ in states),
+            jax.tree_util.tree_map(lambda _: False, shared),
+        )
+        return map_states(one, in_batched, (pl, states, shared), backend=backend)
+
+    out = jax.vmap(over_states)(platform) if platform_axis else over_states(platform)
+    lead = 1 if platform_axis else 0
+
+    def restore(x):
+        if kept is not None:
+            x = jnp.take(x, kept, axis=lead)
+        return x.reshape(*x.shape[:lead], *batch_shape, *x.shape[lead + 1 :])
+
+    return jax.tree_util.tree_map(restore, out)
+
+
+def _shard(states: tuple, batch_shape: tuple) -> tuple[tuple, np.ndarray]:
+    """The states flattened, cut into one piece per device (:func:`piece_rows`) and placed
+    with ``NamedSharding(Mesh(devices, ("batch",)), PartitionSpec("batch"))``; and the
+    positions whose results the states keep."""
+    devices = jax.local_devices()
+    n = int(np.prod(batch_shape, dtype=int))
+    count, size = len(devices), -(-n // len(devices))
+    rows = piece_rows(n, count, size)
+    sharding = NamedSharding(Mesh(np.array(devices), ("batch",)), PartitionSpec("batch"))
+    placed = tuple(jax.device_put(_flat(x, batch_shape)[rows], sharding) for x in states)
+    return placed, kept_positions(n, count, size)
+
+
+def map_batch(
+    fn,
+    platform,
+    states: tuple,
+    shared,
+    *,
+    platform_axis: bool = False,
+    backend: Backend = "auto",
+):
+    """``fn(platform, state, shared)`` for every state of a batch, compiled once per shape.
+
+    Args:
+        fn: the per-state program; hashable and stable (it is a static argument of ``jit``).
+        platform: a :class:`gsp_jax.Platform`, or a batch of them along a leading axis
+            (``platform_axis=True``; results then lead with that axis).
+        states: a tuple of arrays ``(*batch, k)``, the first giving the batch's shape, the
+            others broadcastable to it; ``fn`` gets one row of each.
+        shared: a pytree shared by every state.
+        backend: the evaluator (see the module docstring).
+
+    With several devices, the states are cut into one piece per device and sharded over them.
+    """
+    check_backend(backend)
+    batch_shape = tuple(states[0].shape[:-1])
+    kept = None
+    if len(jax.local_devices()) > 1 and batch_shape:
+        states, kept = _shard(states, batch_shape)
+    return _kernel(
+        fn,
+        platform,
+        states,
+        shared,
+        kept,
+        platform_axis=platform_axis,
+        batch_shape=batch_shape,
+        backend=backend,
+    )
+
+
+def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
+    """``call(*chunk)`` on chunks of ``chunk_size`` states of the leading axis of ``arrays``
+    (NumPy), with a progress bar if asked; the results (a pytree of arrays whose leading axis
+    is the chunk's) joined as NumPy arrays over the ``n`` states.
+
+    For batches too large for one call, or long enough to want a progress bar. Chunks follow
+    :func:`piece_rows` (the last shifted back over the one before), so every call has the same
+    shape and ``call`` compiles once."""
+    n = arrays[0].shape[0]
+    size = min(chunk_size, n)
+    count = -(-n // size)
+    starts = piece_starts(n, count, size)
+    results = []
+    for i in tqdm(range(count), disable=not progress, desc="states", unit="chunk"):
+        start = int(starts[i])
+        out = call(*(x[start : start + size] for x in arrays))
+        skip = i * size - start  # states the chunk before already gave
+        results.append(jax.tree_util.tree_map(lambda x, s=skip: np.asarray(x)[s:], out))
+    return jax.tree_util.tree_map(lambda *x: np.concatenate(x), *results)

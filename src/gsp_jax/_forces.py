@@ -1,0 +1,188 @@
+"""The actuator forces' entry points: one state given by pose rates, one state given as a
+twist, and a batch of states. Each checks its inputs, builds the :class:`gsp_jax._loads.Loads`
+and hands the per-state program of :mod:`gsp_jax._solve` to :mod:`gsp_jax._batching`.
+
+Conventions (as in :mod:`gsp_jax._solve`): ``Q_i`` pushes the platform along A_i -> B_i when
+positive; gravity along -z of the world; ``external_wrench = (f_world, m_world)`` at P.
+"""
+
+from functools import cache, partial
+from typing import Literal
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, ArrayLike, Float
+
+from ._batching import Backend, map_batch, vmap_in_blocks
+from ._checks import check_array
+from ._friction import JointFriction
+from ._legs import Legs
+from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
+from ._motion import RigidMotion, motion_from_euler
+from ._platform import Platform
+from ._solve import Method, legs_and_jacobian, state_forces, twist_state_forces
+from ._state_checks import batch_inputs, check_options, check_states, warn_if_eager_and_unsafe
+
+
+@cache
+def _vmappable(method: str):
+    """:func:`state_forces` for ``method``, mapped in blocks under ``jax.vmap``."""
+    return vmap_in_blocks(partial(state_forces, method=method))
+
+
+def actuator_forces(
+    platform: Platform,
+    rho: Float[ArrayLike, "6"],
+    rho_dot: Float[ArrayLike, "6"],
+    rho_ddot: Float[ArrayLike, "6"],
+    *,
+    external_wrench: Float[ArrayLike, "6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+    method: Method = "twist",
+    friction: JointFriction | None = None,
+    legs: Legs | None = None,
+) -> Float[Array, "6"]:
+    """The six actuator forces Q (15) that make the platform follow a motion.
+
+    Single state; jit-able and differentiable in every argument, the platform included; batch
+    with ``jax.vmap`` (whose rule maps this same per-state program in blocks, evaluated
+    entry by entry, see :mod:`gsp_jax._batching`; derivatives come from the plain program) or
+    :func:`actuator_forces_batch`. Called eagerly
+    (outside ``jit``) it raises ``ValueError`` for NaN/inf inputs or a pose outside the stroke
+    limits, and warns :class:`NearSingularWarning` with the condition number at a
+    near-singular pose; inside ``jit`` use :func:`force_analysis` for those flags.
+
+    Args:
+        platform: the manipulator.
+        rho: pose ``(x, y, z, psi, theta, phi)``, m and rad, shape ``(6,)``.
+        rho_dot: its time derivative, m/s and rad/s.
+        rho_ddot: its second time derivative, m/s² and rad/s².
+        external_wrench: working wrench ``(f_world, m_world)`` at P, N and N m (default 0).
+        gravity: m/s² along -z of the world (0 switches gravity off).
+        method: ``"twist"`` (default): one 6x6 solve with the twist Jacobian, regular at
+            θ = 0. ``"paper"``: eq. (15) literally with jacfwd's ∂Ψ/∂ρ and K1; singular at
+            θ = 0 where the Euler angles are.
+        friction: optional :class:`JointFriction`; Q then includes what the prismatic joints'
+            friction takes.
+        legs: optional :class:`gsp_jax.Legs` (masses and inertias); Q is then the force in
+            each prismatic joint, the legs' own weight and inertia included.
+
+    Returns:
+        Q in N, shape ``(6,)``, positive when the actuator pushes the platform away from A_i.
+    """
+    check_options(method, gravity)
+    if check_states(rho, rho_dot, rho_ddot, external_wrench) != ():
+        raise ValueError(f"rho: expected shape (6,), got {np.shape(rho)}; batch with vmap")
+    rho = jnp.asarray(rho)
+    wrench = None if external_wrench is None else jnp.asarray(external_wrench)  # None: folded
+    loads = Loads(wrench, jnp.asarray(gravity, rho.dtype), friction, legs)
+    rho_dot, rho_ddot = jnp.asarray(rho_dot), jnp.asarray(rho_ddot)
+    forces = _vmappable(method)(platform, rho, rho_dot, rho_ddot, loads)
+    if not isinstance(forces, jax.core.Tracer):  # eager: the stroke check and the warning
+        q, J = legs_and_jacobian(platform, motion_from_euler(rho, rho_dot, rho_ddot))
+        warn_if_eager_and_unsafe(platform, q, J, forces)
+    return forces
+
+
+_vmappable_twist = vmap_in_blocks(twist_state_forces)
+
+
+def actuator_forces_twist(
+    platform: Platform,
+    position: Float[ArrayLike, "3"],
+    rotation: Float[ArrayLike, "3 3"],
+    acceleration: Float[ArrayLike, "3"],
+    angular_velocity: Float[ArrayLike, "3"],
+    angular_acceleration: Float[ArrayLike, "3"],
+    *,
+    frame: Literal["body", "world"] = "body",
+    velocity: Float[ArrayLike, "3"] | None = None,
+    external_wrench: Float[ArrayLike, "6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+    friction: JointFriction | None = None,
+    legs: Legs | None = None,
+) -> Float[Array, "6"]:
+    """Actuator forces Q for a motion given as a twist, no Euler angles involved.
+
+    Single state, like :func:`actuator_forces` (``jax.vmap`` maps it in blocks the same way).
+
+    Args:
+        platform: the manipulator.
+        position: P in the world frame, m, ``(3,)``.
+        rotation: ``R_world_platform``, ``(3, 3)``.
+        acceleration: acceleration of P in the world frame, m/s², ``(3,)``.
+        angular_velocity: rad/s, ``(3,)``, in ``frame``.
+        angular_acceleration: rad/s², ``(3,)``, in ``frame`` (the world-frame derivative of
+            the world-frame angular velocity, or the body-frame one of the body-frame one;
+            both are the same vector).
+        frame: ``"body"`` (platform frame) or ``"world"`` for the two angular inputs.
+        velocity: velocity of P in the world frame, m/s (default 0). The platform's own
+            inertia wrench does not depend on it; the legs' inertia and the joints' friction do.
+        external_wrench, gravity, friction, legs: as in :func:`actuator_forces`.
+
+    Returns:
+        Q in N, shape ``(6,)``.
+    """
+    if frame not in ("body", "world"):
+        raise ValueError(f"frame: expected 'body' or 'world', got {frame!r}")
+    check_options("twist", gravity)
+    for name, value, shape in [
+        ("position", position, (3,)),
+        ("rotation", rotation, (3, 3)),
+        ("acceleration", acceleration, (3,)),
+        ("angular_velocity", angular_velocity, (3,)),
+        ("angular_acceleration", angular_acceleration, (3,)),
+    ]:
+        check_array(name, value, shape)
+    if external_wrench is not None:
+        check_array("external_wrench", external_wrench, (6,))
+    if velocity is not None:
+        check_array("velocity", velocity, (3,))
+    R = jnp.asarray(rotation)
+    omega, epsilon = jnp.asarray(angular_velocity), jnp.asarray(angular_acceleration)
+    if frame == "world":
+        omega, epsilon = R.T @ omega, R.T @ epsilon
+    p = jnp.asarray(position)
+    v = jnp.zeros_like(p) if velocity is None else jnp.asarray(velocity, p.dtype)
+    motion = RigidMotion(p, R, v, jnp.asarray(acceleration), omega, epsilon)
+    wrench = None if external_wrench is None else jnp.asarray(external_wrench)
+    loads = Loads(wrench, jnp.asarray(gravity, p.dtype), friction, legs)
+    forces = _vmappable_twist(platform, motion, loads)
+    if not isinstance(forces, jax.core.Tracer):  # eager: the stroke check and the warning
+        q, J = legs_and_jacobian(platform, motion)
+        warn_if_eager_and_unsafe(platform, q, J, forces)
+    return forces
+
+
+def _forces_of_row(platform, states, loads, *, method):
+    rho, rho_dot, rho_ddot, loads = state_of(states, loads)
+    return state_forces(platform, rho, rho_dot, rho_ddot, loads, method=method)
+
+
+@cache
+def _row_program(method: str):
+    return partial(_forces_of_row, method=method)
+
+
+def actuator_forces_batch(
+    platform: Platform,
+    rho: Float[ArrayLike, "*batch 6"],
+    rho_dot: Float[ArrayLike, "*batch 6"],
+    rho_ddot: Float[ArrayLike, "*batch 6"],
+    *,
+    external_wrench: Float[ArrayLike, "*#batch 6"] | None = None,
+    gravity: float = STANDARD_GRAVITY,
+    method: Method = "twist",
+    friction: JointFriction | None = None,
+    legs: Legs | None = None,
+    backend: Backend = "auto",
+) -> Float[Array, "*batch 6"]:
+    """:func:`actuator_forces` over states with any leading dimensions, compiled once per
+    shape. ``external_wrench`` may be one wrench or one per state; ``backend`` chooses the
+    evaluator (:mod:`gsp_jax._batching`: the same values either way)."""
+    rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
+        rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=True
+    )
+    states, shared = batch_states(rho, rho_dot, rho_ddot, Loads(wrench, gravity, friction, legs))
+    return map_batch(_row_program(method), platform, states, shared, backend=backend)

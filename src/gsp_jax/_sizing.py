@@ -1,0 +1,188 @@
+"""Actuator sizing: peak and RMS force, power, speed and stroke of one trajectory's force
+analysis, and what a ball-screw drive's motor must deliver."""
+
+from dataclasses import dataclass
+
+import jax
+import numpy as np
+
+from ._actuators import BallScrewDrive, drive_requirements
+from ._analysis import ForceAnalysis
+from ._platform import Platform
+
+
+@dataclass(frozen=True)
+class DriveSizing:
+    """What each leg's ball-screw motor must deliver along a trajectory (arrays ``(6,)``).
+
+    Attributes:
+        peak_torque, rms_torque: N m (RMS time-weighted, trapezoidal).
+        peak_speed: rad/s.
+        peak_current, rms_current: A.
+        peak_voltage: max |U|, V.
+        peak_electrical_power: max U I, W (the largest power drawn; regeneration is negative).
+    """
+
+    peak_torque: np.ndarray
+    rms_torque: np.ndarray
+    peak_speed: np.ndarray
+    peak_current: np.ndarray
+    rms_current: np.ndarray
+    peak_voltage: np.ndarray
+    peak_electrical_power: np.ndarray
+
+    @property
+    def peak_rpm(self) -> np.ndarray:
+        """``peak_speed`` in revolutions per minute, ``(6,)``."""
+        return self.peak_speed * 60 / (2 * np.pi)
+
+    @property
+    def requirement(self) -> str:
+        """The one motor and amplifier that serve all six legs (the worst leg of each)."""
+        rpm = self.peak_rpm.max()
+        return (
+            f"Motor requirement (one type for all six legs): continuous torque >= "
+            f"{self.rms_torque.max():.4g} N m (RMS), peak torque >= "
+            f"{self.peak_torque.max():.4g} N m, speed >= {rpm:.4g} rpm, peak electrical "
+            f"power >= {self.peak_electrical_power.max():.4g} W; amplifier >= "
+            f"{self.peak_voltage.max():.4g} V, {self.peak_current.max():.4g} A peak, "
+            f"{self.rms_current.max():.4g} A continuous"
+        )
+
+
+@dataclass(frozen=True)
+class SizingReport:
+    """Per-leg requirements of one trajectory (arrays of shape ``(6,)``).
+
+    Attributes:
+        peak_force: max |Q_i|, N; ``peak_force_time``: when, s.
+        rms_force: time-weighted RMS of Q_i (trapezoidal), N.
+        peak_power: max |Q_i q̇_i|, W; ``peak_power_time``: when, s.
+        peak_speed: max |q̇_i|, m/s.
+        stroke_min, stroke_max: shortest and longest leg length reached, m.
+        stroke_used: ``(stroke_max - stroke_min) / (leg_max - leg_min)``.
+        within_stroke: the whole trajectory within ``[leg_min, leg_max]`` (bool).
+        max_condition_number: the worst homogenised condition number, and ``its_time``.
+        near_singular_time: total time near-singular, s.
+        drive: :class:`DriveSizing` where a drive was given, else None.
+    """
+
+    peak_force: np.ndarray
+    peak_force_time: np.ndarray
+    rms_force: np.ndarray
+    peak_power: np.ndarray
+    peak_power_time: np.ndarray
+    peak_speed: np.ndarray
+    stroke_min: np.ndarray
+    stroke_max: np.ndarray
+    stroke_used: np.ndarray
+    within_stroke: bool
+    max_condition_number: float
+    max_condition_time: float
+    near_singular_time: float
+    drive: DriveSizing | None = None
+
+    def __str__(self) -> str:
+        rows = [
+            ("peak |Q| [N]", self.peak_force, "{:>11.4g}"),
+            ("  at t [s]", self.peak_force_time, "{:>11.4g}"),
+            ("RMS Q [N]", self.rms_force, "{:>11.4g}"),
+            ("peak |P| [W]", self.peak_power, "{:>11.4g}"),
+            ("  at t [s]", self.peak_power_time, "{:>11.4g}"),
+            ("peak |q'| [m/s]", self.peak_speed, "{:>11.4g}"),
+            ("min q [m]", self.stroke_min, "{:>11.4f}"),
+            ("max q [m]", self.stroke_max, "{:>11.4f}"),
+            ("stroke used", self.stroke_used, "{:>11.1%}"),
+        ]
+        if self.drive is not None:
+            d = self.drive
+            rows += [
+                ("peak |tau| [Nm]", d.peak_torque, "{:>11.4g}"),
+                ("RMS tau [Nm]", d.rms_torque, "{:>11.4g}"),
+                ("peak speed [rpm]", d.peak_rpm, "{:>11.4g}"),
+                ("peak |I| [A]", d.peak_current, "{:>11.4g}"),
+                ("RMS I [A]", d.rms_current, "{:>11.4g}"),
+                ("peak |U| [V]", d.peak_voltage, "{:>11.4g}"),
+                ("peak UI [W]", d.peak_electrical_power, "{:>11.4g}"),
+            ]
+        lines = [
+            "Actuator sizing",
+            " " * 17 + "".join(f"{'leg ' + str(i + 1):>11}" for i in range(6)),
+        ]
+        lines += [
+            f"  {label:<15}" + "".join(fmt.format(v) for v in values) for label, values, fmt in rows
+        ]
+        lines.append(
+            f"  worst condition number {self.max_condition_number:.3g} at t = "
+            f"{self.max_condition_time:.4g} s; near-singular for {self.near_singular_time:.4g} s; "
+            f"{'within' if self.within_stroke else 'OUTSIDE'} the stroke limits"
+        )
+        if self.drive is not None:
+            lines.append("  " + self.drive.requirement)
+        if self.near_singular_time > 0:
+            lines.append(
+                "  WARNING: the trajectory passes near a singularity; the peaks above come from "
+                "there, are set by the condition number rather than the load, and no actuator "
+                "meets them: change the trajectory or the layout (gsp-jax optimise)"
+            )
+        return "\n".join(lines)
+
+
+def _rms(x, t):
+    """Time-weighted RMS over axis 0 (trapezoidal); |x| at a single sample."""
+    duration = t[-1] - t[0]
+    return np.sqrt(np.trapezoid(x**2, t, axis=0) / duration) if duration > 0 else np.abs(x[0])
+
+
+def _drive_sizing(drive: BallScrewDrive, t, analysis: ForceAnalysis) -> DriveSizing:
+    req = jax.tree_util.tree_map(
+        np.asarray,
+        drive_requirements(
+            drive, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
+        ),
+    )
+    return DriveSizing(
+        peak_torque=np.abs(req.torque).max(0),
+        rms_torque=_rms(req.torque, t),
+        peak_speed=np.abs(req.speed).max(0),
+        peak_current=np.abs(req.current).max(0),
+        rms_current=_rms(req.current, t),
+        peak_voltage=np.abs(req.voltage).max(0),
+        peak_electrical_power=req.electrical_power.max(0),
+    )
+
+
+def sizing_report(
+    platform: Platform, times, analysis: ForceAnalysis, drive: BallScrewDrive | None = None
+) -> SizingReport:
+    """Peak and RMS force, peak power and speed, stroke used and when the worst case happens,
+    from a :class:`gsp_jax.ForceAnalysis` of one trajectory sampled at ``times`` ``(T,)``;
+    with a ``drive``, also what its motors must deliver (:class:`DriveSizing`), exact at the
+    samples (q̈ from the analysis, not differenced)."""
+    t = np.asarray(times)
+    Q, q = np.asarray(analysis.forces), np.asarray(analysis.leg_lengths)
+    if Q.ndim != 2 or Q.shape[0] != t.shape[0]:
+        raise ValueError(
+            f"analysis: expected one trajectory of shape ({t.shape[0]}, 6), got {Q.shape}"
+        )
+    power, speed = np.abs(np.asarray(analysis.power)), np.abs(np.asarray(analysis.leg_velocities))
+    cond = np.asarray(analysis.condition_number)
+    dt = np.gradient(t) if len(t) > 1 else np.zeros(1)
+    lo, hi = q.min(0), q.max(0)
+    span = np.asarray(platform.leg_max) - np.asarray(platform.leg_min)
+    return SizingReport(
+        peak_force=np.abs(Q).max(0),
+        peak_force_time=t[np.abs(Q).argmax(0)],
+        rms_force=_rms(Q, t),
+        peak_power=power.max(0),
+        peak_power_time=t[power.argmax(0)],
+        peak_speed=speed.max(0),
+        stroke_min=lo,
+        stroke_max=hi,
+        stroke_used=(hi - lo) / span,
+        within_stroke=bool(np.all(np.asarray(analysis.within_stroke))),
+        max_condition_number=float(cond.max()),
+        max_condition_time=float(t[cond.argmax()]),
+        near_singular_time=float(np.sum(dt[np.asarray(analysis.near_singular)])),
+        drive=None if drive is None else _drive_sizing(drive, t, analysis),
+    )
