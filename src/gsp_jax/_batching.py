@@ -130,7 +130,7 @@ def evaluator(fn, in_batched, args, backend: Backend = "auto") -> tuple[str, fro
     """Which evaluator :func:`map_states` uses for ``fn`` on ``args`` (``"entrywise"`` or
     ``"vmap"``), and the primitives of ``fn`` outside the entrywise subset."""
     check_backend(backend)
-    closed = _per_state_program(fn, in_batched, args)[0]
+    closed = _per_state_program(fn, in_batched, jax.tree_util.tree_map(jnp.asarray, args))[0]
     missing = frozenset(_entrywise.unsupported(closed.jaxpr))
     return ("vmap" if backend == "vmap" or missing else "entrywise"), missing
 
