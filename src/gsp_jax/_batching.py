@@ -43,8 +43,8 @@ BACKENDS = ("auto", "vmap", "entrywise")
 BLOCK = 8192
 
 #: States per block of the entrywise evaluation: large enough that the loop over blocks costs
-#: nothing, small enough that a block's entries stay within the CPU's caches (see
-#: ``benchmarks/results_float64.md`` for the block sizes tried).
+#: nothing, small enough to bound the memory of a block's entries (the sizes tried are in
+#: ``benchmarks/results_float64.md``).
 ENTRYWISE_BLOCK = 131072
 
 

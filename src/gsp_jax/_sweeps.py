@@ -238,5 +238,3 @@ def check_trajectory(
         near_singular_intervals=intervals(times, np.asarray(analysis.near_singular)),
         out_of_stroke_intervals=intervals(times, ~np.asarray(analysis.within_stroke)),
     )
-
-

@@ -42,7 +42,7 @@ def shared_entries(x) -> np.ndarray:
 def batch_entries(xs: list[jax.Array]) -> list[np.ndarray]:
     """Entries of batched values, each held as ``(B, *shape)``: ``(B,)`` arrays, the columns
     ``x[:, *idx]``, materialised together (read once with a stride, then by each consumer
-    contiguously: measured faster than a transpose of each block, 2-core CPU)."""
+    contiguously, which XLA on CPU runs faster than a transpose of each block)."""
     columns = materialise([x[(slice(None), *idx)] for x in xs for idx in np.ndindex(x.shape[1:])])
     columns = iter(columns)
     out = []

@@ -1,0 +1,295 @@
+"""Gradient-based design: objectives over a set of states, and an optax loop over layouts.
+
+A design problem is a template platform (mass, inertia, stroke limits), a set of states (the
+dense samples of a trajectory, static poses of a workspace, or both) and the loads on them.
+The objective of a layout (see :mod:`gsp_jax._layouts`) is differentiable end to end through
+Ψ, the twist Jacobian, its singular values and the force solve:
+
+``f = w_c · smax_T(log κ) + w_p · smax_T(log |Q|) + w_r · log rms(Q) + w_pen · penalties``
+
+where κ is the condition number of the (homogenised or raw) twist Jacobian at each state,
+``smax_T(x) = T · logsumexp(x / T)`` is the smooth maximum at temperature T (natural-log
+units: ``smax_T(log κ) = log ‖κ‖_p`` with ``p = 1/T``; it exceeds the true max by at most
+``T · log(number of terms)``). Working in logs makes the weights trade relative changes: with
+``w_c = w_p = 1`` halving the worst condition number is worth as much as halving the peak force.
+Penalties are squared, normalised violations of the stroke limits (with a margin), of a minimum
+spacing between anchors on each body and of bounds on the anchors' radii and heights.
+"""
+
+from dataclasses import dataclass
+from typing import Literal, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+
+from ._batching import map_states
+from ._checks import check_array
+from ._kinematics import characteristic_length, homogenised_jacobian
+from ._layouts import Layout, layout_platform
+from ._linalg import singular_values
+from ._loads import STANDARD_GRAVITY, Loads
+from ._platform import Platform
+from ._solve import solve_state
+from ._trajectory import Spline, dense_times, sample_spline
+
+
+def smooth_max(x: Array, temperature) -> Array:
+    """``T · logsumexp(x / T)`` over all entries: a smooth upper bound of ``max(x)``, above it
+    by at most ``T · log(x.size)``, equal to it as ``T → 0``."""
+    return temperature * jax.nn.logsumexp(x / temperature)
+
+
+@dataclass(frozen=True)
+class DesignObjective:
+    """Weights, smoothing and constraints of a design objective (hashable: static under jit).
+
+    Attributes:
+        condition_weight: weight of the smooth worst log condition number.
+        peak_force_weight: weight of the smooth worst log |Q_i| (N) over states and legs.
+        rms_force_weight: weight of the log RMS force over states and legs.
+        condition: ``"homogenised"`` (default: dimensionless rows, see
+            :func:`gsp_jax.singularity_measures`) or ``"raw"`` (the twist Jacobian as it is).
+            The condition number is not differentiable where the extreme singular values
+            are repeated (a symmetric design at its centred home pose); the smooth maximum
+            does not change that, a generic set of states avoids it.
+        temperature: T of the smooth maxima, natural-log units (0.05: within 5 % of the max
+            where one state dominates; ``T log N`` above it at worst).
+        stroke_margin: legs are kept within ``[leg_min + margin, leg_max - margin]``, m.
+        min_spacing: least distance between two anchors on the same body, m.
+        base_radius, platform_radius: ``(low, high)`` bounds on each anchor's distance from
+            its body's z axis, m, or None.
+        base_height, platform_height: ``(low, high)`` bounds on each anchor's z (world frame
+            for the base, platform frame for the platform), m, or None: keeps free anchors
+            near their mounting planes.
+        penalty_weight: weight of the sum of squared normalised violations.
+    """
+
+    condition_weight: float = 1.0
+    peak_force_weight: float = 0.0
+    rms_force_weight: float = 0.0
+    condition: Literal["homogenised", "raw"] = "homogenised"
+    temperature: float = 0.05
+    stroke_margin: float = 0.0
+    min_spacing: float = 0.1
+    base_radius: tuple[float, float] | None = None
+    platform_radius: tuple[float, float] | None = None
+    base_height: tuple[float, float] | None = None
+    platform_height: tuple[float, float] | None = None
+    penalty_weight: float = 100.0
+
+    def __post_init__(self):
+        if self.condition not in ("homogenised", "raw"):
+            raise ValueError(f"condition: expected 'homogenised' or 'raw', got {self.condition!r}")
+        if not self.temperature > 0:
+            raise ValueError(f"temperature: must be > 0, got {self.temperature}")
+        for name in ("base_radius", "platform_radius", "base_height", "platform_height"):
+            bounds = getattr(self, name)
+            if bounds is not None and not (len(bounds) == 2 and bounds[0] < bounds[1]):
+                raise ValueError(f"{name}: expected (low, high) with low < high, got {bounds}")
+
+
+class DesignProblem(NamedTuple):
+    """What a layout is judged on (a pytree; build it with :func:`design_problem`).
+
+    Attributes:
+        template: platform whose mass, inertia, centre of mass and stroke limits are kept.
+        rho, rho_dot, rho_ddot: the states, ``(N, 6)``, m and rad (and rates).
+        external_wrench: working wrench ``(f_world, m_world)`` at P, N and N m, ``(6,)``.
+        gravity: m/s² along -z of the world.
+        home_z: height of the platform origin at the home pose, m (used by layouts with a
+            ``height``).
+    """
+
+    template: Platform
+    rho: Array
+    rho_dot: Array
+    rho_ddot: Array
+    external_wrench: Array
+    gravity: Array
+    home_z: Array
+
+
+def design_problem(
+    template: Platform,
+    trajectory: Spline | None = None,
+    *,
+    samples_per_interval: int = 40,
+    poses=None,
+    external_wrench=None,
+    gravity: float = STANDARD_GRAVITY,
+    home_z: float | None = None,
+) -> DesignProblem:
+    """A design problem from a trajectory (sampled densely between its knots), static poses
+    (a workspace sample, at rest), or both.
+
+    Args:
+        template: keeps its mass, inertia, centre of mass and stroke limits.
+        trajectory: a :class:`gsp_jax.Spline`, sampled ``samples_per_interval`` times per knot
+            interval.
+        poses: ``(M, 6)`` poses held at rest, m and rad.
+        external_wrench: ``(6,)``, N and N m (default 0).
+        gravity: m/s².
+        home_z: default: the mean height of P over the states.
+    """
+    parts = []
+    if trajectory is not None:
+        parts.append(sample_spline(trajectory, dense_times(trajectory, samples_per_interval)))
+    if poses is not None:
+        check_array("poses", poses, (-1, 6))
+        poses = jnp.asarray(poses)
+        parts.append((poses, jnp.zeros_like(poses), jnp.zeros_like(poses)))
+    if not parts:
+        raise ValueError("design_problem: give a trajectory, poses, or both")
+    rho, rho_dot, rho_ddot = (jnp.concatenate(x) for x in zip(*parts, strict=True))
+    dtype = rho.dtype
+    if external_wrench is None:
+        external_wrench = jnp.zeros(6, dtype)
+    check_array("external_wrench", external_wrench, (6,))
+    check_array("gravity", gravity, ())
+    home_z = jnp.mean(rho[:, 2]) if home_z is None else home_z
+    check_array("home_z", home_z, ())
+    return DesignProblem(
+        template,
+        rho,
+        rho_dot,
+        rho_ddot,
+        jnp.asarray(external_wrench, dtype),
+        jnp.asarray(gravity, dtype),
+        jnp.asarray(home_z, dtype),
+    )
+
+
+class DesignTerms(NamedTuple):
+    """The objective of a layout, its parts and the plain (non-smooth) figures behind them.
+
+    Attributes:
+        objective: the weighted sum that is minimised.
+        smooth_log_condition, smooth_log_peak_force, log_rms_force, penalty: its terms
+            (unweighted; the penalty before ``penalty_weight``).
+        worst_condition: max condition number over the states (the kind the objective uses).
+        peak_force: max |Q_i| over states and legs, N.
+        rms_force: RMS of Q over states and legs, N.
+        leg_min_used, leg_max_used: shortest and longest length of each leg, m, ``(6,)``.
+        stroke_violation: worst excursion outside ``[leg_min, leg_max]`` (no margin), m.
+        min_base_spacing, min_platform_spacing: least distance between two anchors, m.
+    """
+
+    objective: Array
+    smooth_log_condition: Array
+    smooth_log_peak_force: Array
+    log_rms_force: Array
+    penalty: Array
+    worst_condition: Array
+    peak_force: Array
+    rms_force: Array
+    leg_min_used: Array
+    leg_max_used: Array
+    stroke_violation: Array
+    min_base_spacing: Array
+    min_platform_spacing: Array
+
+
+def _condition_and_forces(platform, problem, kind):
+    """log condition number ``(N,)``, forces ``(N, 6)`` and leg lengths ``(N, 6)``, mapped over
+    the states by :func:`gsp_jax._batching.map_states`."""
+
+    def one(platform, rho, rho_dot, rho_ddot, loads):
+        _, q, J, Q = solve_state(platform, rho, rho_dot, rho_ddot, loads)
+        if kind == "homogenised":
+            J = homogenised_jacobian(J, q, characteristic_length(platform))
+        s = singular_values(J)
+        return jnp.log(s[0]) - jnp.log(s[-1]), Q, q
+
+    loads = Loads(problem.external_wrench, problem.gravity)
+    args = (platform, problem.rho, problem.rho_dot, problem.rho_ddot, loads)
+    shared = jax.tree_util.tree_map(lambda _: False, (platform, loads))
+    return map_states(one, (shared[0], True, True, True, shared[1]), args)
+
+
+def _pair_distances_sq(points: Array) -> Array:
+    i, j = np.triu_indices(points.shape[0], 1)
+    return jnp.sum((points[i] - points[j]) ** 2, axis=-1)
+
+
+def _bound_violation(values: Array, bounds) -> Array:
+    """Sum of squared excursions of ``values`` outside ``(low, high)``, per unit of width."""
+    if bounds is None:
+        return jnp.zeros((), values.dtype)
+    low, high = bounds
+    outside = jax.nn.relu(low - values) + jax.nn.relu(values - high)
+    return jnp.sum((outside / (high - low)) ** 2)
+
+
+def _size_violation(platform: Platform, objective: "DesignObjective") -> Array:
+    def radius(points):
+        return jnp.sqrt(points[:, 0] ** 2 + points[:, 1] ** 2 + jnp.finfo(points.dtype).tiny)
+
+    base, plat = platform.base_anchors, platform.platform_anchors
+    return (
+        _bound_violation(radius(base), objective.base_radius)
+        + _bound_violation(radius(plat), objective.platform_radius)
+        + _bound_violation(base[:, 2], objective.base_height)
+        + _bound_violation(plat[:, 2], objective.platform_height)
+    )
+
+
+def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObjective) -> DesignTerms:
+    """The objective of ``layout`` on ``problem`` with all its parts (jit-able, differentiable
+    in the layout and the problem's arrays)."""
+    platform = layout_platform(layout, problem.template, problem.home_z)
+    log_cond, Q, q = _condition_and_forces(platform, problem, objective.condition)
+    T = objective.temperature
+    tiny = jnp.finfo(Q.dtype).tiny
+    log_abs_Q = 0.5 * jnp.log(Q**2 + tiny)
+    smooth_cond = smooth_max(log_cond, T)
+    smooth_force = smooth_max(log_abs_Q, T)
+    log_rms = 0.5 * jnp.log(jnp.mean(Q**2))
+
+    low, high = platform.leg_min[None, :], platform.leg_max[None, :]
+    span = high - low
+    margin = objective.stroke_margin
+    outside = jax.nn.relu(low + margin - q) + jax.nn.relu(q - high + margin)
+    stroke = jnp.sum((outside / span) ** 2)
+    d_min = objective.min_spacing
+    base_d2 = _pair_distances_sq(platform.base_anchors)
+    plat_d2 = _pair_distances_sq(platform.platform_anchors)
+    spacing = jnp.zeros((), Q.dtype)
+    if d_min > 0:
+        spacing = jnp.sum(jax.nn.relu(1 - base_d2 / d_min**2) ** 2) + jnp.sum(
+            jax.nn.relu(1 - plat_d2 / d_min**2) ** 2
+        )
+    size = _size_violation(platform, objective)
+    penalty = stroke + spacing + size
+    total = (
+        objective.condition_weight * smooth_cond
+        + objective.peak_force_weight * smooth_force
+        + objective.rms_force_weight * log_rms
+        + objective.penalty_weight * penalty
+    )
+    return DesignTerms(
+        objective=total,
+        smooth_log_condition=smooth_cond,
+        smooth_log_peak_force=smooth_force,
+        log_rms_force=log_rms,
+        penalty=penalty,
+        worst_condition=jnp.exp(jnp.max(log_cond)),
+        peak_force=jnp.max(jnp.abs(Q)),
+        rms_force=jnp.sqrt(jnp.mean(Q**2)),
+        leg_min_used=jnp.min(q, axis=0),
+        leg_max_used=jnp.max(q, axis=0),
+        stroke_violation=jnp.max(jax.nn.relu(low - q) + jax.nn.relu(q - high)),
+        min_base_spacing=jnp.sqrt(jnp.min(base_d2)),
+        min_platform_spacing=jnp.sqrt(jnp.min(plat_d2)),
+    )
+
+
+def design_objective(layout: Layout, problem: DesignProblem, objective: DesignObjective) -> Array:
+    """The scalar objective of :func:`design_terms` (for ``jax.grad``)."""
+    return design_terms(layout, problem, objective).objective
+
+
+evaluate_design = jax.jit(design_terms, static_argnums=(2,))
+evaluate_design.__doc__ = """:func:`design_terms`, compiled (one compilation per layout kind
+and problem size)."""
