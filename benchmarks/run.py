@@ -292,14 +292,14 @@ def _scalar_qr(A, b):
 
 def design_step(dtype, repeats):
     """Per-step time of the compiled value_and_grad of a design objective (1,001 states)."""
-    from gsp_jax._paper import EXTERNAL_WRENCH
+    from gsp_jax import PAPER_EXTERNAL_WRENCH
 
     platform = gsp_jax.paper_platform(dtype=dtype)
     track = gsp_jax.fit_spline(
         jnp.linspace(0.0, 5.0, 6, dtype=dtype), gsp_jax.paper_poses(dtype=dtype)
     )
     problem = gsp_jax.design_problem(
-        platform, track, samples_per_interval=200, external_wrench=EXTERNAL_WRENCH
+        platform, track, samples_per_interval=200, external_wrench=PAPER_EXTERNAL_WRENCH
     )
     objective = gsp_jax.DesignObjective(peak_force_weight=0.1, min_spacing=0.3)
     layout = gsp_jax.FreeLayout.from_platform(platform)

@@ -77,10 +77,17 @@ def test_table3_with_legs(paper_json, tmp_path, capsys):
     massless = tmp_path / "massless.toml"
     massless.write_text("m1 = 0.0\nm2 = 0.0\n")
     assert cli.main(["paper", "--json", "--no-plot", "--legs", str(massless)]) == 0
-    data = json.loads(capsys.readouterr().out)["table3"]
-    np.testing.assert_allclose(
-        data["full_physics_with_legs"]["forces"], data["full_physics"]["forces"], rtol=1e-12
-    )
+    report = json.loads(capsys.readouterr().out)
+    data = report["table3"]
+    ours = np.asarray(data["full_physics_with_legs"]["forces"])
+    ref = np.asarray(data["full_physics"]["forces"])
+    regular = [0, 1, 2, 4, 5]
+    np.testing.assert_allclose(ours[regular], ref[regular], rtol=1e-12)
+    # Point 4 is singular: two programs that differ only by zero-mass terms round differently
+    # (the entrywise evaluation fuses each its own way), and the condition number amplifies it.
+    cond = report["singularity"]["cond_twist_homogenised"][3]
+    scale = np.abs(ref[3]).max()
+    assert np.abs(ours[3] - ref[3]).max() <= 100 * cond * np.finfo(float).eps * scale
     assert data["full_physics_with_legs"]["legs_source"] == "file"
     bad = tmp_path / "bad.toml"
     bad.write_text("m1 = -8.0\n")

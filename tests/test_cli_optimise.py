@@ -79,3 +79,31 @@ def test_bad_input_exits_2(tmp_path, capsys, extra, message):
     assert code == 2, err
     assert message in err and "Traceback" not in err
     assert not (tmp_path / "optimised_platform.json").exists()
+
+
+def test_default_objective_bounds_around_the_start():
+    from gsp_jax._design_bounds import default_objective
+
+    platform = gsp_jax.paper_platform()
+    weights = dict(peak_force_weight=0.1, stroke_margin=0.05, min_spacing=0.3)
+    objective = default_objective(platform, **weights, height_tolerance=0.1)
+    for name, points in [("base", platform.base_anchors), ("platform", platform.platform_anchors)]:
+        points = np.asarray(points)
+        r, z = np.hypot(points[:, 0], points[:, 1]), points[:, 2]
+        low, high = getattr(objective, f"{name}_radius")
+        assert low == pytest.approx(0.5 * r.min(), rel=1e-12)
+        assert high == pytest.approx(1.25 * r.max(), rel=1e-12)
+        low, high = getattr(objective, f"{name}_height")
+        assert low == pytest.approx(z.min() - 0.1, abs=1e-12)
+        assert high == pytest.approx(z.max() + 0.1, abs=1e-12)
+    passed = (objective.peak_force_weight, objective.stroke_margin, objective.min_spacing)
+    assert passed == pytest.approx((0.1, 0.05, 0.3))
+    given = default_objective(
+        platform, **weights, height_tolerance=0.2, base_radius=(1.0, 2.0), platform_radius=[0.5, 1]
+    )
+    assert given.base_radius == pytest.approx((1.0, 2.0))
+    assert given.platform_radius == pytest.approx((0.5, 1.0))
+    z = np.asarray(platform.base_anchors)[:, 2]
+    assert given.base_height == pytest.approx((z.min() - 0.2, z.max() + 0.2), abs=1e-12)
+    with pytest.raises(ValueError, match="base_radius: expected"):
+        default_objective(platform, **weights, height_tolerance=0.1, base_radius=(2.0, 1.0))

@@ -156,3 +156,35 @@ def test_load_platform_round_trip(tmp_path):
         jax.tree_util.tree_leaves(loaded), jax.tree_util.tree_leaves(platform), strict=True
     ):
         np.testing.assert_array_equal(a, b)
+
+
+def test_tilt_grid_tilts_without_net_twist():
+    from gsp_jax._grids import tilt_grid
+
+    position = np.array([0.1, -0.2, 2.5])
+    poses, psi, theta = tilt_grid(position, 0.5, 5)
+    assert poses.shape == (5, 5, 6)
+    np.testing.assert_allclose(psi, np.linspace(-np.pi, np.pi, 5), rtol=1e-15)
+    np.testing.assert_allclose(theta, [0.0, 0.125, 0.25, 0.375, 0.5], rtol=1e-15)
+    np.testing.assert_allclose(poses[..., :3], np.broadcast_to(position, (5, 5, 3)), rtol=1e-15)
+    np.testing.assert_allclose(poses[..., 3], psi[:, None] + 0 * theta, rtol=1e-15)
+    np.testing.assert_allclose(poses[..., 4], theta + 0 * psi[:, None], rtol=1e-15)
+    np.testing.assert_allclose(poses[..., 5], -poses[..., 3], rtol=1e-15)  # φ = -ψ
+    for i, j in [(0, 0), (1, 4), (3, 2)]:
+        R = np.asarray(gsp_jax.rotation_matrix(poses[i, j, 3:]))
+        assert R[2, 2] == pytest.approx(np.cos(theta[j]), abs=1e-12)  # z tilted by θ
+        assert R[1, 0] - R[0, 1] == pytest.approx(0.0, abs=1e-12)  # no turn about z
+
+
+def test_plane_grid_positions_at_one_orientation():
+    from gsp_jax._grids import plane_grid
+
+    orientation = np.array([0.1, 0.2, -0.3])
+    poses, x, y = plane_grid(orientation, (-1.0, 1.0), (0.0, 0.5), 2.5, 3)
+    assert poses.shape == (3, 3, 6)
+    np.testing.assert_allclose(x, [-1.0, 0.0, 1.0], rtol=1e-15)
+    np.testing.assert_allclose(y, [0.0, 0.25, 0.5], rtol=1e-15)
+    np.testing.assert_allclose(poses[..., 0], x[:, None] + 0 * y, rtol=1e-15)
+    np.testing.assert_allclose(poses[..., 1], y + 0 * x[:, None], rtol=1e-15)
+    np.testing.assert_allclose(poses[..., 2], 2.5, rtol=1e-15)
+    np.testing.assert_allclose(poses[..., 3:], np.broadcast_to(orientation, (3, 3, 3)), rtol=1e-15)

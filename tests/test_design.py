@@ -7,7 +7,7 @@ import pytest
 from jax.test_util import check_grads
 
 import gsp_jax
-from gsp_jax._paper import EXTERNAL_WRENCH
+from gsp_jax import PAPER_EXTERNAL_WRENCH
 
 #: Relative agreement of the optimiser's own figures with a fresh evaluation: the same
 #: arithmetic on a platform rebuilt from its file, so rounding only.
@@ -174,7 +174,10 @@ def paper_run():
     """The demo at small size: the paper's layout and track, free anchors."""
     platform = gsp_jax.paper_platform()
     problem = gsp_jax.design_problem(
-        platform, gsp_jax.paper_track(), samples_per_interval=10, external_wrench=EXTERNAL_WRENCH
+        platform,
+        gsp_jax.paper_track(),
+        samples_per_interval=10,
+        external_wrench=PAPER_EXTERNAL_WRENCH,
     )
     objective = gsp_jax.DesignObjective(
         peak_force_weight=0.1,
@@ -200,7 +203,7 @@ def test_paper_layout_is_moved_clear_of_singularity(paper_run):
         result.platform,
         gsp_jax.paper_track(),
         samples_per_interval=200,
-        external_wrench=EXTERNAL_WRENCH,
+        external_wrench=PAPER_EXTERNAL_WRENCH,
     )
     after = float(np.max(check.analysis.condition_number))
     assert after < 10
@@ -240,7 +243,7 @@ def test_fresh_evaluation_agrees_with_the_optimiser(paper_run, tmp_path):
     path.write_text(json.dumps(gsp_jax.platform_to_dict(result.platform)))
     fresh = gsp_jax.load_platform(path)
     analysis = gsp_jax.force_analysis(
-        fresh, problem.rho, problem.rho_dot, problem.rho_ddot, external_wrench=EXTERNAL_WRENCH
+        fresh, problem.rho, problem.rho_dot, problem.rho_ddot, external_wrench=PAPER_EXTERNAL_WRENCH
     )
     np.testing.assert_allclose(
         np.max(analysis.condition_number), result.final.worst_condition, rtol=FRESH_RTOL

@@ -129,7 +129,7 @@ def test_twist_entry_point_with_legs_and_friction(paper):
 def test_paper_table3_with_legs_by_lagrange(paper):
     """`gsp-jax paper`'s Table 3 with legs (virtual work, twist inputs) against Lagrange's
     equations in Euler coordinates, the §7f motion converted to pose rates."""
-    from gsp_jax._paper import ACCELERATION_WORLD, EPSILON_BODY, EXTERNAL_WRENCH, OMEGA_BODY
+    from gsp_jax._paper import ACCELERATION_WORLD, EPSILON_BODY, OMEGA_BODY, PAPER_EXTERNAL_WRENCH
 
     example = gsp_jax.paper_example(samples_per_segment=1)
     for point, rho in enumerate(gsp_jax.paper_poses()):
@@ -148,7 +148,7 @@ def test_paper_table3_with_legs_by_lagrange(paper):
             [ACCELERATION_WORLD, jnp.linalg.solve(E[3:, 3:], EPSILON_BODY - eps0)]
         )
         Q = gsp_jax.actuator_forces_lagrange(
-            paper, rho, rho_dot, rho_ddot, external_wrench=EXTERNAL_WRENCH, legs=LEGS
+            paper, rho, rho_dot, rho_ddot, external_wrench=PAPER_EXTERNAL_WRENCH, legs=LEGS
         )
         scale = np.abs(example.forces_with_legs[point]).max()
         np.testing.assert_allclose(Q, example.forces_with_legs[point], rtol=0, atol=1e-9 * scale)

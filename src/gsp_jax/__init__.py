@@ -11,6 +11,7 @@ from ._batching import EntrywiseFallbackWarning as EntrywiseFallbackWarning
 from ._design import DesignResult as DesignResult
 from ._design import Optimiser as Optimiser
 from ._design import optimise_design as optimise_design
+from ._design_bounds import default_objective as default_objective
 from ._design_objective import DesignObjective as DesignObjective
 from ._design_objective import DesignProblem as DesignProblem
 from ._design_objective import DesignTerms as DesignTerms
@@ -23,6 +24,8 @@ from ._forces import actuator_forces as actuator_forces
 from ._forces import actuator_forces_batch as actuator_forces_batch
 from ._forces import actuator_forces_twist as actuator_forces_twist
 from ._friction import JointFriction as JointFriction
+from ._grids import plane_grid as plane_grid
+from ._grids import tilt_grid as tilt_grid
 from ._io import Machine as Machine
 from ._io import load_machine as load_machine
 from ._io import load_platform as load_platform
@@ -30,6 +33,8 @@ from ._io import load_section as load_section
 from ._io import machine_to_dict as machine_to_dict
 from ._io import platform_to_dict as platform_to_dict
 from ._io import write_forces_csv as write_forces_csv
+from ._io import write_platform_json as write_platform_json
+from ._io import write_workspace_csv as write_workspace_csv
 from ._jaccheck import JacobianCheckReport as JacobianCheckReport
 from ._jaccheck import check_jacobian as check_jacobian
 from ._kinematics import NEAR_SINGULAR_CONDITION as NEAR_SINGULAR_CONDITION
@@ -67,10 +72,13 @@ from ._motion import RigidMotion as RigidMotion
 from ._motion import k1_matrix as k1_matrix
 from ._motion import motion_from_euler as motion_from_euler
 from ._paper import ILLUSTRATIVE_LEGS as ILLUSTRATIVE_LEGS
+from ._paper import PAPER_EXTERNAL_WRENCH as PAPER_EXTERNAL_WRENCH
 from ._paper import PAPER_TABLE2 as PAPER_TABLE2
 from ._paper import PAPER_TABLE3 as PAPER_TABLE3
 from ._paper import PaperExample as PaperExample
 from ._paper import paper_example as paper_example
+from ._paper_report import format_paper_report as format_paper_report
+from ._paper_report import paper_report as paper_report
 from ._platform import Platform as Platform
 from ._platform import paper_platform as paper_platform
 from ._platform import paper_poses as paper_poses

@@ -1,4 +1,4 @@
-"""Platform files (JSON or TOML) and result files (CSV).
+"""Platform files (JSON or TOML) and result files (CSV, written atomically).
 
 A platform file holds one object whose keys are the :class:`Platform` field names:
 ``base_anchors`` and ``platform_anchors`` (six ``[x, y, z]`` rows each, metres; required) and,
@@ -12,7 +12,10 @@ also stand alone in its own file, one object of its fields.
 
 import csv
 import json
+import os
 import tomllib
+import uuid
+from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
 
@@ -158,12 +161,40 @@ def machine_to_dict(machine: Machine) -> dict:
     return data
 
 
+def write_platform_json(path, platform: Platform) -> Path:
+    """Write a platform file (JSON, the object of :func:`platform_to_dict`), atomically: an
+    existing file is replaced only by a complete one."""
+    path = Path(path)
+    with _replacing(path) as f:
+        f.write(json.dumps(platform_to_dict(platform), indent=2))
+    return path
+
+
+@contextmanager
+def _replacing(path: Path, newline: str | None = None):
+    """A text file that replaces ``path`` only once it is fully written: it is written beside
+    ``path`` (same folder, so same file system) and renamed onto it with ``os.replace``, so a
+    failure part-way leaves an existing file as it was and no partial file behind.
+    ``newline`` as for :func:`open` (``""`` for the csv module)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.tmp")
+    # 0o666 less the umask, as open() would give; tempfile's files are private (0o600).
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(fd, "w", newline=newline) as f:
+            yield f
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None) -> Path:
     """Write ``t, Q1..Q6, condition_number, near_singular`` (0/1), one row per time; with a
     ``drive``, also each motor's torque ``tau1..tau6`` (N m), speed ``omega1..omega6``
-    (rad/s) and current ``I1..I6`` (A)."""
+    (rad/s) and current ``I1..I6`` (A). Atomic: an existing file is replaced only by a
+    complete one."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     header = ["t", *[f"Q{i + 1}" for i in range(6)], "condition_number", "near_singular"]
     columns = [
         np.asarray(times)[:, None],
@@ -178,11 +209,48 @@ def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None)
             header += [f"{name}{i + 1}" for i in range(6)]
             columns.append(np.asarray(values))
     flag = np.asarray(analysis.near_singular)
-    with path.open("w", newline="") as f:
+    with _replacing(path, newline="") as f:
         writer = csv.writer(f)
         writer.writerow(header)
         for row, singular in zip(np.concatenate(columns, axis=1), flag, strict=True):
             writer.writerow(
                 [*map(repr, map(float, row[:8])), int(singular), *map(repr, map(float, row[8:]))]
+            )
+    return path
+
+
+WORKSPACE_COLUMNS = (
+    "x",
+    "y",
+    "z",
+    "psi",
+    "theta",
+    "phi",
+    "condition_number",
+    "max_abs_force",
+    "within_stroke",
+    "near_singular",
+)
+
+
+def write_workspace_csv(path, poses, result) -> Path:
+    """Write a workspace map (:func:`gsp_jax.workspace_map` at ``poses``, ``(..., 6)``) as
+    ``x, y, z`` (m), ``psi, theta, phi`` (rad), ``condition_number``, ``max_abs_force`` (N),
+    ``within_stroke`` and ``near_singular`` (0/1), one row per pose in C order. Atomic: an
+    existing file is replaced only by a complete one."""
+    path = Path(path)
+    with _replacing(path, newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(WORKSPACE_COLUMNS)
+        for pose, c, q, w, s in zip(
+            np.asarray(poses).reshape(-1, 6),
+            np.asarray(result.condition_number).ravel(),
+            np.asarray(result.max_abs_force).ravel(),
+            np.asarray(result.within_stroke).ravel(),
+            np.asarray(result.near_singular).ravel(),
+            strict=True,
+        ):
+            writer.writerow(
+                [*map(repr, map(float, pose)), repr(float(c)), repr(float(q)), int(w), int(s)]
             )
     return path

@@ -48,7 +48,7 @@ PAPER_TABLE3 = np.array(
 ACCELERATION_WORLD = np.array([0.1, 0.01, 0.002])
 OMEGA_BODY = np.deg2rad([0.8, 0.16, 0.01])
 EPSILON_BODY = np.deg2rad([0.15, 0.1, 0.01])
-EXTERNAL_WRENCH = np.array([0.5, 0.25, -0.75, 0.5, 1.0, 1.25])
+PAPER_EXTERNAL_WRENCH = np.array([0.5, 0.25, -0.75, 0.5, 1.0, 1.25])
 
 SINGULAR_POINT = 3  # point 4, zero-based
 
@@ -121,7 +121,7 @@ def _forces(platform, poses, gravity, legs=None):
             jnp.asarray(ACCELERATION_WORLD),
             jnp.asarray(OMEGA_BODY),
             jnp.asarray(EPSILON_BODY),
-            external_wrench=jnp.asarray(EXTERNAL_WRENCH),
+            external_wrench=jnp.asarray(PAPER_EXTERNAL_WRENCH),
             gravity=gravity,
             legs=legs,
         )

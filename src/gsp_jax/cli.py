@@ -8,184 +8,17 @@ from pathlib import Path
 
 import numpy as np
 
-CONVENTIONS = {
-    "frames": "world: base, z up, gravity along -z; platform: fixed to the plate, origin P",
-    "rotation": "R_world_platform = Rz(psi) Rx(theta) Rz(phi), radians inside",
-    "forces": "Q_i: force of actuator i on the platform along A_i -> B_i, positive pushing",
-    "external_wrench": "force at P in the world frame; moment about P in the world frame",
-    "motion_7f": (
-        "same at every point: acceleration of P (0.1, 0.01, 0.002) m/s^2 in the world frame; "
-        "angular velocity (0.8, 0.16, 0.01) deg/s and angular acceleration "
-        "(0.15, 0.1, 0.01) deg/s^2 in the platform frame"
-    ),
-    "paper_conventions": (
-        "gravity omitted, and the sign of (15) evaluated with dPsi/dq = +diag(2q) as printed "
-        "(the derivative of the paper's Psi is -diag(2q)): Q_paper = -Q"
-    ),
-    "condition_number": (
-        "homogenised twist-Jacobian condition number (unit leg directions, moment arms over "
-        "the RMS platform radius); near-singular above the threshold"
-    ),
-}
-
-
-def _paper_data(out_dir: Path, plot: bool, legs=None) -> dict:
-    from . import NEAR_SINGULAR_CONDITION, plotting
-    from ._paper import ILLUSTRATIVE_LEGS, SINGULAR_POINT, paper_example
-    from ._sweeps import intervals
-
-    r = paper_example(legs=ILLUSTRATIVE_LEGS if legs is None else legs)
-    variants = {}
-    for name, forces in [
-        ("full_physics", r.forces_full),
-        ("paper_conventions", r.forces_paper_conventions),
-    ]:
-        variants[name] = {
-            "forces": forces.tolist(),
-            "relative_difference_per_point": r.table3_relative_difference(forces).tolist(),
-            "overall_difference_regular_points": r.table3_overall_difference(forces),
-        }
-    data = {
-        "conventions": CONVENTIONS,
-        "poses_deg": np.column_stack([r.poses[:, :3], np.rad2deg(r.poses[:, 3:])]).tolist(),
-        "table2": {
-            "ours": r.leg_lengths.tolist(),
-            "paper": r.table2.tolist(),
-            "max_abs_difference": r.table2_max_error,
-            "tolerance": 2.5e-4,
-        },
-        "singularity": {
-            "cond_dpsi_drho": r.cond_dpsi_drho.tolist(),
-            "cond_twist_raw": r.cond_twist_raw.tolist(),
-            "cond_twist_homogenised": r.cond_twist_homogenised.tolist(),
-            "near_singular": r.near_singular.tolist(),
-            "threshold": NEAR_SINGULAR_CONDITION,
-            "singular_points": [int(i) + 1 for i in np.flatnonzero(r.near_singular)],
-            "expected_singular_point": SINGULAR_POINT + 1,
-        },
-        "table3": {
-            "paper": r.table3.tolist(),
-            **variants,
-            "full_physics_with_legs": {
-                "legs": {k: np.asarray(v, float).tolist() for k, v in r.legs._asdict().items()},
-                "legs_source": "illustrative, not from the paper" if legs is None else "file",
-                "forces": r.forces_with_legs.tolist(),
-                "change_vs_legless_per_point": r.legs_change.tolist(),
-            },
-        },
-        "track": {
-            "max_condition_number": float(r.track_condition.max()),
-            "max_abs_force": float(np.abs(r.track_forces).max()),
-            "near_singular_fraction": float(np.mean(r.track_condition > NEAR_SINGULAR_CONDITION)),
-            "near_singular_stretches": intervals(
-                r.track_s, r.track_condition > NEAR_SINGULAR_CONDITION
-            ),
-        },
-        "plot": None,
-    }
-    if plot:
-        fig = plotting.plot_forces_and_condition(
-            r.track_s,
-            r.track_forces,
-            r.track_condition,
-            xlabel="track parameter (1-6 = Table 1 points)",
-            marks=np.arange(1, 7),
-            title="Paper §7 track, full physics: forces and condition number",
-        )
-        data["plot"] = str(plotting.save(fig, out_dir / "paper_track.png"))
-    return data
-
-
-def _row(label, values, fmt="{:>11.4f}"):
-    return f"  {label:<10}" + "".join(fmt.format(v) for v in values)
-
-
-def _force_fmt(v):
-    return f"{v:>11.3e}" if abs(v) >= 1e5 else f"{v:>11.3f}"
-
-
-def _print_paper(data: dict) -> None:
-    print("gsp-jax paper: the example of §7, recomputed\n")
-    print("Conventions:")
-    for key, text in data["conventions"].items():
-        print(f"  {key}: {text}")
-    t2 = data["table2"]
-    print(
-        f"\nTable 2, leg lengths [m]: ours / paper / difference (max {t2['max_abs_difference']:.2e}"
-        f", tolerance {t2['tolerance']:.1e}: anchors printed to 3 decimals)"
-    )
-    ours, paper = np.asarray(t2["ours"]), np.asarray(t2["paper"])
-    print("  " + " " * 10 + "".join(f"{'point ' + str(i + 1):>11}" for i in range(6)))
-    for leg in range(6):
-        print(_row(f"q{leg + 1} ours", ours[:, leg]))
-        print(_row("   paper", paper[:, leg]))
-        print(_row("   diff", ours[:, leg] - paper[:, leg], "{:>11.1e}"))
-    s = data["singularity"]
-    print(f"\nConditioning (near-singular above {s['threshold']:g}):")
-    print(_row("dPsi/drho", s["cond_dpsi_drho"], "{:>11.3g}"))
-    print(_row("twist raw", s["cond_twist_raw"], "{:>11.3g}"))
-    print(_row("twist hom.", s["cond_twist_homogenised"], "{:>11.3g}"))
-    flags = ["SINGULAR" if f else "ok" for f in s["near_singular"]]
-    print("  " + f"{'flag':<10}" + "".join(f"{f:>11}" for f in flags))
-    t3 = data["table3"]
-    paper3 = np.asarray(t3["paper"])
-    for name, title in [
-        ("paper_conventions", "paper's apparent conventions (gravity off, Q_paper = -Q)"),
-        ("full_physics", "full physics (gravity on, Q positive pushing)"),
-    ]:
-        v = t3[name]
-        forces = np.asarray(v["forces"])
-        print(f"\nTable 3 [N], {title}: ours / paper")
-        for leg in range(6):
-            print(f"  Q{leg + 1} ours  " + "".join(_force_fmt(x) for x in forces[:, leg]))
-            print("     paper " + "".join(_force_fmt(x) for x in paper3[:, leg]))
-        print(_row("rel. diff", v["relative_difference_per_point"], "{:>11.1%}"))
-        print(
-            f"  overall over the five regular points: {v['overall_difference_regular_points']:.1%}"
-        )
-    w = t3["full_physics_with_legs"]
-    legs = w["legs"]
-    print(
-        f"\nTable 3 [N], full physics with legs ({w['legs_source']}: cylinder "
-        f"{np.max(legs['m1']):g} kg, piston {np.max(legs['m2']):g} kg; P at rest, the paper gives "
-        "no velocity): with legs / without"
-    )
-    full = np.asarray(t3["full_physics"]["forces"])
-    for leg in range(6):
-        print(
-            f"  Q{leg + 1} legs  " + "".join(_force_fmt(x) for x in np.asarray(w["forces"])[:, leg])
-        )
-        print("     none  " + "".join(_force_fmt(x) for x in full[:, leg]))
-    print(_row("change", w["change_vs_legless_per_point"], "{:>11.0%}"))
-    print("  (change: max |Q_legs - Q| over the legs, relative to max |Q| without legs)")
-    print(
-        "\nTable 3 cannot be matched exactly: its forces (a few N) only fit with the platform's "
-        "147 N weight left out, and then with the opposite sign to the pushing-positive Q; "
-        "the remaining difference (above) is not removed by any plausible choice of frames. "
-        "Point 4 lies on a singularity: its forces are set by the condition number, not by the "
-        "load, and are not physical."
-    )
-    track = data["track"]
-    print(
-        f"\nDense track (1,001 poses): max condition number {track['max_condition_number']:.3g}, "
-        f"max |Q| {track['max_abs_force']:.3g} N, near-singular on "
-        f"{track['near_singular_fraction']:.1%} of it, at track parameter "
-        + ", ".join(f"{a:.3f}-{b:.3f}" for a, b in track["near_singular_stretches"])
-    )
-    if data["plot"]:
-        print(f"Plot: {data['plot']}")
-
 
 def _paper_command(args) -> int:
-    from ._io import load_section
+    from . import format_paper_report, load_section, paper_report
 
     legs = None if args.legs is None else _read_inputs(load_section, args.legs, "legs")
-    data = _paper_data(Path(args.out), plot=not args.no_plot, legs=legs)
+    data = paper_report(Path(args.out), plot=not args.no_plot, legs=legs)
     if args.json:
         json.dump(data, sys.stdout, indent=2)
         print()
     else:
-        _print_paper(data)
+        print(format_paper_report(data))
     return 0
 
 
@@ -219,7 +52,7 @@ def _load_machine(args, uses=tuple(SECTION_LABELS)):
     """The platform file with its sections, each replaced by ``--legs/--friction/--drive
     FILE`` where given; a section the command does not use is reported, not dropped silently.
     Returns the machine and a one-line description of the model used."""
-    from ._io import load_machine, load_section
+    from . import load_machine, load_section
 
     machine = _read_inputs(load_machine, args.platform)
     for name in SECTION_LABELS:
@@ -247,10 +80,16 @@ def _add_section_options(parser, names=tuple(SECTION_LABELS)) -> None:
 
 
 def _forces_command(args) -> int:
-    from . import plotting
-    from ._io import write_forces_csv
-    from ._sweeps import check_trajectory, sizing_report, sweep
-    from ._trajectory import fit_spline, read_trajectory_csv, sample_spline
+    from . import (
+        check_trajectory,
+        fit_spline,
+        plotting,
+        read_trajectory_csv,
+        sample_spline,
+        sizing_report,
+        sweep,
+        write_forces_csv,
+    )
 
     machine, model = _load_machine(args)
     platform, legs, friction = machine.platform, machine.legs, machine.friction
@@ -306,63 +145,28 @@ def _forces_command(args) -> int:
 
 
 def _workspace_command(args) -> int:
-    import csv
-
-    from . import plotting
-    from ._sweeps import orientation_grid, position_grid, workspace_map
+    from . import plane_grid, plotting, tilt_grid, workspace_map, write_workspace_csv
 
     machine, model = _load_machine(args, uses=("legs",))  # at rest: no friction, no drive
-    platform = machine.platform
     to_rad = np.deg2rad if args.degrees else np.asarray
     if args.tilt is not None:
         if args.position is None:
             raise InputError("--tilt needs --position X Y Z")
-        psi = np.linspace(-np.pi, np.pi, args.n)
-        theta = np.linspace(0.0, float(to_rad(args.tilt)), args.n)
-        grid = np.array(orientation_grid(args.position, psi, theta, [0.0]))[:, :, 0]
-        grid[..., 5] = -grid[..., 3]  # φ = -ψ: tilt by θ towards azimuth ψ without net twist
+        grid, psi, theta = tilt_grid(args.position, float(to_rad(args.tilt)), args.n)
         axes = (np.rad2deg(psi), np.rad2deg(theta), "tilt azimuth psi [deg]", "tilt theta [deg]")
     else:
         if args.z is None or args.x is None or args.y is None:
             raise InputError("give --x MIN MAX --y MIN MAX --z Z (or --position X Y Z --tilt MAX)")
-        x, y = np.linspace(*args.x, args.n), np.linspace(*args.y, args.n)
         orientation = to_rad(np.asarray(args.orientation or [0.0, 0.0, 0.0], float))
-        grid = np.asarray(position_grid(orientation, x, y, [args.z]))[:, :, 0]
+        grid, x, y = plane_grid(orientation, args.x, args.y, args.z, args.n)
         axes = (x, y, "x [m]", "y [m]")
-    result = workspace_map(platform, grid, progress=grid[..., 0].size > 20_000, legs=machine.legs)
-    out = Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(
-            [
-                "x",
-                "y",
-                "z",
-                "psi",
-                "theta",
-                "phi",
-                "condition_number",
-                "max_abs_force",
-                "within_stroke",
-                "near_singular",
-            ]
-        )
-        for pose, c, q, w, s in zip(
-            grid.reshape(-1, 6),
-            result.condition_number.ravel(),
-            result.max_abs_force.ravel(),
-            result.within_stroke.ravel(),
-            result.near_singular.ravel(),
-            strict=True,
-        ):
-            writer.writerow(
-                [*map(repr, map(float, pose)), repr(float(c)), repr(float(q)), int(w), int(s)]
-            )
+    size = grid[..., 0].size
+    result = workspace_map(machine.platform, grid, progress=size > 20_000, legs=machine.legs)
+    out = write_workspace_csv(args.output, grid, result)
     reachable = result.within_stroke
     print(model)
     print(
-        f"Workspace map: {grid[..., 0].size} poses, {reachable.mean():.1%} within stroke, "
+        f"Workspace map: {size} poses, {reachable.mean():.1%} within stroke, "
         f"{(result.near_singular & reachable).mean():.1%} near-singular and within stroke"
     )
     if reachable.any():
@@ -387,7 +191,7 @@ def _workspace_command(args) -> int:
 
 
 def _design_summary(platform, check, report) -> dict:
-    from ._io import platform_to_dict
+    from . import platform_to_dict
 
     anchors = platform_to_dict(platform)
     return {
@@ -407,14 +211,22 @@ def _design_summary(platform, check, report) -> dict:
 def _optimise_command(args) -> int:
     import jax.numpy as jnp
 
-    from . import plotting
-    from ._design import DesignObjective, Optimiser, design_problem, optimise_design
-    from ._io import platform_to_dict
-    from ._layouts import initial_layout, layout_platform
-    from ._paper import EXTERNAL_WRENCH
-    from ._platform import paper_platform
-    from ._sweeps import check_trajectory, sizing_report
-    from ._trajectory import paper_track, trajectory_from_csv
+    from . import (
+        PAPER_EXTERNAL_WRENCH,
+        Optimiser,
+        check_trajectory,
+        default_objective,
+        design_problem,
+        initial_layout,
+        layout_platform,
+        optimise_design,
+        paper_platform,
+        paper_track,
+        plotting,
+        sizing_report,
+        trajectory_from_csv,
+        write_platform_json,
+    )
 
     if args.steps < 1 or args.starts < 1 or args.samples < 1 or args.check_samples < 1:
         raise InputError("--steps, --starts, --samples and --check-samples must be >= 1")
@@ -429,7 +241,7 @@ def _optimise_command(args) -> int:
     if args.wrench is not None:
         wrench = np.asarray(args.wrench, float)
     else:
-        wrench = EXTERNAL_WRENCH if args.trajectory is None else np.zeros(6)
+        wrench = PAPER_EXTERNAL_WRENCH if args.trajectory is None else np.zeros(6)
     problem = design_problem(
         platform,
         track,
@@ -438,25 +250,15 @@ def _optimise_command(args) -> int:
         gravity=args.gravity,
     )
 
-    def radius_bounds(points, given):
-        if given is not None:
-            return tuple(given)
-        r = np.linalg.norm(np.asarray(points)[:, :2], axis=-1)
-        return (0.5 * float(r.min()), 1.25 * float(r.max()))
-
-    def height_bounds(points):
-        z = np.asarray(points)[:, 2]
-        return (float(z.min()) - args.height_tolerance, float(z.max()) + args.height_tolerance)
-
     try:
-        objective = DesignObjective(
+        objective = default_objective(
+            platform,
             peak_force_weight=args.force_weight,
             stroke_margin=args.stroke_margin,
             min_spacing=args.min_spacing,
-            base_radius=radius_bounds(platform.base_anchors, args.base_radius),
-            platform_radius=radius_bounds(platform.platform_anchors, args.platform_radius),
-            base_height=height_bounds(platform.base_anchors),
-            platform_height=height_bounds(platform.platform_anchors),
+            height_tolerance=args.height_tolerance,
+            base_radius=args.base_radius,
+            platform_radius=args.platform_radius,
         )
     except ValueError as err:
         raise InputError(str(err)) from None
@@ -491,9 +293,7 @@ def _optimise_command(args) -> int:
             design, check, sizing_report(design, check.times, check.analysis)
         )
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    platform_file = out / "optimised_platform.json"
-    platform_file.write_text(json.dumps(platform_to_dict(result.platform), indent=2))
+    platform_file = write_platform_json(out / "optimised_platform.json", result.platform)
     plot_path = None
     if not args.no_plot:
         fig = plotting.plot_design_comparison(
@@ -548,7 +348,9 @@ def _optimise_command(args) -> int:
 
 def _add_load_options(parser, wrench_help: str) -> None:
     """``--gravity`` and ``--wrench``, shared by the commands that solve for forces."""
-    parser.add_argument("--gravity", type=float, default=9.80665, help="m/s^2 (0: off)")
+    from . import STANDARD_GRAVITY
+
+    parser.add_argument("--gravity", type=float, default=STANDARD_GRAVITY, help="m/s^2 (0: off)")
     parser.add_argument(
         "--wrench",
         type=float,

@@ -1,0 +1,110 @@
+"""Result files: the workspace CSV round trip, the platform JSON, and atomic replacement (a
+failed write leaves an existing file as it was)."""
+
+import csv
+import os
+import stat
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import gsp_jax
+from gsp_jax._io import write_platform_json, write_workspace_csv
+
+OLD = "an earlier result\n"
+
+
+def _workspace(shape=(3, 4)):
+    rng = np.random.default_rng(0)
+    return gsp_jax.WorkspaceMap(
+        poses=rng.normal(size=(*shape, 6)),
+        condition_number=rng.uniform(1.0, 1e4, shape),
+        max_abs_force=rng.uniform(0.0, 1e3, shape),
+        within_stroke=rng.uniform(size=shape) > 0.3,
+        near_singular=rng.uniform(size=shape) > 0.7,
+    )
+
+
+def test_workspace_csv_round_trip(tmp_path):
+    result = _workspace()
+    path = write_workspace_csv(tmp_path / "sub" / "map.csv", result.poses, result)
+    assert path == tmp_path / "sub" / "map.csv"
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == [
+        "x",
+        "y",
+        "z",
+        "psi",
+        "theta",
+        "phi",
+        "condition_number",
+        "max_abs_force",
+        "within_stroke",
+        "near_singular",
+    ]
+    data = np.array(rows[1:], float)
+    assert data.shape == (12, 10)
+    np.testing.assert_allclose(data[:, :6], result.poses.reshape(-1, 6), rtol=1e-15, atol=0)
+    np.testing.assert_allclose(data[:, 6], result.condition_number.ravel(), rtol=1e-15)
+    np.testing.assert_allclose(data[:, 7], result.max_abs_force.ravel(), rtol=1e-15)
+    np.testing.assert_array_equal(
+        data[:, 8:], np.c_[result.within_stroke.ravel(), result.near_singular.ravel()]
+    )
+    assert set(np.unique(data[:, 8:])) <= {0.0, 1.0}
+
+
+def test_platform_json_round_trip(tmp_path):
+    platform = gsp_jax.paper_platform()
+    loaded = gsp_jax.load_platform(write_platform_json(tmp_path / "p.json", platform))
+    for name in ("base_anchors", "platform_anchors", "inertia", "leg_min", "leg_max"):
+        np.testing.assert_allclose(getattr(loaded, name), getattr(platform, name), rtol=1e-15)
+
+
+def _existing(tmp_path):
+    path = tmp_path / "result.csv"
+    path.write_text(OLD)
+    return path
+
+
+def _bad_forces(n=4):
+    """An analysis whose last row cannot be written: rows before it are, then the write
+    fails part-way."""
+    forces = np.ones((n, 6), dtype=object)
+    forces[-1, 2] = "not a number"
+    return SimpleNamespace(
+        forces=forces, condition_number=np.full(n, 10.0), near_singular=np.zeros(n, bool)
+    )
+
+
+def test_failed_forces_write_leaves_the_existing_file(tmp_path):
+    path = _existing(tmp_path)
+    with pytest.raises(ValueError, match="not a number"):
+        gsp_jax.write_forces_csv(path, np.arange(4.0), _bad_forces())
+    assert path.read_text() == OLD
+    assert os.listdir(tmp_path) == ["result.csv"]  # no partial file left beside it
+
+
+def test_failed_workspace_write_leaves_the_existing_file(tmp_path):
+    path = _existing(tmp_path)
+    result = _workspace()
+    condition = result.condition_number.astype(object)
+    condition[-1, -1] = "not a number"
+    with pytest.raises(ValueError, match="not a number"):
+        write_workspace_csv(
+            path, result.poses, SimpleNamespace(**(vars(result) | {"condition_number": condition}))
+        )
+    assert path.read_text() == OLD
+    assert os.listdir(tmp_path) == ["result.csv"]
+
+
+def test_successful_write_replaces_with_an_ordinary_file(tmp_path):
+    path = _existing(tmp_path)
+    result = _workspace((2, 2))
+    write_workspace_csv(path, result.poses, result)
+    assert path.read_text().startswith("x,y,z,")
+    assert os.listdir(tmp_path) == ["result.csv"]
+    plain = tmp_path / "plain"
+    plain.write_text("")  # the permissions open() gives (umask applied), not a temp file's
+    assert stat.S_IMODE(path.stat().st_mode) == stat.S_IMODE(plain.stat().st_mode)
