@@ -20,6 +20,9 @@ from ._design_objective import design_problem as design_problem
 from ._design_objective import design_terms as design_terms
 from ._design_objective import evaluate_design as evaluate_design
 from ._design_objective import smooth_max as smooth_max
+from ._design_report import check_designs as check_designs
+from ._design_report import design_summary as design_summary
+from ._design_report import format_design_comparison as format_design_comparison
 from ._forces import actuator_forces as actuator_forces
 from ._forces import actuator_forces_batch as actuator_forces_batch
 from ._forces import actuator_forces_twist as actuator_forces_twist

@@ -190,40 +190,22 @@ def _workspace_command(args) -> int:
     return 0
 
 
-def _design_summary(platform, check, report) -> dict:
-    from . import platform_to_dict
-
-    anchors = platform_to_dict(platform)
-    return {
-        "base_anchors": anchors["base_anchors"],
-        "platform_anchors": anchors["platform_anchors"],
-        "max_condition_number": report.max_condition_number,
-        "peak_force": float(np.max(report.peak_force)),
-        "peak_force_per_leg": report.peak_force.tolist(),
-        "leg_min_used": report.stroke_min.tolist(),
-        "leg_max_used": report.stroke_max.tolist(),
-        "stroke_used": report.stroke_used.tolist(),
-        "within_stroke": report.within_stroke,
-        "near_singular_intervals": check.near_singular_intervals,
-    }
-
-
 def _optimise_command(args) -> int:
     import jax.numpy as jnp
 
     from . import (
         PAPER_EXTERNAL_WRENCH,
         Optimiser,
-        check_trajectory,
+        check_designs,
         default_objective,
         design_problem,
+        format_design_comparison,
         initial_layout,
         layout_platform,
         optimise_design,
         paper_platform,
         paper_track,
         plotting,
-        sizing_report,
         trajectory_from_csv,
         write_platform_json,
     )
@@ -279,19 +261,13 @@ def _optimise_command(args) -> int:
         progress=True,
     )
     start_platform = layout_platform(layout, platform, problem.home_z)
-    summaries, checks = {}, {}
-    for key, design in [("before", start_platform), ("after", result.platform)]:
-        check = check_trajectory(
-            design,
-            track,
-            samples_per_interval=args.check_samples,
-            external_wrench=wrench,
-            gravity=args.gravity,
-        )
-        checks[key] = check
-        summaries[key] = _design_summary(
-            design, check, sizing_report(design, check.times, check.analysis)
-        )
+    summaries, checks = check_designs(
+        {"before": start_platform, "after": result.platform},
+        track,
+        samples_per_interval=args.check_samples,
+        external_wrench=wrench,
+        gravity=args.gravity,
+    )
     out = Path(args.out)
     platform_file = write_platform_json(out / "optimised_platform.json", result.platform)
     plot_path = None
@@ -325,21 +301,7 @@ def _optimise_command(args) -> int:
         json.dump(data, sys.stdout, indent=2)
         print()
         return 0
-    rows = [
-        ("worst condition number", "max_condition_number", "{:>12.4g}"),
-        ("peak |Q| [N]", "peak_force", "{:>12.4g}"),
-    ]
-    print(f"Design on {name} (checked at {args.check_samples} samples per interval)")
-    print(f"  {'':<26}{'before':>12}{'after':>12}")
-    for label, key, fmt in rows:
-        print(f"  {label:<26}" + "".join(fmt.format(summaries[k][key]) for k in summaries))
-    for key in summaries:
-        spans = summaries[key]["near_singular_intervals"]
-        text = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in spans) or "none"
-        print(f"  near-singular {key}: {text}")
-    for key in summaries:
-        used = " ".join(f"{u:>5.0%}" for u in summaries[key]["stroke_used"])
-        print(f"  stroke used per leg {key:<6} {used}")
+    print(format_design_comparison(summaries, name, args.check_samples))
     print(f"Optimised platform: {platform_file}")
     if plot_path:
         print(f"Plot: {plot_path}")
