@@ -112,6 +112,8 @@ from ._trajectory import paper_track as paper_track
 from ._trajectory import read_trajectory_csv as read_trajectory_csv
 from ._trajectory import sample_spline as sample_spline
 from ._trajectory import trajectory_from_csv as trajectory_from_csv
+from ._trajectory_forces import TrajectoryForces as TrajectoryForces
+from ._trajectory_forces import trajectory_forces as trajectory_forces
 from ._wrench import platform_wrench as platform_wrench
 
 try:

@@ -137,6 +137,22 @@ class WorkspaceMap:
     within_stroke: np.ndarray
     near_singular: np.ndarray
 
+    @property
+    def summary(self) -> str:
+        """How much of the grid is within stroke and near-singular, and the ranges there."""
+        reachable = self.within_stroke
+        lines = [
+            f"Workspace map: {reachable.size} poses, {reachable.mean():.1%} within stroke, "
+            f"{(self.near_singular & reachable).mean():.1%} near-singular and within stroke"
+        ]
+        if reachable.any():
+            cond = self.condition_number[reachable]
+            lines.append(
+                f"  condition number within stroke: {cond.min():.3g} to {cond.max():.3g}; "
+                f"max |Q| up to {self.max_abs_force[reachable].max():.3g} N"
+            )
+        return "\n".join(lines)
+
 
 def workspace_map(
     platform: Platform,

@@ -81,53 +81,29 @@ def _add_section_options(parser, names=tuple(SECTION_LABELS)) -> None:
 
 def _forces_command(args) -> int:
     from . import (
-        check_trajectory,
-        fit_spline,
         plotting,
         read_trajectory_csv,
-        sample_spline,
         sizing_report,
-        sweep,
+        trajectory_forces,
         write_forces_csv,
     )
 
     machine, model = _load_machine(args)
-    platform, legs, friction = machine.platform, machine.legs, machine.friction
+    platform = machine.platform
     times, poses = _read_inputs(read_trajectory_csv, args.trajectory, degrees=args.degrees)
-    wrench = None if args.wrench is None else np.asarray(args.wrench, float)
-    spline = fit_spline(times, poses, boundary="natural")
-    rho, rho_dot, rho_ddot = sample_spline(spline, times)
-    analysis = sweep(
+    result = trajectory_forces(
         platform,
-        rho,
-        rho_dot,
-        rho_ddot,
-        external_wrench=wrench,
-        gravity=args.gravity,
-        progress=len(times) > 20_000,
-        friction=friction,
-        legs=legs,
-    )
-    check = check_trajectory(
-        platform,
-        spline,
+        times,
+        poses,
         samples_per_interval=args.dense,
-        external_wrench=wrench,
+        external_wrench=None if args.wrench is None else np.asarray(args.wrench, float),
         gravity=args.gravity,
-        friction=friction,
-        legs=legs,
+        friction=machine.friction,
+        legs=machine.legs,
     )
-    for name, intervals in [
-        ("near-singular", check.near_singular_intervals),
-        ("outside the stroke limits", check.out_of_stroke_intervals),
-    ]:
-        if intervals:
-            spans = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in intervals)
-            print(
-                f"gsp-jax: warning: trajectory {name} at t = {spans} "
-                f"(checked {args.dense} samples per interval)",
-                file=sys.stderr,
-            )
+    for line in result.warnings:
+        print(f"gsp-jax: warning: {line}", file=sys.stderr)
+    analysis, check = result.analysis, result.check
     path = write_forces_csv(args.output, times, analysis, machine.drive)
     print(model)
     print(sizing_report(platform, times, analysis, machine.drive))
@@ -163,18 +139,8 @@ def _workspace_command(args) -> int:
     size = grid[..., 0].size
     result = workspace_map(machine.platform, grid, progress=size > 20_000, legs=machine.legs)
     out = write_workspace_csv(args.output, grid, result)
-    reachable = result.within_stroke
     print(model)
-    print(
-        f"Workspace map: {size} poses, {reachable.mean():.1%} within stroke, "
-        f"{(result.near_singular & reachable).mean():.1%} near-singular and within stroke"
-    )
-    if reachable.any():
-        print(
-            f"  condition number within stroke: {result.condition_number[reachable].min():.3g} to "
-            f"{result.condition_number[reachable].max():.3g}; max |Q| up to "
-            f"{result.max_abs_force[reachable].max():.3g} N"
-        )
+    print(result.summary)
     print(f"Map: {out}")
     if args.plot:
         fig = plotting.plot_workspace(
@@ -183,7 +149,7 @@ def _workspace_command(args) -> int:
             result.condition_number,
             xlabel=axes[2],
             ylabel=axes[3],
-            mask=~reachable,
+            mask=~result.within_stroke,
             title="condition number (blank: outside the stroke)",
         )
         print(f"Plot: {plotting.save(fig, args.plot)}")

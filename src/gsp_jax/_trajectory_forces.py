@@ -1,0 +1,77 @@
+"""Forces along a logged trajectory: the rows of a pose log, joined by a spline, solved at
+every row and checked densely between rows (where a singularity may hide between samples)."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._analysis import ForceAnalysis
+from ._friction import JointFriction
+from ._legs import Legs
+from ._loads import STANDARD_GRAVITY
+from ._platform import Platform
+from ._sweeps import TrajectoryCheck, check_trajectory, sweep
+from ._trajectory import Spline, fit_spline, sample_spline
+
+#: Rows above which the solve at the rows shows a progress bar when asked for one.
+PROGRESS_ROWS = 20_000
+
+
+@dataclass(frozen=True)
+class TrajectoryForces:
+    """Forces at a log's rows and the dense check between them.
+
+    Attributes:
+        times: the rows' times, s, ``(T,)``.
+        spline: the natural cubic spline through the rows' poses.
+        analysis: :class:`gsp_jax.ForceAnalysis` at the rows (rates from the spline).
+        check: :class:`gsp_jax.TrajectoryCheck`, sampled ``samples_per_interval`` times per
+            interval between rows.
+        samples_per_interval: that density.
+    """
+
+    times: np.ndarray
+    spline: Spline
+    analysis: ForceAnalysis
+    check: TrajectoryCheck
+    samples_per_interval: int
+
+    @property
+    def warnings(self) -> list[str]:
+        """One line per kind of trouble the dense check found, with its stretches of time."""
+        out = []
+        for name, intervals in [
+            ("near-singular", self.check.near_singular_intervals),
+            ("outside the stroke limits", self.check.out_of_stroke_intervals),
+        ]:
+            if intervals:
+                spans = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in intervals)
+                out.append(
+                    f"trajectory {name} at t = {spans} "
+                    f"(checked {self.samples_per_interval} samples per interval)"
+                )
+        return out
+
+
+def trajectory_forces(
+    platform: Platform,
+    times,
+    poses,
+    *,
+    samples_per_interval: int,
+    external_wrench=None,
+    gravity: float = STANDARD_GRAVITY,
+    friction: JointFriction | None = None,
+    legs: Legs | None = None,
+    progress: bool | None = None,
+) -> TrajectoryForces:
+    """Forces at each row of a pose log (``times`` ``(T,)`` s, ``poses`` ``(T, 6)`` m and rad)
+    and the dense check between rows. The rates come from a natural cubic spline through the
+    rows; ``progress`` (default: for more than :data:`PROGRESS_ROWS` rows) shows a bar."""
+    spline = fit_spline(times, poses, boundary="natural")
+    rho, rho_dot, rho_ddot = sample_spline(spline, times)
+    options = dict(external_wrench=external_wrench, gravity=gravity, friction=friction, legs=legs)
+    progress = len(times) > PROGRESS_ROWS if progress is None else progress
+    analysis = sweep(platform, rho, rho_dot, rho_ddot, progress=progress, **options)
+    check = check_trajectory(platform, spline, samples_per_interval=samples_per_interval, **options)
+    return TrajectoryForces(np.asarray(times), spline, analysis, check, samples_per_interval)

@@ -1,0 +1,61 @@
+"""The library's report formatters, from hand-made inputs (no solve): the workspace map's
+summary, the warnings of a logged trajectory's dense check, and the design comparison."""
+
+import numpy as np
+
+import gsp_jax
+
+
+def test_workspace_summary_counts_the_grid():
+    within = np.array([[True, True], [True, False]])
+    result = gsp_jax.WorkspaceMap(
+        poses=np.zeros((2, 2, 6)),
+        condition_number=np.array([[3.0, 2000.0], [5.0, 1e9]]),
+        max_abs_force=np.array([[10.0, 400.0], [20.0, 1e7]]),
+        within_stroke=within,
+        near_singular=np.array([[False, True], [False, True]]),
+    )
+    text = result.summary
+    assert "4 poses, 75.0% within stroke, 25.0% near-singular and within stroke" in text
+    # The ranges cover the reachable poses only (the unreachable 1e9 and 1e7 are left out).
+    assert "condition number within stroke: 3 to 2e+03; max |Q| up to 400 N" in text
+    nowhere = result.__class__(**{**result.__dict__, "within_stroke": ~within & False})
+    assert nowhere.summary.count("\n") == 0
+
+
+def test_trajectory_warnings_name_the_stretches():
+    check = gsp_jax.TrajectoryCheck(
+        times=np.linspace(0, 1, 5),
+        analysis=None,
+        near_singular_intervals=[[0.25, 0.5]],
+        out_of_stroke_intervals=[],
+    )
+    result = gsp_jax.TrajectoryForces(np.zeros(2), None, None, check, 20)
+    assert result.warnings == [
+        "trajectory near-singular at t = 0.25-0.5 s (checked 20 samples per interval)"
+    ]
+
+
+def test_design_comparison_table():
+    def summary(cond, force, spans, used):
+        return {
+            "max_condition_number": cond,
+            "peak_force": force,
+            "near_singular_intervals": spans,
+            "stroke_used": used,
+        }
+
+    text = gsp_jax.format_design_comparison(
+        {
+            "before": summary(173.0, 1070.0, [[0.1, 0.2]], [0.5] * 6),
+            "after": summary(2.9, 4.3, [], [0.25] * 6),
+        },
+        "heave.csv",
+        200,
+    )
+    lines = text.splitlines()
+    assert lines[0] == "Design on heave.csv (checked at 200 samples per interval)"
+    assert lines[1].split() == ["before", "after"]
+    assert lines[2].split()[-2:] == ["173", "2.9"]
+    assert "near-singular before: 0.1-0.2 s" in text and "near-singular after: none" in text
+    assert "stroke used per leg after    25%" in text
