@@ -84,3 +84,20 @@ def test_semi_regular_layout_is_regular_at_home():
     np.testing.assert_allclose(
         np.ptp(np.asarray(gsp_jax.leg_lengths(platform, home))), 0.0, atol=1e-12
     )
+
+
+def test_fields_and_shapes_come_from_one_declaration():
+    """The pytree's leaves, their order, the shape checks and replace follow the dataclass
+    fields: a wrong shape in any field is refused naming it."""
+    import dataclasses
+
+    from gsp_jax._platform import FIELDS, SHAPES
+
+    platform = gsp_jax.paper_platform()
+    assert FIELDS == tuple(f.name for f in dataclasses.fields(gsp_jax.Platform))
+    leaves = jax.tree_util.tree_leaves(platform)
+    assert [leaf.shape for leaf in leaves] == [SHAPES[name] for name in FIELDS]
+    for name in FIELDS:
+        bad = np.zeros((*SHAPES[name], 2))
+        with pytest.raises(ValueError, match=f"Platform.{name}: expected shape"):
+            platform.replace(**{name: bad})
