@@ -8,6 +8,9 @@ from ._actuators import drive_requirements as drive_requirements
 from ._analysis import ForceAnalysis as ForceAnalysis
 from ._analysis import force_analysis as force_analysis
 from ._batching import EntrywiseFallbackWarning as EntrywiseFallbackWarning
+from ._derivative_noise import NOISE_WARNING_FRACTION as NOISE_WARNING_FRACTION
+from ._derivative_noise import DerivativeNoise as DerivativeNoise
+from ._derivative_noise import derivative_noise as derivative_noise
 from ._design import DesignResult as DesignResult
 from ._design import Optimiser as Optimiser
 from ._design import optimise_design as optimise_design
@@ -92,6 +95,9 @@ from ._rotations import so3_exp as so3_exp
 from ._sizing import DriveSizing as DriveSizing
 from ._sizing import SizingReport as SizingReport
 from ._sizing import sizing_report as sizing_report
+from ._smoothing import printed_resolution as printed_resolution
+from ._smoothing import rates_from_samples as rates_from_samples
+from ._smoothing import smooth_samples as smooth_samples
 from ._state_checks import NearSingularWarning as NearSingularWarning
 from ._stiffness import cartesian_compliance as cartesian_compliance
 from ._stiffness import cartesian_stiffness as cartesian_stiffness
