@@ -19,8 +19,8 @@ from ._kinematics import (
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
 from ._platform import Platform
-from ._solve import Method, solve_state
-from ._state_checks import as_array, batch_inputs
+from ._solve import Method, solve_state, solved_matrix
+from ._state_checks import as_array, batch_inputs, check_threshold
 
 
 class ForceAnalysis(NamedTuple):
@@ -28,8 +28,10 @@ class ForceAnalysis(NamedTuple):
 
     Attributes:
         forces: Q in N, ``(..., 6)``.
-        condition_number: homogenised condition number of the twist Jacobian (see
-            :func:`gsp_jax.singularity_measures`), ``(...)``.
+        condition_number: homogenised condition number (see
+            :func:`gsp_jax.singularity_measures`) of the matrix the method solves with: the
+            twist Jacobian (``method="twist"``), ∂Ψ/∂ρ (``"paper"``, infinite at θ = 0 where
+            its Euler angles degenerate), ``(...)``.
         near_singular: ``condition_number > threshold`` or non-finite, ``(...)``.
         within_stroke: every leg within ``[leg_min, leg_max]``, ``(...)``.
         finite: every input and force finite, ``(...)``.
@@ -61,7 +63,9 @@ def analyse_state(
     """:class:`ForceAnalysis` of one state given by its pose rates (``(6,)`` each)."""
     solution = solve_state(platform, rho, rho_dot, rho_ddot, loads, method=method)
     motion, q, J, forces = solution
-    measures = measures_from_twist_jacobian(J, q, characteristic_length(platform), threshold)
+    measures = measures_from_twist_jacobian(
+        solved_matrix(platform, rho, q, J, method), q, characteristic_length(platform), threshold
+    )
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
     within = jnp.all((q >= platform.leg_min) & (q <= platform.leg_max))
@@ -141,9 +145,10 @@ def force_analysis(
     included).
     """
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
-        rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=False
+        platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=False
     )
     loads = Loads(wrench, gravity, friction, legs)
+    check_threshold(threshold)
     threshold = as_array(threshold, rho.dtype)
     return analyse_batch(
         platform, rho, rho_dot, rho_ddot, loads, threshold, method=method, backend=backend

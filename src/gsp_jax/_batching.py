@@ -311,6 +311,8 @@ def map_batch(
     """
     check_backend(backend)
     batch_shape = tuple(states[0].shape[:-1])
+    if 0 in batch_shape:  # no state: the results' structure, empty
+        return _empty(fn, platform, states, shared, batch_shape, platform_axis)
     kept = None
     if len(jax.local_devices()) > 1 and batch_shape:
         states, kept = _shard(states, batch_shape)
@@ -326,6 +328,23 @@ def map_batch(
     )
 
 
+def _empty(fn, platform, states, shared, batch_shape, platform_axis):
+    """What :func:`map_batch` gives for a batch with no state: arrays ``(*batch_shape, ...)``
+    (after the platform axis, if any) of the per-state results' shapes and dtypes."""
+    one = tuple(jax.ShapeDtypeStruct((1, x.shape[-1]), x.dtype) for x in states)
+
+    def call(*rows):
+        options = dict(platform_axis=platform_axis, batch_shape=(1,), backend="vmap")
+        return _kernel(fn, platform, rows, shared, None, **options)
+
+    lead = 1 if platform_axis else 0
+
+    def empty(s):
+        return jnp.zeros((*s.shape[:lead], *batch_shape, *s.shape[lead + 1 :]), s.dtype)
+
+    return jax.tree_util.tree_map(empty, jax.eval_shape(call, *one))
+
+
 def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
     """``call(*chunk)`` on chunks of ``chunk_size`` states of the leading axis of ``arrays``
     (NumPy), with a progress bar if asked; the results (a pytree of arrays whose leading axis
@@ -334,7 +353,15 @@ def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
     For batches too large for one call, or long enough to want a progress bar. Chunks follow
     :func:`piece_rows` (the last shifted back over the one before), so every call has the same
     shape and ``call`` compiles once."""
+    if (
+        isinstance(chunk_size, bool)
+        or not isinstance(chunk_size, int | np.integer)
+        or chunk_size < 1
+    ):
+        raise ValueError(f"chunk_size: expected an integer >= 1, got {chunk_size!r}")
     n = arrays[0].shape[0]
+    if n == 0:
+        return jax.tree_util.tree_map(np.asarray, call(*arrays))
     size = min(chunk_size, n)
     count = -(-n // size)
     starts = piece_starts(n, count, size)

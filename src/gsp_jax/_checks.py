@@ -18,6 +18,8 @@ def check_array(
     if isinstance(x, jax.core.Tracer) or not finite:
         return
     values = np.asarray(x)
+    if values.dtype.kind not in "biuf":
+        raise ValueError(f"{name}: expected real numbers, got {values.dtype} values")
     if not np.all(np.isfinite(values)):
         raise ValueError(f"{name}: contains NaN or inf: {values}")
     if positive and np.any(values <= 0):

@@ -21,8 +21,21 @@ from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
 from ._motion import RigidMotion, motion_from_euler
 from ._platform import Platform
-from ._solve import Method, legs_and_jacobian, state_forces, twist_state_forces
-from ._state_checks import batch_inputs, check_options, check_states, warn_if_eager_and_unsafe
+from ._solve import (
+    Method,
+    legs_and_jacobian,
+    solved_matrix,
+    state_forces,
+    twist_state_forces,
+)
+from ._state_checks import (
+    batch_inputs,
+    check_options,
+    check_rotation,
+    check_states,
+    state_dtype,
+    warn_if_eager_and_unsafe,
+)
 
 
 @cache
@@ -74,14 +87,18 @@ def actuator_forces(
     check_options(method, gravity)
     if check_states(rho, rho_dot, rho_ddot, external_wrench) != ():
         raise ValueError(f"rho: expected shape (6,), got {np.shape(rho)}; batch with vmap")
-    rho = jnp.asarray(rho)
-    wrench = None if external_wrench is None else jnp.asarray(external_wrench)  # None: folded
-    loads = Loads(wrench, jnp.asarray(gravity, rho.dtype), friction, legs)
-    rho_dot, rho_ddot = jnp.asarray(rho_dot), jnp.asarray(rho_ddot)
+    dtype = state_dtype(
+        platform, rho=rho, rho_dot=rho_dot, rho_ddot=rho_ddot, external_wrench=external_wrench
+    )
+    rho, rho_dot, rho_ddot = (jnp.asarray(x, dtype) for x in (rho, rho_dot, rho_ddot))
+    wrench = (
+        None if external_wrench is None else jnp.asarray(external_wrench, dtype)
+    )  # None: folded
+    loads = Loads(wrench, jnp.asarray(gravity, dtype), friction, legs)
     forces = _vmappable(method)(platform, rho, rho_dot, rho_ddot, loads)
     if not isinstance(forces, jax.core.Tracer):  # eager: the stroke check and the warning
         q, J = legs_and_jacobian(platform, motion_from_euler(rho, rho_dot, rho_ddot))
-        warn_if_eager_and_unsafe(platform, q, J, forces)
+        warn_if_eager_and_unsafe(platform, q, solved_matrix(platform, rho, q, J, method), forces)
     return forces
 
 
@@ -139,6 +156,7 @@ def actuator_forces_twist(
         check_array("external_wrench", external_wrench, (6,))
     if velocity is not None:
         check_array("velocity", velocity, (3,))
+    check_rotation("rotation", rotation)
     R = jnp.asarray(rotation)
     omega, epsilon = jnp.asarray(angular_velocity), jnp.asarray(angular_acceleration)
     if frame == "world":
@@ -182,7 +200,7 @@ def actuator_forces_batch(
     shape. ``external_wrench`` may be one wrench or one per state; ``backend`` chooses the
     evaluator (:mod:`gsp_jax._batching`: the same values either way)."""
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
-        rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=True
+        platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=True
     )
     states, shared = batch_states(rho, rho_dot, rho_ddot, Loads(wrench, gravity, friction, legs))
     return map_batch(_row_program(method), platform, states, shared, backend=backend)

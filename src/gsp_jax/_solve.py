@@ -69,6 +69,13 @@ def forces_for_motion(
     return Q + prismatic
 
 
+def solved_matrix(platform: Platform, rho, q: Array, J: Array, method: Method) -> Array:
+    """The Jacobian that ``method`` solves with, whose conditioning bounds its forces' error:
+    the twist Jacobian J for ``"twist"``, ∂Ψ/∂ρ = J K1 for ``"paper"`` (singular at θ = 0,
+    where the mechanism may be regular). Columns in the twist's units (m, rad), like J."""
+    return J if method == "twist" else jacobians(platform, q, rho)[1]
+
+
 class StateSolution(NamedTuple):
     """One state solved: its motion, leg lengths q (m), twist Jacobian J and forces Q (N)."""
 

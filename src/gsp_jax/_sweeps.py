@@ -19,7 +19,7 @@ from ._kinematics import NEAR_SINGULAR_CONDITION
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads
 from ._platform import Platform
-from ._state_checks import as_array, batch_inputs
+from ._state_checks import as_array, batch_inputs, check_threshold
 from ._trajectory import Spline, dense_times, sample_spline
 
 
@@ -52,9 +52,10 @@ def platform_sweep(
             f"got base_anchors {platforms.base_anchors.shape}; see stack_platforms"
         )
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
-        rho, rho_dot, rho_ddot, external_wrench, gravity, "twist", finite=False
+        platforms, rho, rho_dot, rho_ddot, external_wrench, gravity, "twist", finite=False
     )
     loads = Loads(wrench, gravity, friction, legs)
+    check_threshold(threshold)
     threshold = as_array(threshold, rho.dtype)
     return analyse_batch(
         platforms, rho, rho_dot, rho_ddot, loads, threshold, platform_axis=True, backend=backend

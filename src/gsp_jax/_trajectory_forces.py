@@ -6,12 +6,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._analysis import ForceAnalysis
+from ._derivative_noise import derivative_noise
 from ._friction import JointFriction
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY
 from ._platform import Platform
+from ._smoothing import rates_from_samples, smooth_samples, unwrap_angles
 from ._sweeps import TrajectoryCheck, check_trajectory, sweep
-from ._trajectory import Spline, fit_spline, sample_spline
+from ._trajectory import Spline, fit_spline
 
 #: Rows above which the solve at the rows shows a progress bar when asked for one.
 PROGRESS_ROWS = 20_000
@@ -28,6 +30,8 @@ class TrajectoryForces:
         check: :class:`gsp_jax.TrajectoryCheck`, sampled ``samples_per_interval`` times per
             interval between rows.
         samples_per_interval: that density.
+        noise: what the printed precision implies for the derivatives the forces use (a
+            :class:`gsp_jax.DerivativeNoise`), or None where the rates were given.
     """
 
     times: np.ndarray
@@ -35,6 +39,7 @@ class TrajectoryForces:
     analysis: ForceAnalysis
     check: TrajectoryCheck
     samples_per_interval: int
+    noise: object = None
 
     @property
     def warnings(self) -> list[str]:
@@ -50,6 +55,8 @@ class TrajectoryForces:
                     f"trajectory {name} at t = {spans} "
                     f"(checked {self.samples_per_interval} samples per interval)"
                 )
+        if self.noise is not None and self.noise.noisy:
+            out.append(self.noise.message)
         return out
 
 
@@ -64,14 +71,33 @@ def trajectory_forces(
     friction: JointFriction | None = None,
     legs: Legs | None = None,
     progress: bool | None = None,
+    cutoff_hz: float | None = None,
+    velocities=None,
+    accelerations=None,
 ) -> TrajectoryForces:
     """Forces at each row of a pose log (``times`` ``(T,)`` s, ``poses`` ``(T, 6)`` m and rad)
-    and the dense check between rows. The rates come from a natural cubic spline through the
-    rows; ``progress`` (default: for more than :data:`PROGRESS_ROWS` rows) shows a bar."""
-    spline = fit_spline(times, poses, boundary="natural")
-    rho, rho_dot, rho_ddot = sample_spline(spline, times)
+    and the dense check between rows.
+
+    The rates come from a natural cubic spline through the rows, after a zero-phase low-pass
+    at ``cutoff_hz`` if given (:func:`gsp_jax.smooth_samples`), or are the logged
+    ``velocities`` and ``accelerations`` ``(T, 6)`` where given (used as given). Unless the
+    rates were given, :func:`gsp_jax.derivative_noise` judges what the printed precision does
+    to them, and :attr:`TrajectoryForces.warnings` says so when it is a large fraction of the
+    signal. ``progress`` (default: for more than :data:`PROGRESS_ROWS` rows) shows a bar.
+    """
+    times, poses = np.asarray(times, float), np.asarray(poses, float)
+    rho, rho_dot, rho_ddot = rates_from_samples(
+        times, poses, cutoff_hz=cutoff_hz, velocities=velocities, accelerations=accelerations
+    )
+    noise = None
+    if velocities is None or accelerations is None:
+        noise = derivative_noise(times, poses, cutoff_hz=cutoff_hz)
+    smoothed = (
+        unwrap_angles(poses) if cutoff_hz is None else smooth_samples(times, poses, cutoff_hz)
+    )
+    spline = fit_spline(times, smoothed, boundary="natural")
     options = dict(external_wrench=external_wrench, gravity=gravity, friction=friction, legs=legs)
     progress = len(times) > PROGRESS_ROWS if progress is None else progress
     analysis = sweep(platform, rho, rho_dot, rho_ddot, progress=progress, **options)
     check = check_trajectory(platform, spline, samples_per_interval=samples_per_interval, **options)
-    return TrajectoryForces(np.asarray(times), spline, analysis, check, samples_per_interval)
+    return TrajectoryForces(times, spline, analysis, check, samples_per_interval, noise)

@@ -1,0 +1,134 @@
+"""No silent wrong answer in the library: a method's flags from the matrix it solves, inputs of
+the wrong kind refused naming the argument, empty batches, rotations, thresholds."""
+
+import os
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import gsp_jax
+
+POSE = np.asarray([0.3, -0.3, 2.5, -0.3, 0.4, 0.3])
+ZEROS = np.zeros((3, 6))
+
+
+def test_paper_method_is_flagged_where_its_euler_angles_degenerate(paper):
+    """At θ = 0 the paper method inverts a singular ∂Ψ/∂ρ: its forces are garbage there, and its
+    flags say so (the twist method's stay ok: the mechanism is regular)."""
+    rho = gsp_jax.sample_poses(jax.random.key(0), 200, jnp.asarray(POSE)).at[:, 4].set(0.0)
+    zeros = jnp.zeros_like(rho)
+    twist = gsp_jax.force_analysis(paper, rho, zeros, zeros)
+    literal = gsp_jax.force_analysis(paper, rho, zeros, zeros, method="paper")
+    assert np.all(np.asarray(twist.ok))
+    assert not np.any(np.asarray(literal.ok))
+    assert np.all(np.asarray(literal.condition_number) > 1e12)
+    # Near θ = 0 the condition number grows like 1/θ (measured 7.2e3 at θ = 1e-3).
+    near = gsp_jax.force_analysis(paper, rho.at[:, 4].set(1e-3), zeros, zeros, method="paper")
+    assert np.all(np.asarray(near.condition_number) > 1e3)
+    with pytest.warns(gsp_jax.NearSingularWarning, match="condition number"):
+        gsp_jax.actuator_forces(paper, rho[0], zeros[0], zeros[0], method="paper")
+
+
+@pytest.mark.parametrize(
+    ("rho", "message"),
+    [
+        (np.zeros((3, 6), int), "rho: expected real floating-point values, got dtype int64"),
+        (np.zeros((3, 6), bool), "rho: expected real floating-point values, got dtype bool"),
+        (np.zeros((3, 6), complex), "rho: expected real"),
+        (np.full((3, 6), "a"), "rho: expected real"),
+        (np.zeros((3, 6), np.float32), "rho: dtype float32 differs from the platform's float64"),
+    ],
+    ids=["int", "bool", "complex", "str", "float32-on-float64"],
+)
+def test_inputs_of_the_wrong_kind_are_refused(paper, rho, message):
+    for call in (gsp_jax.actuator_forces_batch, gsp_jax.force_analysis):
+        with pytest.raises(ValueError, match=message):
+            call(paper, rho, ZEROS, ZEROS)
+    with pytest.raises(ValueError, match=message.replace("rho:", "rho:")):
+        gsp_jax.actuator_forces(paper, rho[0], ZEROS[0], ZEROS[0])
+
+
+def test_mixed_rates_are_refused_naming_the_argument(paper):
+    with pytest.raises(ValueError, match="rho_ddot: dtype float32 differs"):
+        gsp_jax.actuator_forces_batch(paper, ZEROS + POSE, ZEROS, ZEROS.astype(np.float32))
+
+
+def test_lists_of_python_ints_are_numbers(paper):
+    """Plain Python numbers carry no dtype: they take the platform's."""
+    ref = gsp_jax.actuator_forces(paper, POSE, np.zeros(6), np.zeros(6))
+    got = gsp_jax.actuator_forces(paper, POSE.tolist(), [0] * 6, [0] * 6)
+    np.testing.assert_array_equal(got, ref)
+
+
+def test_empty_batches_give_empty_results(paper):
+    empty = np.zeros((0, 6))
+    assert gsp_jax.actuator_forces_batch(paper, empty, empty, empty).shape == (0, 6)
+    analysis = gsp_jax.force_analysis(paper, empty, empty, empty)
+    assert analysis.forces.shape == (0, 6) and analysis.ok.shape == (0,)
+    assert gsp_jax.sweep(paper, empty, empty, empty).condition_number.shape == (0,)
+    grid = np.zeros((2, 0, 6))
+    assert gsp_jax.force_analysis(paper, grid, grid, grid).leg_lengths.shape == (2, 0, 6)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"threshold": float("nan")}, "threshold: contains NaN"),
+        ({"threshold": -1.0}, "threshold: must be > 0"),
+        ({"threshold": 0.0}, "threshold: must be > 0"),
+    ],
+)
+def test_bad_thresholds_are_refused(paper, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gsp_jax.force_analysis(paper, ZEROS + POSE, ZEROS, ZEROS, **kwargs)
+    with pytest.raises(ValueError, match=message):
+        gsp_jax.sweep(paper, ZEROS + POSE, ZEROS, ZEROS, **kwargs)
+
+
+@pytest.mark.parametrize("chunk_size", [0, -5, 2.5, True])
+def test_bad_chunk_sizes_are_refused(paper, chunk_size):
+    with pytest.raises(ValueError, match="chunk_size: expected an integer >= 1"):
+        gsp_jax.sweep(paper, ZEROS + POSE, ZEROS, ZEROS, chunk_size=chunk_size)
+
+
+@pytest.mark.parametrize(
+    ("rotation", "message"),
+    [
+        (2 * np.eye(3), "rotation: not a rotation matrix"),
+        (np.diag([1.0, 1.0, -1.0]), "rotation: a reflection"),
+        (np.ones((3, 3)), "rotation: not a rotation matrix"),
+    ],
+)
+def test_twist_form_refuses_a_matrix_that_is_not_a_rotation(paper, rotation, message):
+    zero = np.zeros(3)
+    with pytest.raises(ValueError, match=message):
+        gsp_jax.actuator_forces_twist(paper, POSE[:3], rotation, zero, zero, zero)
+
+
+def test_twist_form_accepts_a_rotation_printed_to_four_decimals(paper):
+    R = np.asarray(gsp_jax.rotation_matrix(POSE[3:]))
+    zero = np.zeros(3)
+    exact = gsp_jax.actuator_forces_twist(paper, POSE[:3], R, zero, zero, zero)
+    rounded = gsp_jax.actuator_forces_twist(paper, POSE[:3], np.round(R, 4), zero, zero, zero)
+    np.testing.assert_allclose(rounded, exact, rtol=1e-3)
+
+
+def test_float64_inputs_with_x64_off_warn_once():
+    code = (
+        "import warnings, numpy as np, gsp_jax\n"
+        "p = gsp_jax.paper_platform()\n"
+        "rho = np.array([[0.3, -0.3, 2.5, -0.3, 0.4, 0.3]] * 2)\n"
+        "with warnings.catch_warnings(record=True) as caught:\n"
+        "    warnings.simplefilter('always')\n"
+        "    for _ in range(3):\n"
+        "        q = gsp_jax.actuator_forces_batch(p, rho, 0 * rho, 0 * rho)\n"
+        "print(q.dtype, sum('x64 mode is off' in str(w.message) for w in caught))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "JAX_ENABLE_X64"}
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["float32", "1"]
