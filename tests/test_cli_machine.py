@@ -80,7 +80,8 @@ def test_forces_with_legs_friction_and_drive(files, capsys):  # noqa: F811
     stdout = capsys.readouterr().out
     assert "Model: legs with mass, joint friction, ball-screw drive" in stdout
     header, data = _read_csv(out)
-    assert header[9:] == [f"{n}{i}" for n in ("tau", "omega", "I") for i in range(1, 7)]
+    assert header[8:10] == ["near_singular", "within_stroke"]
+    assert header[10:] == [f"{n}{i}" for n in ("tau", "omega", "I") for i in range(1, 7)]
     legs, friction = gsp_jax.Legs(**LEGS), gsp_jax.JointFriction(**FRICTION)
     ref = _reference(t, poses, legs, friction)
     np.testing.assert_allclose(data[:, 1:7], ref.forces, rtol=1e-9)
@@ -88,9 +89,9 @@ def test_forces_with_legs_friction_and_drive(files, capsys):  # noqa: F811
     assert np.max(np.abs(ref.forces - legless.forces)) > 0.5 * np.max(np.abs(legless.forces))
     drive = gsp_jax.BallScrewDrive(**DRIVE)
     req = gsp_jax.drive_requirements(drive, ref.forces, ref.leg_velocities, ref.leg_accelerations)
-    np.testing.assert_allclose(data[:, 9:15], req.torque, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(data[:, 15:21], req.speed, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(data[:, 21:27], req.current, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(data[:, 10:16], req.torque, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(data[:, 16:22], req.speed, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(data[:, 22:28], req.current, rtol=1e-9, atol=1e-12)
     report = gsp_jax.sizing_report(gsp_jax.paper_platform(), t, ref, drive)
     assert report.drive.requirement in stdout
     np.testing.assert_allclose(report.drive.peak_torque, np.abs(req.torque).max(0))

@@ -49,7 +49,13 @@ def test_forces_command(files, capsys):
     assert "near-singular at t =" in captured.err  # the dense check reports the crossings
     with out.open() as f:
         rows = list(csv.reader(f))
-    assert rows[0] == ["t", "Q1", "Q2", "Q3", "Q4", "Q5", "Q6", "condition_number", "near_singular"]
+    assert rows[0] == [
+        "t",
+        *[f"Q{i}" for i in range(1, 7)],
+        "condition_number",
+        "near_singular",
+        "within_stroke",
+    ]
     data = np.array(rows[1:], float)
     np.testing.assert_allclose(data[:, 0], t)
     spline = gsp_jax.fit_spline(t, poses, boundary="natural")
@@ -57,6 +63,7 @@ def test_forces_command(files, capsys):
     ref = gsp_jax.force_analysis(gsp_jax.paper_platform(), rho, rho_dot, rho_ddot)
     np.testing.assert_allclose(data[:, 1:7], ref.forces, rtol=1e-9)
     np.testing.assert_array_equal(data[:, 8], np.asarray(ref.near_singular, float))
+    np.testing.assert_array_equal(data[:, 9], np.asarray(ref.within_stroke, float))
     assert plot.read_bytes()[:4] == b"\x89PNG"
 
 

@@ -74,7 +74,10 @@ def _bad_forces(n=4):
     forces = np.ones((n, 6), dtype=object)
     forces[-1, 2] = "not a number"
     return SimpleNamespace(
-        forces=forces, condition_number=np.full(n, 10.0), near_singular=np.zeros(n, bool)
+        forces=forces,
+        condition_number=np.full(n, 10.0),
+        near_singular=np.zeros(n, bool),
+        within_stroke=np.ones(n, bool),
     )
 
 
@@ -108,3 +111,59 @@ def test_successful_write_replaces_with_an_ordinary_file(tmp_path):
     plain = tmp_path / "plain"
     plain.write_text("")  # the permissions open() gives (umask applied), not a temp file's
     assert stat.S_IMODE(path.stat().st_mode) == stat.S_IMODE(plain.stat().st_mode)
+
+
+def test_forces_csv_flags(tmp_path):
+    analysis = SimpleNamespace(
+        forces=np.arange(18.0).reshape(3, 6),
+        condition_number=np.array([10.0, 2e3, 30.0]),
+        near_singular=np.array([False, True, False]),
+        within_stroke=np.array([True, True, False]),
+    )
+    path = gsp_jax.write_forces_csv(tmp_path / "f.csv", np.arange(3.0), analysis)
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0][7:] == ["condition_number", "near_singular", "within_stroke"]
+    data = np.array(rows[1:], float)
+    np.testing.assert_array_equal(data[:, 1:7], analysis.forces)
+    np.testing.assert_array_equal(data[:, 8:], [[0, 1], [1, 1], [0, 0]])
+
+
+def _platform_json(tmp_path, **changes):
+    import json
+
+    data = gsp_jax.platform_to_dict(gsp_jax.paper_platform()) | changes
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"mass": True}, r"p.json: Platform.mass: not a numeric array: true \(a boolean\)"),
+        ({"mass": "15"}, r"Platform.mass: .*\"15\" \(a string\) where a number is expected"),
+        ({"com": [0, None, 0]}, r"Platform.com: .*null \(no value\)"),
+        ({"leg_max": {"all": 3}}, r"Platform.leg_max: .*\(a table\)"),
+        ({"friction": {"viscous": False}}, r"friction.viscous: not a number: false \(a boolean"),
+    ],
+)
+def test_non_numbers_refused(tmp_path, changes, message):
+    with pytest.raises(ValueError, match=message):
+        gsp_jax.load_machine(_platform_json(tmp_path, **changes))
+
+
+def test_millimetres_suspected(tmp_path):
+    import warnings
+
+    paper = gsp_jax.platform_to_dict(gsp_jax.paper_platform())
+    mm = {k: (np.asarray(paper[k]) * 1000).tolist() for k in ("base_anchors", "platform_anchors")}
+    mm |= {"leg_min": 1000 * np.min(paper["leg_min"]), "leg_max": 1000 * np.max(paper["leg_max"])}
+    with pytest.warns(UserWarning, match=r"base_anchors reach .* m from the origin.*leg_max is "):
+        platform = gsp_jax.load_platform(_platform_json(tmp_path, **mm))
+    assert float(platform.leg_max[0]) > 100  # warned, not refused
+    with pytest.warns(UserWarning, match=r"p.json: leg_max is up to 150 m: are the anchors in mm"):
+        gsp_jax.load_platform(_platform_json(tmp_path, leg_max=150.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gsp_jax.load_platform(_platform_json(tmp_path))  # the paper's platform, in metres

@@ -106,6 +106,9 @@ def test_read_csv_degrees_and_column_order(tmp_path):
             r"row 2, column phi: not a number: '\(missing\)'",
         ),
         ("t,x,y,z,psi,theta,phi\n0,0,0,2,0,0,0\n", "at least two rows"),
+        ("t,x,y,z,psi,theta,phi,x\n0,0,0,2,0,0,0,1\n1,0,0,2,0,0,0,1\n", r"column\(s\) x appear"),
+        ("t,x,y,z,psi,theta,phi\n0,0,0,2,0,0,0\n1,0,0,2,0,0,0,5\n", "row 3: 8 cells but the"),
+        ("t,x,y,z,psi,theta,phi\n\n0,0,0,2,0,0,0\n\n0,0,0,2,0,0,0\n", "row 5: time 0.0 is rep"),
     ],
 )
 def test_read_csv_bad_input(tmp_path, text, message):
@@ -113,7 +116,104 @@ def test_read_csv_bad_input(tmp_path, text, message):
         read_trajectory_csv(_write(tmp_path / "bad.csv", text))
 
 
+POSE = "t,x,y,z,psi,theta,phi"
+VEL = ",x_dot,y_dot,z_dot,psi_dot,theta_dot,phi_dot"
+ACC = ",x_ddot,y_ddot,z_ddot,psi_ddot,theta_ddot,phi_ddot"
+
+
+def test_read_csv_byte_order_mark_and_trailing_empty_cells(tmp_path):
+    path = tmp_path / "excel.csv"
+    path.write_bytes(
+        b"\xef\xbb\xbf" + f"{POSE}\r\n0,0,0,2,0,0,0,,\r\n1,0,0,2,0,0.1,0,\r\n".encode()
+    )
+    t, poses = read_trajectory_csv(path)  # the mark is not part of the name "t"
+    np.testing.assert_allclose(t, [0, 1])
+    np.testing.assert_allclose(poses[1], [0, 0, 2, 0, 0.1, 0])
+
+
+def test_read_rates_in_degrees(tmp_path):
+    from gsp_jax._trajectory import read_trajectory_rates
+
+    values = {
+        "pose": [1, 2, 3, 10, 20, 30],
+        "vel": [0.1, 0.2, 0.3, 90, 180, -90],
+        "acc": [1, 2, 3, 45, 0, 360],
+    }
+    # Columns in any order: the accelerations first here.
+    header = f"{ACC[1:]},{POSE}{VEL}"
+    rows = [
+        ",".join(map(str, [*values["acc"], t, *values["pose"], *values["vel"]])) for t in (0, 1)
+    ]
+    path = _write(tmp_path / "r.csv", "\n".join([header, *rows]) + "\n")
+    t, poses, vel, acc = read_trajectory_rates(path, degrees=True)
+    np.testing.assert_allclose(t, [0, 1])
+    np.testing.assert_allclose(poses[0], [1, 2, 3, *np.deg2rad([10, 20, 30])])
+    np.testing.assert_allclose(vel[1], [0.1, 0.2, 0.3, np.pi / 2, np.pi, -np.pi / 2])
+    np.testing.assert_allclose(acc[0], [1, 2, 3, np.pi / 4, 0, 2 * np.pi])
+    np.testing.assert_array_equal(read_trajectory_csv(path, degrees=True)[1], poses)
+    poses_only = _write(tmp_path / "p.csv", f"{POSE}\n0,0,0,2,0,0,0\n1,0,0,2,0,0,0\n")
+    assert read_trajectory_rates(poses_only)[2:] == (None, None)
+    only_vel = f"{POSE}{VEL}\n0,0,0,2,0,0,0,1,1,1,1,1,1\n1,0,0,2,0,0,0,1,1,1,1,1,1\n"
+    _, _, vel, acc = read_trajectory_rates(_write(tmp_path / "v.csv", only_vel))
+    assert acc is None and vel.shape == (2, 6)
+
+
+@pytest.mark.parametrize(
+    ("header", "message"),
+    [
+        (POSE + ",x_dot,y_dot", r"velocities columns .*missing column\(s\) z_dot, psi_dot"),
+        (POSE + VEL + ",phi_ddot", r"accelerations columns .*missing column\(s\) x_ddot"),
+    ],
+)
+def test_read_rates_refuses_a_partial_group(tmp_path, header, message):
+    from gsp_jax._trajectory import read_trajectory_rates
+
+    cells = len(header.split(","))
+    row = ",".join(["0"] * cells)
+    path = _write(tmp_path / "bad.csv", f"{header}\n{row}\n1{row[1:]}\n")
+    with pytest.raises(ValueError, match=message):
+        read_trajectory_rates(path)
+    read_trajectory_csv(path)  # the pose reader ignores the rate columns
+
+
 def test_read_csv_warns_on_degrees_declared_as_radians(tmp_path):
     path = _write(tmp_path / "deg.csv", "t,x,y,z,psi,theta,phi\n0,0,0,2,0,30,0\n1,0,0,2,0,35,0\n")
     with pytest.warns(UserWarning, match="read as radians"):
         read_trajectory_csv(path)
+
+
+@pytest.mark.parametrize(
+    ("angles", "message"),
+    [
+        (
+            "0,5.0,0",
+            r"theta reaches 5 rad \(286 deg\), beyond any real tilt .*were they degrees\? "
+            r"use --degrees / degrees=True",
+        ),
+        ("0,1.7,0", r"theta reaches 1.7 rad"),  # a 1.7-degree tilt logged in degrees
+        ("7.0,0,0", r"psi reaches 7 rad \(401 deg\), beyond a full turn: were they degrees"),
+        ("0,0,-400", r"phi reaches 400 rad .*not degrees either"),
+        (None, None),  # psi and phi up to +-pi, theta 1.05 rad (60 deg): a real motion
+    ],
+)
+def test_read_csv_units_hint(tmp_path, angles, message):
+    import warnings
+
+    rows = "0,0,0,2,3.14,1.05,-3.14\n" + (f"1,0,0,2,{angles}\n" if angles else "1,0,0,2,0,0,0\n")
+    path = _write(tmp_path / "a.csv", "t,x,y,z,psi,theta,phi\n" + rows)
+    if message is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            read_trajectory_csv(path)
+    else:
+        with pytest.warns(UserWarning, match=message):
+            read_trajectory_csv(path)
+    read_trajectory_csv(path, degrees=True)  # declared degrees: no hint (errors are warnings)
+
+
+@pytest.mark.parametrize("samples", [0, -3, 2.5, True, "20"])
+def test_dense_times_refuses_a_bad_density(samples):
+    spline = fit_spline(KNOTS, VALUES)
+    with pytest.raises(ValueError, match="samples_per_interval: expected an integer >= 1"):
+        gsp_jax.dense_times(spline, samples)
+    assert gsp_jax.dense_times(spline, np.int64(2)).shape == (2 * (len(KNOTS) - 1) + 1,)

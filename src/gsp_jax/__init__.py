@@ -110,12 +110,14 @@ from ._sweeps import position_grid as position_grid
 from ._sweeps import stack_platforms as stack_platforms
 from ._sweeps import sweep as sweep
 from ._sweeps import workspace_map as workspace_map
+from ._trajectory import MAX_PLAUSIBLE_TILT as MAX_PLAUSIBLE_TILT
 from ._trajectory import Spline as Spline
 from ._trajectory import dense_times as dense_times
 from ._trajectory import evaluate_spline as evaluate_spline
 from ._trajectory import fit_spline as fit_spline
 from ._trajectory import paper_track as paper_track
 from ._trajectory import read_trajectory_csv as read_trajectory_csv
+from ._trajectory import read_trajectory_rates as read_trajectory_rates
 from ._trajectory import sample_spline as sample_spline
 from ._trajectory import trajectory_from_csv as trajectory_from_csv
 from ._trajectory_forces import TrajectoryForces as TrajectoryForces

@@ -7,7 +7,8 @@ optionally, ``mass`` (kg), ``inertia`` (3x3, kg m², about the centre of mass, p
 It may also hold the sections ``legs`` (:class:`Legs` fields), ``friction``
 (:class:`JointFriction` fields) and ``drive`` (:class:`BallScrewDrive` fields, all required),
 each an object (a TOML table) of numbers or six numbers per field, SI units. A section can
-also stand alone in its own file, one object of its fields.
+also stand alone in its own file, one object of its fields. Numbers must be numbers: a boolean
+(``true`` would read as 1), a string or a null is refused, naming the file and the key.
 """
 
 import csv
@@ -15,6 +16,7 @@ import json
 import os
 import tomllib
 import uuid
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
@@ -28,6 +30,11 @@ from ._platform import FIELDS, Platform
 
 REQUIRED = ("base_anchors", "platform_anchors")
 SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive}
+#: Beyond these a platform file is suspected of millimetres: an anchor farther than 50 m from
+#: the origin, a stroke limit above 100 m. Hexapods range from centimetres (micro-positioners)
+#: to ~10 m (flight simulators); the same machine in mm is 1000 times larger.
+PLAUSIBLE_ANCHOR_RADIUS = 50.0
+PLAUSIBLE_LEG_LENGTH = 100.0
 
 
 class Machine(NamedTuple):
@@ -41,18 +48,70 @@ class Machine(NamedTuple):
 
 def _read_object(path: Path) -> dict:
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is no error
     except (OSError, UnicodeDecodeError) as err:
         raise ValueError(f"{path}: cannot read ({err})") from None
     try:
         data = tomllib.loads(text) if path.suffix.lower() == ".toml" else json.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as err:
         raise ValueError(
-            f"{path}: not valid {'TOML' if path.suffix == '.toml' else 'JSON'}: {err}"
+            f"{path}: not valid {'TOML' if path.suffix.lower() == '.toml' else 'JSON'}: {err}"
         ) from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected an object (a table of keys and values)")
     return data
+
+
+def _non_number(value):
+    """The first item of a nested list that is not an int or float (booleans and strings
+    included: NumPy would read ``True`` as 1.0 and ``"3"`` as 3.0), or None."""
+    if isinstance(value, list | tuple):
+        for item in value:
+            bad = _non_number(item)
+            if bad is not None:
+                return bad
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return (value,)
+    return None
+
+
+def _numeric(path: Path, label: str, value, what: str) -> np.ndarray:
+    """``value`` as a float array, refusing booleans, strings and nulls by name."""
+    bad = _non_number(value)
+    if bad is not None:
+        item = bad[0]
+        kinds = {bool: "a boolean", str: "a string", type(None): "no value", dict: "a table"}
+        kind = kinds.get(type(item), type(item).__name__)
+        shown = json.dumps(item, default=str)
+        raise ValueError(f"{path}: {label}: {what}: {shown} ({kind}) where a number is expected")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):  # ragged lists
+        raise ValueError(f"{path}: {label}: {what}: {value!r}") from None
+
+
+def _suspect_millimetres(path: Path, values: dict) -> None:
+    """Warn (not refuse) when the sizes look like millimetres read as metres."""
+    found = []
+    for key in REQUIRED:
+        arr = values.get(key)
+        if arr is not None and arr.ndim == 2 and arr.shape[-1] == 3 and np.isfinite(arr).all():
+            reach = float(np.linalg.norm(arr, axis=-1).max(initial=0.0))
+            if reach > PLAUSIBLE_ANCHOR_RADIUS:
+                found.append(f"{key} reach {reach:.4g} m from the origin")
+    for key in ("leg_min", "leg_max"):
+        arr = values.get(key)
+        if arr is not None and arr.size and np.isfinite(arr).all():
+            longest = float(np.abs(arr).max())
+            if longest > PLAUSIBLE_LEG_LENGTH:
+                found.append(f"{key} is up to {longest:.4g} m")
+    if found:
+        warnings.warn(
+            f"{path}: {'; '.join(found)}: are the anchors in mm? (platform files are in metres)",
+            UserWarning,
+            stacklevel=3,
+        )
 
 
 def _section(path: Path, name: str, data) -> NamedTuple:
@@ -71,10 +130,7 @@ def _section(path: Path, name: str, data) -> NamedTuple:
         raise ValueError(f"{path}: {name}: missing required key(s) {', '.join(missing)}")
     values = {}
     for key, value in data.items():
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{path}: {name}.{key}: not a number: {value!r}") from None
+        arr = _numeric(path, f"{name}.{key}", value, "not a number")
         if arr.shape not in ((), (6,)) or not np.all(np.isfinite(arr)):
             raise ValueError(
                 f"{path}: {name}.{key}: expected a finite number or six, got {value!r}"
@@ -112,8 +168,10 @@ def load_machine(path) -> Machine:
     ``drive`` sections (``.json`` or ``.toml``).
 
     Raises ``ValueError`` naming the file and the field for an unreadable file, an unknown or
-    missing key, or a bad value (wrong shape, five legs, non-positive-definite inertia, a
-    negative mass, an efficiency above 1, ...).
+    missing key, or a bad value (a boolean or string for a number, wrong shape, five legs,
+    non-positive-definite inertia, a negative mass, an efficiency above 1, ...). Warns, without
+    refusing, when the sizes look like millimetres (an anchor beyond
+    :data:`PLAUSIBLE_ANCHOR_RADIUS` or a stroke limit beyond :data:`PLAUSIBLE_LEG_LENGTH`).
     """
     path = Path(path)
     data = _read_object(path)
@@ -129,14 +187,13 @@ def load_machine(path) -> Machine:
         raise ValueError(f"{path}: missing required key(s) {', '.join(missing)}")
     values = {}
     for key, value in data.items():
-        try:
-            values[key] = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{path}: Platform.{key}: not a numeric array: {value!r}") from None
+        values[key] = _numeric(path, f"Platform.{key}", value, "not a numeric array")
+    sizes = dict(values)
     try:
         platform = Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
+    _suspect_millimetres(path, sizes)
     return Machine(platform, **sections)
 
 
@@ -171,17 +228,18 @@ def write_platform_json(path, platform: Platform) -> Path:
 
 
 @contextmanager
-def _replacing(path: Path, newline: str | None = None):
-    """A text file that replaces ``path`` only once it is fully written: it is written beside
+def _replacing(path: Path, newline: str | None = None, *, binary: bool = False):
+    """A file that replaces ``path`` only once it is fully written: it is written beside
     ``path`` (same folder, so same file system) and renamed onto it with ``os.replace``, so a
-    failure part-way leaves an existing file as it was and no partial file behind.
-    ``newline`` as for :func:`open` (``""`` for the csv module)."""
+    failure part-way, Ctrl-C included, leaves an existing file as it was and no partial file
+    behind. Text unless ``binary``; ``newline`` as for :func:`open` (``""`` for the csv
+    module)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.tmp")
     # 0o666 less the umask, as open() would give; tempfile's files are private (0o600).
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     try:
-        with os.fdopen(fd, "w", newline=newline) as f:
+        with os.fdopen(fd, "wb" if binary else "w", newline=None if binary else newline) as f:
             yield f
         os.replace(tmp, path)
     except BaseException:
@@ -190,12 +248,14 @@ def _replacing(path: Path, newline: str | None = None):
 
 
 def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None) -> Path:
-    """Write ``t, Q1..Q6, condition_number, near_singular`` (0/1), one row per time; with a
-    ``drive``, also each motor's torque ``tau1..tau6`` (N m), speed ``omega1..omega6``
-    (rad/s) and current ``I1..I6`` (A). Atomic: an existing file is replaced only by a
-    complete one."""
+    """Write ``t, Q1..Q6, condition_number, near_singular, within_stroke`` (flags 0/1), one
+    row per time; with a ``drive``, also each motor's torque ``tau1..tau6`` (N m), speed
+    ``omega1..omega6`` (rad/s) and current ``I1..I6`` (A). ``within_stroke`` is every leg
+    within its stroke limits: a force at a pose the legs cannot reach is no sizing case.
+    Atomic: an existing file is replaced only by a complete one."""
     path = Path(path)
     header = ["t", *[f"Q{i + 1}" for i in range(6)], "condition_number", "near_singular"]
+    header.append("within_stroke")
     columns = [
         np.asarray(times)[:, None],
         np.asarray(analysis.forces),
@@ -208,13 +268,13 @@ def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None)
         for name, values in [("tau", req.torque), ("omega", req.speed), ("I", req.current)]:
             header += [f"{name}{i + 1}" for i in range(6)]
             columns.append(np.asarray(values))
-    flag = np.asarray(analysis.near_singular)
+    flags = np.stack([analysis.near_singular, analysis.within_stroke], axis=-1).astype(int)
     with _replacing(path, newline="") as f:
         writer = csv.writer(f)
         writer.writerow(header)
-        for row, singular in zip(np.concatenate(columns, axis=1), flag, strict=True):
+        for row, flag in zip(np.concatenate(columns, axis=1), flags, strict=True):
             writer.writerow(
-                [*map(repr, map(float, row[:8])), int(singular), *map(repr, map(float, row[8:]))]
+                [*map(repr, map(float, row[:8])), *flag.tolist(), *map(repr, map(float, row[8:]))]
             )
     return path
 

@@ -21,6 +21,18 @@ from jax import Array
 from ._platform import paper_poses
 
 COLUMNS = ("t", "x", "y", "z", "psi", "theta", "phi")
+#: The optional rate columns of a trajectory CSV: pose velocities and accelerations.
+RATE_COLUMNS = {
+    "velocities": tuple(f"{c}_dot" for c in COLUMNS[1:]),
+    "accelerations": tuple(f"{c}_ddot" for c in COLUMNS[1:]),
+}
+#: Largest |theta| (rad) not suspected of being degrees read as radians. A Gough–Stewart
+#: platform tilts its plate by at most ~60° (1.05 rad) before legs hit their stroke or
+#: joint limits or the platform nears singularity; past 90° the plate would face sideways.
+#: 1.6 rad (92°) is therefore beyond any real tilt, while a tilt logged in degrees exceeds it
+#: as soon as it reaches 1.6°. psi and phi (turns about z) legitimately reach ±π, so they are
+#: judged only against 2π.
+MAX_PLAUSIBLE_TILT = 1.6
 
 
 class Spline(NamedTuple):
@@ -132,9 +144,17 @@ def sample_spline(spline: Spline, times) -> tuple[Array, Array, Array]:
 
 
 def dense_times(spline: Spline, samples_per_interval: int = 50) -> Array:
-    """Times covering every knot interval with ``samples_per_interval`` steps, knots included."""
+    """Times covering every knot interval with ``samples_per_interval`` steps, knots included.
+
+    Raises ``ValueError`` unless ``samples_per_interval`` is an integer >= 1: with 0 or fewer
+    only the last knot would be returned and a dense check would pass unseen trouble.
+    """
+    n = samples_per_interval
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"samples_per_interval: expected an integer >= 1, got {n!r}")
+    n = int(n)  # a Python int is weakly typed: no promotion of the knots' dtype
     knots = spline.knots
-    frac = jnp.arange(samples_per_interval, dtype=knots.dtype) / samples_per_interval
+    frac = jnp.arange(n, dtype=knots.dtype) / n
     inner = knots[:-1, None] + jnp.diff(knots)[:, None] * frac[None, :]
     return jnp.concatenate([inner.ravel(), knots[-1:]])
 
@@ -146,63 +166,139 @@ def paper_track(duration: float = 5.0, dtype=None) -> Spline:
     return fit_spline(jnp.linspace(0.0, duration, 6, dtype=poses.dtype), poses)
 
 
-def read_trajectory_csv(path, *, degrees: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Read ``t, x, y, z, psi, theta, phi`` from a CSV file with a header row.
-
-    Angles are in radians, or degrees with ``degrees=True`` (converted to radians). Columns may
-    come in any order; extra columns are ignored. Raises ``ValueError`` naming the file, the
-    row or the column for a missing column, a non-number, NaN, or times that do not increase
-    strictly; warns when radians were declared but an angle exceeds 2π in magnitude.
-
-    Returns:
-        ``(t, poses)``: shapes ``(n,)`` and ``(n, 6)``, seconds, metres and radians.
-    """
+def _read_table(path, *, degrees: bool, rates: bool):
+    """The one reader behind :func:`read_trajectory_csv` and :func:`read_trajectory_rates`:
+    ``(t, poses, velocities, accelerations)``, the last two None unless ``rates`` and present.
+    Rows are numbered as lines of the file (the header is row 1)."""
     path = Path(path)
     try:
-        with path.open(newline="") as f:
+        # utf-8-sig: Excel's "CSV UTF-8" export starts with a byte-order mark, which would
+        # otherwise become part of the first column's name.
+        with path.open(newline="", encoding="utf-8-sig") as f:
             reader = csv.reader(f)
             header = [h.strip() for h in next(reader, [])]
-            rows = [row for row in reader if any(cell.strip() for cell in row)]
-    except (OSError, UnicodeDecodeError) as err:
+            rows = [(reader.line_num, row) for row in reader if any(c.strip() for c in row)]
+    except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise ValueError(f"{path}: cannot read ({err})") from None
+    repeated = sorted({h for h in header if h and header.count(h) > 1})
+    if repeated:
+        raise ValueError(
+            f"{path}: column(s) {', '.join(repeated)} appear more than once in the header; "
+            "which one holds the data is ambiguous"
+        )
     missing = [c for c in COLUMNS if c not in header]
     if missing:
         raise ValueError(f"{path}: missing column(s) {', '.join(missing)}; header is {header}")
-    index = [header.index(c) for c in COLUMNS]
-    data = np.empty((len(rows), len(COLUMNS)))
-    for r, row in enumerate(rows):
+    names = list(COLUMNS)
+    groups = {}
+    for group, columns in RATE_COLUMNS.items() if rates else ():
+        present = [c for c in columns if c in header]
+        if present and len(present) < len(columns):
+            absent = [c for c in columns if c not in header]
+            raise ValueError(
+                f"{path}: the {group} columns come all six or none: {', '.join(present)} "
+                f"given, missing column(s) {', '.join(absent)}"
+            )
+        if present:
+            groups[group] = slice(len(names), len(names) + len(columns))
+            names += columns
+    index = [header.index(c) for c in names]
+    data = np.empty((len(rows), len(names)))
+    for r, (line, row) in enumerate(rows):
+        if any(cell.strip() for cell in row[len(header) :]):
+            raise ValueError(
+                f"{path}: row {line}: {len(row)} cells but the header names {len(header)} "
+                "columns (cells without a column name: a comma too many, or one missing in "
+                "the header?)"
+            )
         for j, col in enumerate(index):
             try:
                 data[r, j] = float(row[col])
             except (ValueError, IndexError):
                 cell = row[col] if col < len(row) else "(missing)"
                 raise ValueError(
-                    f"{path}: row {r + 2}, column {COLUMNS[j]}: not a number: {cell!r}"
+                    f"{path}: row {line}, column {names[j]}: not a number: {cell!r}"
                 ) from None
     if len(rows) < 2:
         raise ValueError(f"{path}: need at least two rows of data, got {len(rows)}")
+    lines = [line for line, _ in rows]
     bad = np.argwhere(~np.isfinite(data))
     if len(bad):
         r, j = bad[0]
-        raise ValueError(f"{path}: row {r + 2}, column {COLUMNS[j]}: NaN or inf")
+        raise ValueError(f"{path}: row {lines[r]}, column {names[j]}: NaN or inf")
     steps = np.diff(data[:, 0])
     if np.any(steps <= 0):
         r = int(np.flatnonzero(steps <= 0)[0]) + 1
         kind = "repeated" if steps[r - 1] == 0 else "decreasing"
         raise ValueError(
-            f"{path}: row {r + 2}: time {data[r, 0]} is {kind} (times must increase strictly)"
+            f"{path}: row {lines[r]}: time {data[r, 0]} is {kind} (times must increase strictly)"
         )
-    angles = data[:, 4:]
-    if degrees:
-        angles = np.deg2rad(angles)
-    elif np.any(np.abs(angles) > 2 * np.pi):
-        warnings.warn(
-            f"{path}: angles up to {np.abs(angles).max():.3g} in magnitude were read as radians; "
-            "if they are degrees, say so (--degrees / degrees=True)",
-            UserWarning,
-            stacklevel=2,
-        )
-    return data[:, 0], np.column_stack([data[:, 1:4], angles])
+    poses = data[:, 1:7]
+    if not degrees:
+        _suspect_degrees(path, poses[:, 3:])
+    blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_COLUMNS]
+    if degrees:  # angles, angular rates and accelerations: degrees to radians
+        blocks = [
+            b if b is None else np.column_stack([b[:, :3], np.deg2rad(b[:, 3:])]) for b in blocks
+        ]
+    return (data[:, 0], *blocks)
+
+
+def _suspect_degrees(path: Path, angles: np.ndarray) -> None:
+    """Warn when angles declared radians look like degrees: theta beyond any real tilt
+    (:data:`MAX_PLAUSIBLE_TILT`) or psi/phi beyond a full turn."""
+    peaks = np.abs(angles).max(axis=0)
+    limits = np.array([2 * np.pi, MAX_PLAUSIBLE_TILT, 2 * np.pi])
+    if not np.any(peaks > limits):
+        return
+    j = int(np.argmax(peaks / limits))
+    name, peak = ("psi", "theta", "phi")[j], float(peaks[j])
+    why = "a full turn" if j != 1 else f"any real tilt ({MAX_PLAUSIBLE_TILT:g} rad)"
+    if peaks.max() <= 360:
+        advice = "were they degrees? use --degrees / degrees=True"
+    else:
+        advice = "beyond +-360 they are not degrees either: check the angle columns' units"
+    warnings.warn(
+        f"{path}: angles read as radians, and {name} reaches {peak:.3g} rad "
+        f"({np.rad2deg(peak):.0f} deg), beyond {why}: {advice}",
+        UserWarning,
+        stacklevel=4,
+    )
+
+
+def read_trajectory_csv(path, *, degrees: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Read ``t, x, y, z, psi, theta, phi`` from a CSV file with a header row.
+
+    Angles are in radians, or degrees with ``degrees=True`` (converted to radians). Columns may
+    come in any order; extra columns are ignored (the rate columns too: see
+    :func:`read_trajectory_rates`); a UTF-8 byte-order mark (Excel) is accepted. Raises
+    ``ValueError`` naming the file, the row (its line in the file) or the column for a missing
+    or repeated column, a non-number, NaN, a row with more cells than the header names, or
+    times that do not increase strictly. Warns when radians were declared but the angles look
+    like degrees: theta beyond 1.6 rad (no platform tilts that far; see
+    :data:`MAX_PLAUSIBLE_TILT`) or psi/phi beyond 2π.
+
+    Returns:
+        ``(t, poses)``: shapes ``(n,)`` and ``(n, 6)``, seconds, metres and radians.
+    """
+    return _read_table(path, degrees=degrees, rates=False)[:2]
+
+
+def read_trajectory_rates(path, *, degrees: bool = False):
+    """:func:`read_trajectory_csv` with the optional rate columns: velocities ``x_dot, y_dot,
+    z_dot, psi_dot, theta_dot, phi_dot`` and accelerations ``x_ddot, ..., phi_ddot``.
+
+    Each group comes all six or none (a partial group raises ``ValueError`` naming the missing
+    columns); they are the rates of the pose coordinates (Euler-angle rates, not the angular
+    velocity), m/s and rad/s (m/s², rad/s²), or degrees/s and degrees/s² with ``degrees=True``
+    (converted to radians like the angles). Given rates are measured ones, to be used instead
+    of a spline's derivatives of the poses.
+
+    Returns:
+        ``(t, poses, velocities, accelerations)``: ``(n,)``, ``(n, 6)`` and ``(n, 6)`` or None
+        where the file has no such columns; seconds, metres and radians.
+    """
+    return _read_table(path, degrees=degrees, rates=True)
 
 
 def trajectory_from_csv(path, *, degrees: bool = False) -> Spline:

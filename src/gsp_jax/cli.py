@@ -1,4 +1,10 @@
-"""The ``gsp-jax`` command line. Exit status: 0 success, 1 failure, 2 bad usage or input."""
+"""The ``gsp-jax`` command line.
+
+Exit status: 0 success, 1 failure, 2 bad usage or input (a message naming the option, file,
+row, column or key; nothing written), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
+Every option is checked, and every output path tried for writability, before any work, so
+a bad value costs milliseconds and never an overwritten input or a half-written file.
+"""
 
 import argparse
 import json
@@ -8,11 +14,28 @@ from pathlib import Path
 
 import numpy as np
 
+from ._command_inputs import (
+    InputError,
+    Terminated,
+    add_section_options,
+    check_option,
+    check_out_folder,
+    check_output,
+    check_workspace_options,
+    input_files,
+    load_command_machine,
+    on_sigterm,
+    read_inputs,
+    terminate,
+)
+
 
 def _paper_command(args) -> int:
     from . import format_paper_report, load_section, paper_report
 
-    legs = None if args.legs is None else _read_inputs(load_section, args.legs, "legs")
+    if not args.no_plot:
+        check_out_folder("--out", args.out, ["paper_track.png"], input_files(args))
+    legs = None if args.legs is None else read_inputs(load_section, args.legs, "legs")
     data = paper_report(Path(args.out), plot=not args.no_plot, legs=legs)
     if args.json:
         json.dump(data, sys.stdout, indent=2)
@@ -22,85 +45,47 @@ def _paper_command(args) -> int:
     return 0
 
 
-class InputError(Exception):
-    """Bad input from the user: exit status 2, a message, no traceback."""
-
-
-def _read_inputs(fn, *args, **kwargs):
-    """Call a reader; its ValueErrors and warnings become input errors and printed warnings."""
-    import warnings
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            value = fn(*args, **kwargs)
-        except ValueError as err:
-            raise InputError(str(err)) from None
-    for w in caught:
-        print(f"gsp-jax: warning: {w.message}", file=sys.stderr)
-    return value
-
-
-SECTION_LABELS = {
-    "legs": "legs with mass",
-    "friction": "joint friction",
-    "drive": "ball-screw drive",
-}
-
-
-def _load_machine(args, uses=tuple(SECTION_LABELS)):
-    """The platform file with its sections, each replaced by ``--legs/--friction/--drive
-    FILE`` where given; a section the command does not use is reported, not dropped silently.
-    Returns the machine and a one-line description of the model used."""
-    from . import load_machine, load_section
-
-    machine = _read_inputs(load_machine, args.platform)
-    for name in SECTION_LABELS:
-        path = getattr(args, name, None)
-        if path is not None:
-            machine = machine._replace(**{name: _read_inputs(load_section, path, name)})
-        if getattr(machine, name) is not None and name not in uses:
-            print(
-                f"gsp-jax: warning: {args.platform}: the {name} section is not used by "
-                f"'gsp-jax {args.command}'",
-                file=sys.stderr,
-            )
-    used = [SECTION_LABELS[n] for n in uses if getattr(machine, n) is not None]
-    return machine, "Model: " + (", ".join(used) if used else "massless, frictionless legs")
-
-
-def _add_section_options(parser, names=tuple(SECTION_LABELS)) -> None:
-    for name in names:
-        parser.add_argument(
-            f"--{name}",
-            metavar="FILE",
-            help=f"{SECTION_LABELS[name]}: a JSON/TOML object of its fields "
-            f"(replaces the platform file's '{name}' section)",
-        )
-
-
 def _forces_command(args) -> int:
     from . import (
         plotting,
-        read_trajectory_csv,
+        read_trajectory_rates,
         sizing_report,
         trajectory_forces,
         write_forces_csv,
     )
 
-    machine, model = _load_machine(args)
-    platform = machine.platform
-    times, poses = _read_inputs(read_trajectory_csv, args.trajectory, degrees=args.degrees)
-    result = trajectory_forces(
-        platform,
-        times,
-        poses,
-        samples_per_interval=args.dense,
-        external_wrench=None if args.wrench is None else np.asarray(args.wrench, float),
-        gravity=args.gravity,
-        friction=machine.friction,
-        legs=machine.legs,
+    check_option(args, "finite", "gravity", "wrench")
+    check_option(args, "count", "dense")
+    check_option(args, "positive", "smooth")
+    inputs = input_files(args)
+    check_output("-o/--output", args.output, inputs)
+    if args.plot is not None:
+        check_output(
+            "--plot", args.plot, [*inputs, ("the -o/--output file", args.output)], plot=True
+        )
+    times, poses, velocities, accelerations = read_inputs(
+        read_trajectory_rates, args.trajectory, degrees=args.degrees
     )
+    machine, model = load_command_machine(args)
+    platform = machine.platform
+    try:
+        result = trajectory_forces(
+            platform,
+            times,
+            poses,
+            samples_per_interval=args.dense,
+            cutoff_hz=args.smooth,
+            velocities=velocities,
+            accelerations=accelerations,
+            external_wrench=None if args.wrench is None else np.asarray(args.wrench, float),
+            gravity=args.gravity,
+            friction=machine.friction,
+            legs=machine.legs,
+        )
+    except ValueError as err:  # the filter's own checks: cutoff below Nyquist, uniform rows
+        if args.smooth is None or not str(err).startswith(("cutoff_hz", "times")):
+            raise
+        raise InputError(f"--smooth {args.smooth:g} on {args.trajectory}: {err}") from None
     for line in result.warnings:
         print(f"gsp-jax: warning: {line}", file=sys.stderr)
     analysis, check = result.analysis, result.check
@@ -123,16 +108,19 @@ def _forces_command(args) -> int:
 def _workspace_command(args) -> int:
     from . import plane_grid, plotting, tilt_grid, workspace_map, write_workspace_csv
 
-    machine, model = _load_machine(args, uses=("legs",))  # at rest: no friction, no drive
+    check_workspace_options(args)
+    inputs = input_files(args)
+    check_output("-o/--output", args.output, inputs)
+    if args.plot is not None:
+        check_output(
+            "--plot", args.plot, [*inputs, ("the -o/--output file", args.output)], plot=True
+        )
+    machine, model = load_command_machine(args, uses=("legs",))  # at rest: no friction, no drive
     to_rad = np.deg2rad if args.degrees else np.asarray
     if args.tilt is not None:
-        if args.position is None:
-            raise InputError("--tilt needs --position X Y Z")
         grid, psi, theta = tilt_grid(args.position, float(to_rad(args.tilt)), args.n)
         axes = (np.rad2deg(psi), np.rad2deg(theta), "tilt azimuth psi [deg]", "tilt theta [deg]")
     else:
-        if args.z is None or args.x is None or args.y is None:
-            raise InputError("give --x MIN MAX --y MIN MAX --z Z (or --position X Y Z --tilt MAX)")
         orientation = to_rad(np.asarray(args.orientation or [0.0, 0.0, 0.0], float))
         grid, x, y = plane_grid(orientation, args.x, args.y, args.z, args.n)
         axes = (x, y, "x [m]", "y [m]")
@@ -156,6 +144,9 @@ def _workspace_command(args) -> int:
     return 0
 
 
+OPTIMISE_FILES = ("optimised_platform.json", "optimise.png")
+
+
 def _optimise_command(args) -> int:
     import jax.numpy as jnp
 
@@ -176,28 +167,18 @@ def _optimise_command(args) -> int:
         write_platform_json,
     )
 
-    if args.steps < 1 or args.starts < 1 or args.samples < 1 or args.check_samples < 1:
-        raise InputError("--steps, --starts, --samples and --check-samples must be >= 1")
+    check_option(args, "count", "steps", "starts", "samples", "check_samples")
+    check_option(args, "positive", "learning_rate")
+    check_option(args, "non-negative", "force_weight", "min_spacing", "stroke_margin")
+    check_option(args, "non-negative", "height_tolerance", "base_radius", "platform_radius")
+    check_option(args, "finite", "gravity", "wrench")
+    files = OPTIMISE_FILES if not args.no_plot else OPTIMISE_FILES[:1]
+    check_out_folder("--out", args.out, files, input_files(args))
     platform = (
-        paper_platform() if args.platform is None else _load_machine(args, uses=())[0].platform
+        paper_platform()
+        if args.platform is None
+        else load_command_machine(args, uses=())[0].platform
     )
-    if args.trajectory is None:
-        track, name = paper_track(), "the paper's track"
-    else:
-        track = _read_inputs(trajectory_from_csv, args.trajectory, degrees=args.degrees)
-        name = Path(args.trajectory).name
-    if args.wrench is not None:
-        wrench = np.asarray(args.wrench, float)
-    else:
-        wrench = PAPER_EXTERNAL_WRENCH if args.trajectory is None else np.zeros(6)
-    problem = design_problem(
-        platform,
-        track,
-        samples_per_interval=args.samples,
-        external_wrench=wrench,
-        gravity=args.gravity,
-    )
-
     try:
         objective = default_objective(
             platform,
@@ -210,6 +191,22 @@ def _optimise_command(args) -> int:
         )
     except ValueError as err:
         raise InputError(str(err)) from None
+    if args.trajectory is None:
+        track, name = paper_track(), "the paper's track"
+    else:
+        track = read_inputs(trajectory_from_csv, args.trajectory, degrees=args.degrees)
+        name = Path(args.trajectory).name
+    if args.wrench is not None:
+        wrench = np.asarray(args.wrench, float)
+    else:
+        wrench = PAPER_EXTERNAL_WRENCH if args.trajectory is None else np.zeros(6)
+    problem = design_problem(
+        platform,
+        track,
+        samples_per_interval=args.samples,
+        external_wrench=wrench,
+        gravity=args.gravity,
+    )
     layout = initial_layout(args.layout, platform, problem.home_z)
     num_params = sum(int(jnp.size(x)) for x in layout)
     print(
@@ -301,25 +298,44 @@ def main(argv=None) -> int:
     paper.set_defaults(run=_paper_command)
 
     forces = commands.add_parser("forces", help="actuator forces along a trajectory CSV")
-    forces.add_argument("trajectory", help="CSV with header t,x,y,z,psi,theta,phi")
+    forces.add_argument(
+        "trajectory",
+        help="CSV with header t,x,y,z,psi,theta,phi (optional rates: x_dot..phi_dot, "
+        "x_ddot..phi_ddot, each group all six or none)",
+    )
     forces.add_argument("--platform", required=True, help="platform file (.json or .toml)")
-    forces.add_argument("-o", "--output", required=True, help="output CSV")
-    forces.add_argument("--plot", help="PNG of forces and condition number")
+    forces.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="output CSV: t, Q1..Q6, condition_number, near_singular, within_stroke (and with "
+        "a drive tau1..6, omega1..6, I1..6)",
+    )
+    forces.add_argument(
+        "--plot", help="image of forces and condition number (.png, .pdf, .svg, ...)"
+    )
     forces.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
     _add_load_options(forces, "external wrench at P, world frame, N and N m")
-    _add_section_options(forces)
+    add_section_options(forces)
     forces.add_argument(
         "--dense",
         type=int,
         default=20,
-        help="samples per interval for the singularity check between rows",
+        help="samples per interval for the singularity check between rows (>= 1)",
+    )
+    forces.add_argument(
+        "--smooth",
+        type=float,
+        metavar="HZ",
+        help="zero-phase low-pass of the poses at HZ before the derivatives (Butterworth, "
+        "sosfiltfilt): for logged data printed to a few decimals",
     )
     forces.set_defaults(run=_forces_command)
 
     workspace = commands.add_parser("workspace", help="condition number and forces over a grid")
     workspace.add_argument("--platform", required=True, help="platform file (.json or .toml)")
     workspace.add_argument("-o", "--output", required=True, help="output CSV")
-    workspace.add_argument("--plot", help="PNG heat map")
+    workspace.add_argument("--plot", help="heat map image (.png, .pdf, .svg, ...)")
     workspace.add_argument("--x", type=float, nargs=2, metavar=("MIN", "MAX"))
     workspace.add_argument("--y", type=float, nargs=2, metavar=("MIN", "MAX"))
     workspace.add_argument("--z", type=float, help="height of the position grid, m")
@@ -329,8 +345,8 @@ def main(argv=None) -> int:
         "--tilt", type=float, help="max tilt of an orientation map at --position"
     )
     workspace.add_argument("--degrees", action="store_true", help="angles given in degrees")
-    workspace.add_argument("--n", type=int, default=81, help="grid points per axis")
-    _add_section_options(workspace, ("legs",))
+    workspace.add_argument("--n", type=int, default=81, help="grid points per axis (>= 2)")
+    add_section_options(workspace, ("legs",))
     workspace.set_defaults(run=_workspace_command)
 
     optimise = commands.add_parser(
@@ -377,10 +393,11 @@ def main(argv=None) -> int:
     optimise.set_defaults(run=_optimise_command)
     args = parser.parse_args(argv)
 
-    import jax
-
-    jax.config.update("jax_enable_x64", True)  # near-singular poses need float64
+    previous = on_sigterm(terminate)
     try:
+        import jax
+
+        jax.config.update("jax_enable_x64", True)  # near-singular poses need float64
         return args.run(args)
     except InputError as err:
         print(f"gsp-jax: error: {err}", file=sys.stderr)
@@ -391,6 +408,14 @@ def main(argv=None) -> int:
     except (ValueError, OSError) as err:
         print(f"gsp-jax: error: {err}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("gsp-jax: interrupted", file=sys.stderr)
+        return 130  # 128 + SIGINT, as a shell reports it
+    except Terminated:
+        print("gsp-jax: terminated", file=sys.stderr)
+        return 143  # 128 + SIGTERM
+    finally:
+        on_sigterm(previous)
 
 
 if __name__ == "__main__":

@@ -102,10 +102,16 @@ def plot_design_comparison(
 
 
 def save(fig: Figure, path) -> Path:
-    """Write a figure to ``path`` (PNG by its suffix), creating folders; returns the path."""
+    """Write a figure to ``path`` (format by its suffix: PNG, PDF, SVG, ...; PNG without one),
+    creating folders; returns the path. Atomic, like the result files: the image is written
+    to a temporary file beside ``path`` and renamed onto it, so a failure or Ctrl-C part-way
+    leaves neither a truncated image nor the temporary file."""
+    from ._io import _replacing
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    fmt = path.suffix[1:].lower() or "png"  # the temporary file's name has no say
+    with _replacing(path, binary=True) as f:
+        fig.savefig(f, format=fmt, dpi=120)
     return path
 
 
