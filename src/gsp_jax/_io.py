@@ -222,13 +222,13 @@ def write_platform_json(path, platform: Platform) -> Path:
     """Write a platform file (JSON, the object of :func:`platform_to_dict`), atomically: an
     existing file is replaced only by a complete one."""
     path = Path(path)
-    with _replacing(path) as f:
+    with replacing(path) as f:
         f.write(json.dumps(platform_to_dict(platform), indent=2))
     return path
 
 
 @contextmanager
-def _replacing(path: Path, newline: str | None = None, *, binary: bool = False):
+def replacing(path: Path, newline: str | None = None, *, binary: bool = False):
     """A file that replaces ``path`` only once it is fully written: it is written beside
     ``path`` (same folder, so same file system) and renamed onto it with ``os.replace``, so a
     failure part-way, Ctrl-C included, leaves an existing file as it was and no partial file
@@ -269,7 +269,7 @@ def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None)
             header += [f"{name}{i + 1}" for i in range(6)]
             columns.append(np.asarray(values))
     flags = np.stack([analysis.near_singular, analysis.within_stroke], axis=-1).astype(int)
-    with _replacing(path, newline="") as f:
+    with replacing(path, newline="") as f:
         writer = csv.writer(f)
         writer.writerow(header)
         for row, flag in zip(np.concatenate(columns, axis=1), flags, strict=True):
@@ -299,7 +299,7 @@ def write_workspace_csv(path, poses, result) -> Path:
     ``within_stroke`` and ``near_singular`` (0/1), one row per pose in C order. Atomic: an
     existing file is replaced only by a complete one."""
     path = Path(path)
-    with _replacing(path, newline="") as f:
+    with replacing(path, newline="") as f:
         writer = csv.writer(f)
         writer.writerow(WORKSPACE_COLUMNS)
         for pose, c, q, w, s in zip(

@@ -106,11 +106,11 @@ def save(fig: Figure, path) -> Path:
     creating folders; returns the path. Atomic, like the result files: the image is written
     to a temporary file beside ``path`` and renamed onto it, so a failure or Ctrl-C part-way
     leaves neither a truncated image nor the temporary file."""
-    from ._io import _replacing
+    from ._io import replacing
 
     path = Path(path)
     fmt = path.suffix[1:].lower() or "png"  # the temporary file's name has no say
-    with _replacing(path, binary=True) as f:
+    with replacing(path, binary=True) as f:
         fig.savefig(f, format=fmt, dpi=120)
     return path
 
