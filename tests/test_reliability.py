@@ -132,3 +132,33 @@ def test_float64_inputs_with_x64_off_warn_once():
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ["float32", "1"]
+
+
+def test_trajectory_noise_is_judged_on_the_accelerations_used():
+    """A desktop log printed to 4 decimals at 500 Hz: the spline's accelerations are noise and
+    the warning says so, also when only velocities were logged; logged accelerations are used
+    as given, and nothing about derived ones is claimed."""
+    base = gsp_jax.semi_regular_platform(0.15, 0.10, 0.3, 0.3)
+    desk = base.replace(mass=2.0, inertia=0.005 * np.eye(3), leg_min=0.15, leg_max=0.25)
+    t = np.arange(400) / 500.0
+    z, theta = 0.2 + 0.01 * np.sin(3 * np.pi * t), 0.05 * np.sin(2 * np.pi * t)
+    exact = np.column_stack([0 * t, 0 * t, z, 0.1 + 0 * t, theta, -0.1 + 0 * t])
+    poses = np.round(exact, 4)
+    accelerations = np.zeros_like(exact)
+    accelerations[:, 2] = -0.01 * (3 * np.pi) ** 2 * np.sin(3 * np.pi * t)
+    accelerations[:, 4] = -0.05 * (2 * np.pi) ** 2 * np.sin(2 * np.pi * t)
+
+    def run(**rates):
+        return gsp_jax.trajectory_forces(desk, t, poses, samples_per_interval=2, **rates)
+
+    derived = run(velocities=np.gradient(exact, t, axis=0))
+    assert derived.noise is not None and derived.noise.noisy
+    assert any("smooth the data" in line for line in derived.warnings)
+    logged = run(accelerations=accelerations)
+    assert logged.noise is None and not any("smooth" in line for line in logged.warnings)
+    # The logged accelerations reach the forces: within 1 % of the exact motion's.
+    exact_forces = gsp_jax.actuator_forces_batch(
+        desk, exact, np.gradient(exact, t, axis=0), accelerations
+    )
+    scale = np.abs(np.asarray(exact_forces)).max()
+    assert np.abs(np.asarray(logged.analysis.forces - exact_forces)).max() < 0.01 * scale

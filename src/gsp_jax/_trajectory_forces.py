@@ -11,7 +11,7 @@ from ._friction import JointFriction
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY
 from ._platform import Platform
-from ._smoothing import rates_from_samples, smooth_samples, unwrap_angles
+from ._smoothing import rates_from_samples
 from ._sweeps import TrajectoryCheck, check_trajectory, sweep
 from ._trajectory import Spline, fit_spline
 
@@ -30,8 +30,8 @@ class TrajectoryForces:
         check: :class:`gsp_jax.TrajectoryCheck`, sampled ``samples_per_interval`` times per
             interval between rows.
         samples_per_interval: that density.
-        noise: what the printed precision implies for the derivatives the forces use (a
-            :class:`gsp_jax.DerivativeNoise`), or None where the rates were given.
+        noise: what the printed precision implies for the accelerations the forces use (a
+            :class:`gsp_jax.DerivativeNoise`), or None where they were given.
     """
 
     times: np.ndarray
@@ -81,21 +81,22 @@ def trajectory_forces(
     The rates come from a natural cubic spline through the rows, after a zero-phase low-pass
     at ``cutoff_hz`` if given (:func:`gsp_jax.smooth_samples`), or are the logged
     ``velocities`` and ``accelerations`` ``(T, 6)`` where given (used as given). Unless the
-    rates were given, :func:`gsp_jax.derivative_noise` judges what the printed precision does
-    to them, and :attr:`TrajectoryForces.warnings` says so when it is a large fraction of the
-    signal. ``progress`` (default: for more than :data:`PROGRESS_ROWS` rows) shows a bar.
+    accelerations were given, :func:`gsp_jax.derivative_noise` judges what the printed
+    precision does to the ones the spline gives, and :attr:`TrajectoryForces.warnings` says
+    so when it is a large fraction of the signal. ``progress`` (default: for more than
+    :data:`PROGRESS_ROWS` rows) shows a bar.
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
     rho, rho_dot, rho_ddot = rates_from_samples(
         times, poses, cutoff_hz=cutoff_hz, velocities=velocities, accelerations=accelerations
     )
-    noise = None
-    if velocities is None or accelerations is None:
-        noise = derivative_noise(times, poses, cutoff_hz=cutoff_hz)
-    smoothed = (
-        unwrap_angles(poses) if cutoff_hz is None else smooth_samples(times, poses, cutoff_hz)
+    # The noise is judged where it enters: the accelerations (the inertial forces), unless
+    # they were logged.
+    noise = (
+        None if accelerations is not None else derivative_noise(times, poses, cutoff_hz=cutoff_hz)
     )
-    spline = fit_spline(times, smoothed, boundary="natural")
+    # rho is the poses as the rates were taken from them (smoothed, angles unwrapped).
+    spline = fit_spline(times, rho, boundary="natural")
     options = dict(external_wrench=external_wrench, gravity=gravity, friction=friction, legs=legs)
     progress = len(times) > PROGRESS_ROWS if progress is None else progress
     analysis = sweep(platform, rho, rho_dot, rho_ddot, progress=progress, **options)
