@@ -107,6 +107,11 @@ def in_blocks(one, batched: list, out_shapes: list, n: int, most: int) -> list:
     return jax.lax.fori_loop(0, count, body, init)
 
 
+def unbatched(tree):
+    """The ``in_batched`` flags of a pytree shared by every state: False at each leaf."""
+    return jax.tree_util.tree_map(lambda _: False, tree)
+
+
 def _per_state_program(fn, in_batched, args):
     """``fn`` traced for one state: its jaxpr, the output structure, and the argument leaves
     split by whether they are batched."""
@@ -253,15 +258,8 @@ def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, b
     states = tuple(_flat(x, lead_shape) for x in states)
 
     def over_states(pl):
-        def one(pl, st, sh):
-            return fn(pl, st, sh)
-
-        in_batched = (
-            jax.tree_util.tree_map(lambda _: False, pl),
-            tuple(True for _ in states),
-            jax.tree_util.tree_map(lambda _: False, shared),
-        )
-        return map_states(one, in_batched, (pl, states, shared), backend=backend)
+        in_batched = (unbatched(pl), tuple(True for _ in states), unbatched(shared))
+        return map_states(fn, in_batched, (pl, states, shared), backend=backend)
 
     out = jax.vmap(over_states)(platform) if platform_axis else over_states(platform)
     lead = 1 if platform_axis else 0

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from ._batching import map_states
+from ._batching import map_states, unbatched
 from ._checks import check_array
 from ._kinematics import characteristic_length, homogenised_jacobian
 from ._layouts import Layout, layout_platform
@@ -204,8 +204,7 @@ def _condition_and_forces(platform, problem, kind):
 
     loads = Loads(problem.external_wrench, problem.gravity)
     args = (platform, problem.rho, problem.rho_dot, problem.rho_ddot, loads)
-    shared = jax.tree_util.tree_map(lambda _: False, (platform, loads))
-    return map_states(one, (shared[0], True, True, True, shared[1]), args)
+    return map_states(one, (unbatched(platform), True, True, True, unbatched(loads)), args)
 
 
 def _pair_distances_sq(points: Array) -> Array:
