@@ -35,6 +35,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from tqdm import tqdm
 
 from . import _entrywise
+from ._checks import check_count
 
 Backend = Literal["auto", "vmap", "entrywise"]
 BACKENDS = ("auto", "vmap", "entrywise")
@@ -351,12 +352,7 @@ def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
     For batches too large for one call, or long enough to want a progress bar. Chunks follow
     :func:`piece_rows` (the last shifted back over the one before), so every call has the same
     shape and ``call`` compiles once."""
-    if (
-        isinstance(chunk_size, bool)
-        or not isinstance(chunk_size, int | np.integer)
-        or chunk_size < 1
-    ):
-        raise ValueError(f"chunk_size: expected an integer >= 1, got {chunk_size!r}")
+    chunk_size = check_count("chunk_size", chunk_size)
     n = arrays[0].shape[0]
     if n == 0:
         return jax.tree_util.tree_map(np.asarray, call(*arrays))

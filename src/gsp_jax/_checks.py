@@ -24,3 +24,11 @@ def check_array(
         raise ValueError(f"{name}: contains NaN or inf: {values}")
     if positive and np.any(values <= 0):
         raise ValueError(f"{name}: must be > 0, got {values}")
+
+
+def check_count(name: str, value) -> int:
+    """``value`` as an int, or ``ValueError`` naming ``name`` unless it is an integer >= 1
+    (``True``, ``2.5`` and ``0`` are not counts)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ValueError(f"{name}: expected an integer >= 1, got {value!r}")
+    return int(value)

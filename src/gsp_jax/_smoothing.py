@@ -12,6 +12,7 @@ import jax
 import numpy as np
 from scipy import signal
 
+from ._checks import check_count
 from ._trajectory import fit_spline, sample_spline
 
 COORDINATES = ("x", "y", "z", "psi", "theta", "phi")
@@ -65,8 +66,7 @@ def smooth_samples(times, poses, cutoff_hz, *, order: int = 4) -> np.ndarray:
 
 def lowpass(times: np.ndarray, values: np.ndarray, cutoff_hz, order) -> np.ndarray:
     """:func:`smooth_samples` without the unwrapping, for any number of columns."""
-    if isinstance(order, bool) or not isinstance(order, int | np.integer) or order < 1:
-        raise ValueError(f"order: expected an integer >= 1, got {order!r}")
+    order = check_count("order", order)
     rate = uniform_rate(times)
     nyquist = rate / 2
     try:

@@ -18,6 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
+from ._checks import check_count
 from ._platform import paper_poses
 
 COLUMNS = ("t", "x", "y", "z", "psi", "theta", "phi")
@@ -149,10 +150,8 @@ def dense_times(spline: Spline, samples_per_interval: int = 50) -> Array:
     Raises ``ValueError`` unless ``samples_per_interval`` is an integer >= 1: with 0 or fewer
     only the last knot would be returned and a dense check would pass unseen trouble.
     """
-    n = samples_per_interval
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise ValueError(f"samples_per_interval: expected an integer >= 1, got {n!r}")
-    n = int(n)  # a Python int is weakly typed: no promotion of the knots' dtype
+    # A Python int is weakly typed: no promotion of the knots' dtype.
+    n = check_count("samples_per_interval", samples_per_interval)
     knots = spline.knots
     frac = jnp.arange(n, dtype=knots.dtype) / n
     inner = knots[:-1, None] + jnp.diff(knots)[:, None] * frac[None, :]
