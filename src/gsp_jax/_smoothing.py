@@ -10,7 +10,6 @@ import math
 
 import jax
 import numpy as np
-from scipy import signal
 
 from ._checks import check_count
 from ._trajectory import fit_spline, sample_spline
@@ -66,6 +65,8 @@ def smooth_samples(times, poses, cutoff_hz, *, order: int = 4) -> np.ndarray:
 
 def lowpass(times: np.ndarray, values: np.ndarray, cutoff_hz, order) -> np.ndarray:
     """:func:`smooth_samples` without the unwrapping, for any number of columns."""
+    from scipy import signal  # here, not at import: it would be most of `import gsp_jax`
+
     order = check_count("order", order)
     rate = uniform_rate(times)
     nyquist = rate / 2
