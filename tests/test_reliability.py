@@ -162,3 +162,26 @@ def test_trajectory_noise_is_judged_on_the_accelerations_used():
     )
     scale = np.abs(np.asarray(exact_forces)).max()
     assert np.abs(np.asarray(logged.analysis.forces - exact_forces)).max() < 0.01 * scale
+
+
+def test_trajectory_noise_of_angles_printed_in_degrees():
+    """A tilt printed in degrees to 4 decimals and converted: the step is read in degrees, so
+    the angles' noise is judged, not taken as absent (radians show no printed step)."""
+    platform = gsp_jax.semi_regular_platform(0.15, 0.10, 0.3, 0.3).replace(
+        leg_min=0.15, leg_max=0.25
+    )
+    t = np.arange(400) / 500.0
+    theta_deg = np.round(np.rad2deg(0.05 * np.sin(2 * np.pi * t)), 4)
+    poses = np.column_stack([0 * t, 0 * t, 0.2 + 0 * t, 0 * t + 0.1, np.deg2rad(theta_deg), 0 * t])
+
+    def run(printed_degrees):
+        return gsp_jax.trajectory_forces(
+            platform, t, poses, samples_per_interval=2, printed_degrees=printed_degrees
+        ).noise
+
+    blind = run(False)  # what radians alone show: no step, no noise, a silent "fine"
+    assert blind.resolution[4] == 0.0 and not blind.noisy
+    noise = run(True)
+    np.testing.assert_allclose(noise.resolution[4], np.deg2rad(1e-4), rtol=1e-9)
+    # Measured 0.58 of the tilt's RMS acceleration: well above the warning's 0.1.
+    assert noise.noisy and noise.fraction[4] > 3 * gsp_jax.NOISE_WARNING_FRACTION

@@ -11,7 +11,7 @@ from ._friction import JointFriction
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY
 from ._platform import Platform
-from ._smoothing import rates_from_samples
+from ._smoothing import printed_resolution, rates_from_samples
 from ._sweeps import TrajectoryCheck, check_trajectory, sweep
 from ._trajectory import Spline, fit_spline
 
@@ -74,6 +74,7 @@ def trajectory_forces(
     cutoff_hz: float | None = None,
     velocities=None,
     accelerations=None,
+    printed_degrees: bool = False,
 ) -> TrajectoryForces:
     """Forces at each row of a pose log (``times`` ``(T,)`` s, ``poses`` ``(T, 6)`` m and rad)
     and the dense check between rows.
@@ -83,7 +84,9 @@ def trajectory_forces(
     ``velocities`` and ``accelerations`` ``(T, 6)`` where given (used as given). Unless the
     accelerations were given, :func:`gsp_jax.derivative_noise` judges what the printed
     precision does to the ones the spline gives, and :attr:`TrajectoryForces.warnings` says
-    so when it is a large fraction of the signal. ``progress`` (default: for more than
+    so when it is a large fraction of the signal; ``printed_degrees`` says the log printed its
+    angles in degrees (converted since), so that their printed step is read in degrees rather
+    than judged absent. ``progress`` (default: for more than
     :data:`PROGRESS_ROWS` rows) shows a bar.
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
@@ -92,9 +95,12 @@ def trajectory_forces(
     )
     # The noise is judged where it enters: the accelerations (the inertial forces), unless
     # they were logged.
-    noise = (
-        None if accelerations is not None else derivative_noise(times, poses, cutoff_hz=cutoff_hz)
-    )
+    noise = None
+    if accelerations is None:
+        resolution = printed_resolution(poses)
+        if printed_degrees:
+            resolution[3:] = np.deg2rad(printed_resolution(np.rad2deg(poses[:, 3:])))
+        noise = derivative_noise(times, poses, resolution, cutoff_hz=cutoff_hz)
     # rho is the poses as the rates were taken from them (smoothed, angles unwrapped).
     spline = fit_spline(times, rho, boundary="natural")
     options = dict(external_wrench=external_wrench, gravity=gravity, friction=friction, legs=legs)

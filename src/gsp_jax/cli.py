@@ -77,6 +77,7 @@ def _forces_command(args) -> int:
             cutoff_hz=args.smooth,
             velocities=velocities,
             accelerations=accelerations,
+            printed_degrees=args.degrees,
             external_wrench=None if args.wrench is None else np.asarray(args.wrench, float),
             gravity=args.gravity,
             friction=machine.friction,
