@@ -64,6 +64,7 @@ def test_chunks_have_one_shape_and_join_to_the_whole():
     ],
     ids=["twist-all-loads", "paper"],
 )
+@pytest.mark.filterwarnings("ignore:near-singular states")  # random samples include some
 def test_backends_give_the_same_forces(paper, options):
     """vmap against entrywise (auto is entrywise here: see the next test), with a per-state
     wrench."""
@@ -122,7 +123,7 @@ def test_every_shipped_force_program_is_entrywise(paper):
     kind, missing = _batching.evaluator(
         analysis_row("twist"), flags, (paper, (rho, rho_dot, rho_ddot), shared)
     )
-    assert kind == "vmap" and missing == {"scan", "sort", "reduce_and"}
+    assert kind == "vmap" and missing == {"scan", "sort"}
 
 
 def test_entrywise_asked_for_falls_back_loudly(paper):

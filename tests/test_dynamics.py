@@ -72,6 +72,7 @@ def _rel_err(a, b):
     return np.max(np.abs(np.asarray(a) - b)) / np.max(np.abs(b))
 
 
+@pytest.mark.filterwarnings("ignore:near-singular states")  # random samples include some
 def test_matches_independent_newton_euler():
     """≥ 1000 random states on 10 random platforms (offset COM, full anisotropic inertia),
     θ = 0 exactly in some, against Newton–Euler: 1e-9 relative."""

@@ -241,7 +241,9 @@ def test_bad_input_raises(paper, kwargs, message):
 def test_bad_batch_input_raises(paper):
     with pytest.raises(ValueError, match="rho_dot: expected shape"):
         actuator_forces_batch(paper, jnp.zeros((4, 6)), jnp.zeros((3, 6)), jnp.zeros((4, 6)))
-    with pytest.raises(ValueError, match="rho: contains NaN"):
+    with pytest.raises(
+        ValueError, match=r"rho: NaN or inf in 4 of 4 states \(indices 0, 1, 2, 3\)"
+    ):
         actuator_forces_batch(
             paper, jnp.full((4, 6), jnp.nan), jnp.zeros((4, 6)), jnp.zeros((4, 6))
         )

@@ -164,9 +164,9 @@ def test_derivatives_under_vmap_are_the_per_state_ones(paper):
 
 
 def test_primitives_against_vmap():
-    """The structural primitives (dot_general with batch dimensions, reduce_sum, concatenate,
-    split, iota, select_n, integer_pow, casts, transpose, nested jit) and integer bitwise
-    and/or/not against plain vmap."""
+    """The structural primitives (dot_general with batch dimensions, the reductions sum, max,
+    min, all and any, concatenate, split, iota, select_n, integer_pow, casts, transpose,
+    nested jit) and integer bitwise and/or/not against plain vmap."""
 
     @jax.jit
     def inner(a):
@@ -180,11 +180,16 @@ def test_primitives_against_vmap():
         mixed = jnp.concatenate([left * right, jnp.transpose(a, (2, 0, 1)).ravel()])
         count = jnp.sum((x > 0).astype(x.dtype))
         bits = ((x > 0).astype(jnp.int32) * 6 & 3) | (~(x > 1)).astype(jnp.int32)
-        return b.ravel() @ w[:6] + mixed.sum() + picked @ w + count, jnp.tanh(picked), bits
+        reduced = jnp.stack([a.max(axis=(0, 2)), a.min(axis=1)[0], a.sum(axis=2)[1]])
+        flags = jnp.stack([jnp.all(a > -1, axis=2).ravel(), jnp.any(a > 1, axis=1).ravel()])
+        total = b.ravel() @ w[:6] + mixed.sum() + picked @ w + count
+        return total, jnp.tanh(picked), bits, reduced, flags
 
     x = jax.random.normal(jax.random.key(0), (100, 18))
     w = jnp.linspace(-1.0, 1.0, 18)
-    out = jax.jit(lambda x, w: map_states(fn, (True, False), (x, w)))(x, w)
+    out = jax.jit(
+        lambda x, w: map_states(fn, (True, False), (x, w), backend="entrywise", strict=True)
+    )(x, w)
     ref = jax.vmap(fn, (0, None))(x, w)
     for o, r in zip(out, ref, strict=True):
         assert o.dtype == r.dtype

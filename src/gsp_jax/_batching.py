@@ -213,13 +213,21 @@ def _compiled_rule(fn, treedef, flags: tuple[bool, ...], backend: str):
     return jax.jit(run)
 
 
+def _is_concrete(tree) -> bool:
+    return not any(isinstance(x, jax.core.Tracer) for x in jax.tree_util.tree_leaves(tree))
+
+
 @cache
-def vmap_in_blocks(fn, backend: Backend = "auto"):
+def vmap_in_blocks(fn, backend: Backend = "auto", check=None):
     """``fn`` (a per-state function of positional pytrees) such that ``jax.vmap`` maps it by
     :func:`map_states` instead of vectorising it over the whole batch at once; its derivatives
     are those of ``fn`` itself (forward and reverse mode, any order). ``fn`` must be hashable
     and stable (a module-level function, or a partial kept in a module-level table): the
-    wrapper and its compiled rules are cached by it."""
+    wrapper and its compiled rules are cached by it.
+
+    ``check(axis_size, in_batched, args, out)``, if given, runs after an eager ``jax.vmap``
+    (every argument concrete), as an eager single-state call runs its checks; under ``jit``
+    the values are not known and it does not run."""
 
     @jax.custom_batching.custom_vmap
     def blocked(*args):
@@ -229,7 +237,10 @@ def vmap_in_blocks(fn, backend: Backend = "auto"):
     def _rule(axis_size, in_batched, *args):
         leaves, treedef = jax.tree_util.tree_flatten(args)
         flags = tuple(jax.tree_util.tree_leaves(in_batched))
-        return _compiled_rule(fn, treedef, flags, backend)(*leaves), True
+        out = _compiled_rule(fn, treedef, flags, backend)(*leaves)
+        if check is not None and _is_concrete((args, out)):
+            check(axis_size, in_batched, args, out)
+        return out, True
 
     @jax.custom_jvp
     def wrapped(*args):

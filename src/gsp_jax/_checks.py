@@ -5,11 +5,19 @@ import numpy as np
 
 
 def check_array(
-    name: str, x, shape: tuple[int, ...], *, positive: bool = False, finite: bool = True
+    name: str,
+    x,
+    shape: tuple[int, ...],
+    *,
+    positive: bool = False,
+    finite: bool = True,
+    states: bool = False,
 ):
     """Raise ``ValueError`` naming ``name`` for a wrong shape, or (if concrete) NaN/inf/<= 0.
 
-    A ``-1`` in ``shape`` matches any size; ``finite=False`` leaves values unchecked.
+    A ``-1`` in ``shape`` matches any size; ``finite=False`` leaves values unchecked;
+    ``states=True`` (a batch of states along all axes but the last) names the states with a
+    NaN or inf rather than printing the values.
     """
     got = np.shape(x)
     if len(got) != len(shape) or any(s not in (-1, g) for s, g in zip(shape, got, strict=True)):
@@ -21,9 +29,26 @@ def check_array(
     if values.dtype.kind not in "biuf":
         raise ValueError(f"{name}: expected real numbers, got {values.dtype} values")
     if not np.all(np.isfinite(values)):
-        raise ValueError(f"{name}: contains NaN or inf: {values}")
+        if not states or values.ndim < 2:
+            raise ValueError(f"{name}: contains NaN or inf: {values}")
+        bad = ~np.isfinite(values).all(axis=-1)
+        raise ValueError(f"{name}: NaN or inf in {describe_states(bad)}")
     if positive and np.any(values <= 0):
         raise ValueError(f"{name}: must be > 0, got {values}")
+
+
+#: States named in a message; the count says how many there are in all.
+NAMED_STATES = 5
+
+
+def describe_states(mask: np.ndarray) -> str:
+    """``"3 of 1000 states (indices 4, 17, 99)"`` for a boolean mask over a batch of any shape
+    (indices are tuples for several batch dimensions)."""
+    found = np.argwhere(mask)
+    shown = [str(tuple(int(i) for i in x)) if mask.ndim > 1 else str(int(x[0])) for x in found]
+    more = ", …" if len(shown) > NAMED_STATES else ""
+    indices = ", ".join(shown[:NAMED_STATES]) + more
+    return f"{len(found)} of {mask.size} states (indices {indices})"
 
 
 def check_count(name: str, value) -> int:

@@ -14,6 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
+from ._batch_checks import check_batch, check_vmapped, is_concrete, screen
 from ._batching import Backend, map_batch, vmap_in_blocks
 from ._checks import check_array
 from ._friction import JointFriction
@@ -24,6 +25,7 @@ from ._platform import Platform
 from ._solve import (
     Method,
     legs_and_jacobian,
+    solve_state,
     solved_matrix,
     state_forces,
     twist_state_forces,
@@ -41,7 +43,8 @@ from ._state_checks import (
 @cache
 def _vmappable(method: str):
     """:func:`state_forces` for ``method``, mapped in blocks under ``jax.vmap``."""
-    return vmap_in_blocks(partial(state_forces, method=method))
+    check = partial(check_vmapped, method=method)
+    return vmap_in_blocks(partial(state_forces, method=method), check=check)
 
 
 def actuator_forces(
@@ -64,7 +67,8 @@ def actuator_forces(
     :func:`actuator_forces_batch`. Called eagerly
     (outside ``jit``) it raises ``ValueError`` for NaN/inf inputs or a pose outside the stroke
     limits, and warns :class:`NearSingularWarning` with the condition number at a
-    near-singular pose; inside ``jit`` use :func:`force_analysis` for those flags.
+    near-singular pose; an eager ``jax.vmap`` of it checks every state the same way, naming
+    the offending ones; inside ``jit`` use :func:`force_analysis` for those flags.
 
     Args:
         platform: the manipulator.
@@ -102,7 +106,7 @@ def actuator_forces(
     return forces
 
 
-_vmappable_twist = vmap_in_blocks(twist_state_forces)
+_vmappable_twist = vmap_in_blocks(twist_state_forces, check=partial(check_vmapped, method="twist"))
 
 
 def actuator_forces_twist(
@@ -178,9 +182,16 @@ def _forces_of_row(platform, states, loads, *, method):
     return state_forces(platform, rho, rho_dot, rho_ddot, loads, method=method)
 
 
+def _checked_forces_of_row(platform, states, loads, *, method):
+    """The forces and what :func:`check_batch` needs, from one solve."""
+    rho, rho_dot, rho_ddot, loads = state_of(states, loads)
+    _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, method=method)
+    return forces, screen(platform, q, solved_matrix(platform, rho, q, J, method))
+
+
 @cache
-def _row_program(method: str):
-    return partial(_forces_of_row, method=method)
+def _row_program(method: str, checked: bool = False):
+    return partial(_checked_forces_of_row if checked else _forces_of_row, method=method)
 
 
 def actuator_forces_batch(
@@ -198,9 +209,21 @@ def actuator_forces_batch(
 ) -> Float[Array, "*batch 6"]:
     """:func:`actuator_forces` over states with any leading dimensions, compiled once per
     shape. ``external_wrench`` may be one wrench or one per state; ``backend`` chooses the
-    evaluator (:mod:`gsp_jax._batching`: the same values either way)."""
+    evaluator (:mod:`gsp_jax._batching`: the same values either way).
+
+    With concrete inputs it checks the states as :func:`actuator_forces` checks one: NaN or
+    inf raises ``ValueError`` naming the argument and the rows, states outside the stroke
+    limits raise, near-singular ones (the matrix ``method`` solves with) warn
+    :class:`NearSingularWarning`, each naming the states by index and count. Use
+    :func:`force_analysis` for flags per state instead."""
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
         platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=True
     )
     states, shared = batch_states(rho, rho_dot, rho_ddot, Loads(wrench, gravity, friction, legs))
-    return map_batch(_row_program(method), platform, states, shared, backend=backend)
+    if not is_concrete(platform, states, shared):  # traced: flags come from force_analysis
+        return map_batch(_row_program(method), platform, states, shared, backend=backend)
+    program = _row_program(method, checked=True)
+    forces, screened = map_batch(program, platform, states, shared, backend=backend)
+    batch_shape = np.shape(rho)[:-1]
+    check_batch(platform, (rho,), screened, method=method, batch_shape=batch_shape, forces=forces)
+    return forces

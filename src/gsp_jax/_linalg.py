@@ -1,4 +1,4 @@
-"""Small dense linear algebra in plain jnp: a 6x6 solve and singular values.
+"""Small dense linear algebra in plain jnp: a 6x6 solve, a condition bound and singular values.
 
 Written out here rather than taken from ``jnp.linalg`` because the batched LAPACK custom calls
 of jaxlib 0.10 on CPU deadlock when two of them run at once in one program (seen here on two
@@ -32,6 +32,20 @@ def solve(A: Array, b: Array) -> Array:
     Returns:
         ``(n,)``; inf or NaN where ``A`` is exactly singular (flag it with ``isfinite``).
     """
+    A, b = _triangularise(A, b)
+    n = A.shape[0]
+    x = [None] * n
+    for k in reversed(range(n)):
+        acc = b[k]
+        for j in range(k + 1, n):
+            acc = acc - A[k, j] * x[j]
+        x[k] = acc / A[k, k]
+    return jnp.stack(x)
+
+
+def _triangularise(A: Array, b: Array | None):
+    """Householder reflections applied to ``A`` (and ``b``, if given) until ``A`` is upper
+    triangular: ``(R, Qᵀ b)``."""
     n = A.shape[0]
     rows = jnp.arange(n)
     for k in range(n - 1):
@@ -43,14 +57,28 @@ def solve(A: Array, b: Array) -> Array:
         vtv = jnp.sum(v**2)
         beta = jnp.where(vtv > 0, 2 / jnp.where(vtv > 0, vtv, 1), 0)
         A = A - (beta * v)[:, None] * (v @ A)[None, :]
-        b = b - beta * v * (v @ b)
-    x = [None] * n
-    for k in reversed(range(n)):
-        acc = b[k]
-        for j in range(k + 1, n):
-            acc = acc - A[k, j] * x[j]
-        x[k] = acc / A[k, k]
-    return jnp.stack(x)
+        if b is not None:
+            b = b - beta * v * (v @ b)
+    return A, b
+
+
+@jax.jit
+def frobenius_condition(A: Array) -> Array:
+    """``‖A‖_F ‖A⁻¹‖_F`` of a square matrix: at least its 2-norm condition number and at most
+    ``n`` times it, so it bounds the condition number from both sides at the cost of one QR
+    (``‖A⁻¹‖_F = ‖R⁻¹‖_F``), elementwise like :func:`solve`. Inf or NaN where ``A`` is exactly
+    singular."""
+    R, _ = _triangularise(A, None)
+    n = A.shape[0]
+    inverse = {}  # (k, j) -> entry of R⁻¹, upper triangular: column j by back substitution
+    for j in range(n):
+        for k in range(j, -1, -1):
+            acc = jnp.ones((), A.dtype) if k == j else jnp.zeros((), A.dtype)
+            for m in range(k + 1, j + 1):
+                acc = acc - R[k, m] * inverse[m, j]
+            inverse[k, j] = acc / R[k, k]
+    inverse_norm = jnp.sqrt(sum(x * x for x in inverse.values()))
+    return jnp.sqrt(jnp.sum(A * A)) * inverse_norm
 
 
 def _jacobi(A: Array, with_vectors: bool):

@@ -34,7 +34,7 @@ def check_states(rho, rho_dot, rho_ddot, external_wrench, *, finite=True) -> tup
     if shape[-1:] != (6,):
         raise ValueError(f"rho: expected shape (..., 6), got {shape}")
     for name, value in [("rho", rho), ("rho_dot", rho_dot), ("rho_ddot", rho_ddot)]:
-        check_array(name, value, shape, finite=finite)
+        check_array(name, value, shape, finite=finite, states=True)
     if external_wrench is not None:
         wrench_shape = np.shape(external_wrench)
         if wrench_shape[-1:] != (6,) or len(wrench_shape) > len(shape):
@@ -42,7 +42,7 @@ def check_states(rho, rho_dot, rho_ddot, external_wrench, *, finite=True) -> tup
                 "external_wrench: expected (force_world, moment_world) of shape (6,) or "
                 f"{shape}, got {wrench_shape}"
             )
-        check_array("external_wrench", external_wrench, wrench_shape, finite=finite)
+        check_array("external_wrench", external_wrench, wrench_shape, finite=finite, states=True)
     return shape[:-1]
 
 

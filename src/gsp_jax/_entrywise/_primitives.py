@@ -6,6 +6,7 @@ entries and build sums of products; calls (``jit``, ``custom_jvp_call``, ...) ar
 inline. Anything else is :func:`unsupported`.
 """
 
+import functools
 import operator
 
 import jax.numpy as jnp
@@ -82,14 +83,23 @@ def _dot_general(lhs, rhs, *, dimension_numbers, **_):
     return out.reshape((*batch, *free_l, *free_r))
 
 
-def _reduce_sum(x, *, axes, **_):
-    x = np.moveaxis(x, list(axes), list(range(x.ndim - len(axes), x.ndim)))
-    kept = x.shape[: x.ndim - len(axes)]
-    x = x.reshape(*kept, -1)
-    out = np.empty(kept, object)
-    for idx in np.ndindex(kept):
-        out[idx] = fold_sum(list(x[idx]))
-    return out
+def _reduction(combine):
+    """A reduction over ``axes`` whose entries are ``combine`` of the reduced entries' list."""
+
+    def reduce(x, *, axes, **_):
+        x = np.moveaxis(x, list(axes), list(range(x.ndim - len(axes), x.ndim)))
+        kept = x.shape[: x.ndim - len(axes)]
+        x = x.reshape(*kept, -1)
+        out = np.empty(kept, object)
+        for idx in np.ndindex(kept):
+            out[idx] = combine(list(x[idx]))
+        return out
+
+    return reduce
+
+
+def _pairwise(op):
+    return lambda entries: functools.reduce(op, entries)
 
 
 def _broadcast_in_dim(x, *, shape, broadcast_dimensions, **_):
@@ -139,7 +149,11 @@ STRUCTURAL = {
     "copy": lambda x: x,
     "copy_p": lambda x: x,
     "dot_general": _dot_general,
-    "reduce_sum": _reduce_sum,
+    "reduce_sum": _reduction(fold_sum),
+    "reduce_max": _reduction(_pairwise(ELEMENTWISE["max"])),
+    "reduce_min": _reduction(_pairwise(ELEMENTWISE["min"])),
+    "reduce_and": _reduction(_pairwise(ELEMENTWISE["and"])),
+    "reduce_or": _reduction(_pairwise(ELEMENTWISE["or"])),
     "concatenate": lambda *xs, dimension: np.concatenate(xs, axis=dimension),
     "stack": lambda *xs, axis: np.stack(xs, axis=axis),
     "pad": _pad,
