@@ -26,6 +26,7 @@ def test_workspace_summary_counts_the_grid():
 def test_trajectory_warnings_name_the_stretches():
     check = gsp_jax.TrajectoryCheck(
         times=np.linspace(0, 1, 5),
+        condition_number=np.array([3.0, 5e3, 4e3, 3.0, 3.0]),
         analysis=None,
         near_singular_intervals=[[0.25, 0.5]],
         out_of_stroke_intervals=[],

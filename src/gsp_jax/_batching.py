@@ -24,6 +24,8 @@ smaller than one piece is completed with copies of its last state, whose results
 No filler state is ever invented, so no NaN or singular filler enters a solve.
 """
 
+import ctypes
+import ctypes.util
 import warnings
 from functools import cache, partial
 from typing import Literal
@@ -355,10 +357,29 @@ def _empty(fn, platform, states, shared, batch_shape, platform_axis):
     return jax.tree_util.tree_map(empty, jax.eval_shape(call, *one))
 
 
+@cache
+def _malloc_trim():
+    """glibc's ``malloc_trim``, or None elsewhere (macOS, Windows, musl)."""
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+def release_freed_memory() -> None:
+    """Hand the heap memory freed by a chunk's arrays back to the operating system: glibc keeps
+    it in the arenas of the threads that freed it (XLA's), and over a long batch the process
+    grows by that (as Dask's workers do, we trim after each chunk)."""
+    trim = _malloc_trim()
+    if trim is not None:
+        trim(0)
+
+
 def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
     """``call(*chunk)`` on chunks of ``chunk_size`` states of the leading axis of ``arrays``
     (NumPy), with a progress bar if asked; the results (a pytree of arrays whose leading axis
-    is the chunk's) joined as NumPy arrays over the ``n`` states.
+    is the chunk's) written into NumPy arrays over the ``n`` states, allocated once (memory:
+    the results and one chunk's work).
 
     For batches too large for one call, or long enough to want a progress bar. Chunks follow
     :func:`piece_rows` (the last shifted back over the one before), so every call has the same
@@ -370,10 +391,22 @@ def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
     size = min(chunk_size, n)
     count = -(-n // size)
     starts = piece_starts(n, count, size)
-    results = []
+    joined = None  # the outputs over the n states, allocated once the first chunk shows them
+
+    def allocate(x):
+        return np.empty((n, *np.shape(x)[1:]), np.asarray(x).dtype)
+
     for i in tqdm(range(count), disable=not progress, desc="states", unit="chunk"):
         start = int(starts[i])
         out = call(*(x[start : start + size] for x in arrays))
+        joined = jax.tree_util.tree_map(allocate, out) if joined is None else joined
         skip = i * size - start  # states the chunk before already gave
-        results.append(jax.tree_util.tree_map(lambda x, s=skip: np.asarray(x)[s:], out))
-    return jax.tree_util.tree_map(lambda *x: np.concatenate(x), *results)
+
+        def put(whole, part, start=start, skip=skip):
+            whole[start + skip : start + size] = np.asarray(part)[skip:]
+
+        jax.tree_util.tree_map(put, joined, out)
+        del out
+        if count > 1:
+            release_freed_memory()
+    return joined

@@ -7,6 +7,7 @@ bar where asked).
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -195,13 +196,17 @@ class TrajectoryCheck:
 
     Attributes:
         times: the dense times, s, ``(M,)``.
-        analysis: :class:`gsp_jax.ForceAnalysis` at those times.
+        condition_number: the condition number at those times (of the twist Jacobian,
+            homogenised), ``(M,)``.
+        analysis: :class:`gsp_jax.ForceAnalysis` at those times, or None where it was not
+            kept (``check_trajectory(keep_analysis=False)``: flags only, for long logs).
         near_singular_intervals: ``[t_start, t_end]`` of each near-singular stretch, s.
         out_of_stroke_intervals: the same for stretches outside the stroke limits.
     """
 
     times: np.ndarray
-    analysis: ForceAnalysis
+    condition_number: np.ndarray
+    analysis: ForceAnalysis | None
     near_singular_intervals: list
     out_of_stroke_intervals: list
 
@@ -210,9 +215,17 @@ class TrajectoryCheck:
         return not self.near_singular_intervals and not self.out_of_stroke_intervals
 
 
+class _DenseFlags(NamedTuple):
+    condition_number: jax.Array
+    near_singular: jax.Array
+    within_stroke: jax.Array
+
+
 def runs(mask) -> list[tuple[int, int]]:
     """``(first, last)`` indices of each run of True in a 1-D mask."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(mask, int), [0]])))
+    # int8: a dense check's mask has tens of millions of entries
+    edge = np.zeros(1, np.int8)
+    edges = np.flatnonzero(np.diff(np.concatenate([edge, np.asarray(mask, np.int8), edge])))
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
@@ -231,27 +244,44 @@ def check_trajectory(
     threshold: float = NEAR_SINGULAR_CONDITION,
     friction: JointFriction | None = None,
     legs: Legs | None = None,
+    keep_analysis: bool = True,
+    chunk_size: int = 1 << 16,
+    progress: bool = False,
 ) -> TrajectoryCheck:
     """Forces and flags along a spline trajectory, sampled ``samples_per_interval`` times per
     knot interval, so that a singularity crossed between samples is found. ``friction`` and
-    ``legs`` as in :func:`gsp_jax.actuator_forces`."""
-    times = dense_times(trajectory, samples_per_interval)
-    rho, rho_dot, rho_ddot = sample_spline(trajectory, times)
-    analysis = force_analysis(
-        platform,
-        rho,
-        rho_dot,
-        rho_ddot,
-        external_wrench=external_wrench,
-        gravity=gravity,
-        threshold=threshold,
-        friction=friction,
-        legs=legs,
-    )
-    times = np.asarray(times)
+    ``legs`` as in :func:`gsp_jax.actuator_forces`.
+
+    The dense states are sampled and analysed in chunks of ``chunk_size`` (with a progress bar
+    if asked), so memory is bounded by what is kept: with ``keep_analysis=False`` only the
+    condition number and the flags of each dense state (about 10 bytes each, against 260 for
+    the whole :class:`gsp_jax.ForceAnalysis`), for logs of millions of rows."""
+    times = np.asarray(dense_times(trajectory, samples_per_interval))
+
+    def analyse(t):
+        rho, rho_dot, rho_ddot = sample_spline(trajectory, t)
+        analysis = force_analysis(
+            platform,
+            rho,
+            rho_dot,
+            rho_ddot,
+            external_wrench=external_wrench,
+            gravity=gravity,
+            threshold=threshold,
+            friction=friction,
+            legs=legs,
+        )
+        if keep_analysis:
+            return analysis
+        return _DenseFlags(
+            analysis.condition_number, analysis.near_singular, analysis.within_stroke
+        )
+
+    dense = map_chunks(analyse, [times], chunk_size=chunk_size, progress=progress)
     return TrajectoryCheck(
         times=times,
-        analysis=analysis,
-        near_singular_intervals=intervals(times, np.asarray(analysis.near_singular)),
-        out_of_stroke_intervals=intervals(times, ~np.asarray(analysis.within_stroke)),
+        condition_number=dense.condition_number,
+        analysis=dense if keep_analysis else None,
+        near_singular_intervals=intervals(times, dense.near_singular),
+        out_of_stroke_intervals=intervals(times, ~dense.within_stroke),
     )

@@ -10,6 +10,7 @@ and second derivatives are continuous (C²). ``boundary="clamped"`` fixes the en
 
 import csv
 import warnings
+from functools import partial
 from pathlib import Path
 from typing import Literal, NamedTuple
 
@@ -64,6 +65,15 @@ def fit_spline(
     _check_knots(knots, values)
     if boundary not in ("clamped", "natural"):
         raise ValueError(f"boundary: expected 'clamped' or 'natural', got {boundary!r}")
+    ends = jnp.zeros((2, values.shape[1]), values.dtype)
+    if end_velocities is not None:
+        ends = jnp.asarray(end_velocities, values.dtype)
+    return _fit(knots, values, ends, boundary)
+
+
+@partial(jax.jit, static_argnums=3)
+def _fit(knots, values, ends, boundary: str) -> Spline:
+    # Compiled: eagerly, a long log's every intermediate would be an array of its own.
     h = jnp.diff(knots)
     secant = jnp.diff(values, axis=0) / h[:, None]
     # Continuity of the second derivative at the interior knots (tridiagonal in the slopes):
@@ -71,9 +81,6 @@ def fit_spline(
     one, zero = jnp.ones(1, h.dtype), jnp.zeros(1, h.dtype)
     interior_rhs = 3 * (h[1:, None] * secant[:-1] + h[:-1, None] * secant[1:])
     if boundary == "clamped":
-        ends = jnp.zeros((2, values.shape[1]), values.dtype)
-        if end_velocities is not None:
-            ends = jnp.asarray(end_velocities, values.dtype)
         diag = jnp.concatenate([one, 2 * (h[:-1] + h[1:]), one])
         lower = jnp.concatenate([zero, h[1:], zero])  # lower[i] multiplies m_{i-1}
         upper = jnp.concatenate([zero, h[:-1], zero])  # upper[i] multiplies m_{i+1}
@@ -141,7 +148,12 @@ def sample_spline(spline: Spline, times) -> tuple[Array, Array, Array]:
     Returns:
         values, velocities and accelerations, each ``(N, d)``.
     """
-    return jax.vmap(evaluate_spline, (None, 0))(spline, jnp.asarray(times, spline.knots.dtype))
+    return _sample(spline, jnp.asarray(times, spline.knots.dtype))
+
+
+@jax.jit
+def _sample(spline: Spline, times):
+    return jax.vmap(evaluate_spline, (None, 0))(spline, times)
 
 
 def dense_times(spline: Spline, samples_per_interval: int = 50) -> Array:
@@ -150,9 +162,12 @@ def dense_times(spline: Spline, samples_per_interval: int = 50) -> Array:
     Raises ``ValueError`` unless ``samples_per_interval`` is an integer >= 1: with 0 or fewer
     only the last knot would be returned and a dense check would pass unseen trouble.
     """
-    # A Python int is weakly typed: no promotion of the knots' dtype.
-    n = check_count("samples_per_interval", samples_per_interval)
-    knots = spline.knots
+    return _dense_times(spline.knots, check_count("samples_per_interval", samples_per_interval))
+
+
+@partial(jax.jit, static_argnums=1)
+def _dense_times(knots, n: int):
+    # Compiled, so that the times of a long log are written once, without temporaries.
     frac = jnp.arange(n, dtype=knots.dtype) / n
     inner = knots[:-1, None] + jnp.diff(knots)[:, None] * frac[None, :]
     return jnp.concatenate([inner.ravel(), knots[-1:]])
@@ -176,9 +191,37 @@ def _read_table(path, *, degrees: bool, rates: bool):
         with path.open(newline="", encoding="utf-8-sig") as f:
             reader = csv.reader(f)
             header = [h.strip() for h in next(reader, [])]
-            rows = [(reader.line_num, row) for row in reader if any(c.strip() for c in row)]
+            names, groups = _columns(path, header, rates)
+            data, lines = _read_rows(path, reader, header, names)
     except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise ValueError(f"{path}: cannot read ({err})") from None
+    if len(data) < 2:
+        raise ValueError(f"{path}: need at least two rows of data, got {len(data)}")
+    bad = np.argwhere(~np.isfinite(data))
+    if len(bad):
+        r, j = bad[0]
+        raise ValueError(f"{path}: row {lines[r]}, column {names[j]}: NaN or inf")
+    steps = np.diff(data[:, 0])
+    if np.any(steps <= 0):
+        r = int(np.flatnonzero(steps <= 0)[0]) + 1
+        kind = "repeated" if steps[r - 1] == 0 else "decreasing"
+        raise ValueError(
+            f"{path}: row {lines[r]}: time {data[r, 0]} is {kind} (times must increase strictly)"
+        )
+    poses = data[:, 1:7]
+    if not degrees:
+        _suspect_degrees(path, poses[:, 3:])
+    blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_COLUMNS]
+    if degrees:  # angles, angular rates and accelerations: degrees to radians
+        blocks = [
+            b if b is None else np.column_stack([b[:, :3], np.deg2rad(b[:, 3:])]) for b in blocks
+        ]
+    return (data[:, 0], *blocks)
+
+
+def _columns(path: Path, header: list[str], rates: bool) -> tuple[list[str], dict]:
+    """The columns to read, in order (the pose's, then the rate groups present), and the slice
+    of each rate group among them; ``ValueError`` for a repeated, missing or partial column."""
     repeated = sorted({h for h in header if h and header.count(h) > 1})
     if repeated:
         raise ValueError(
@@ -201,9 +244,25 @@ def _read_table(path, *, degrees: bool, rates: bool):
         if present:
             groups[group] = slice(len(names), len(names) + len(columns))
             names += columns
+    return names, groups
+
+
+#: Rows converted per block while reading: the cells of a block are the only strings held.
+READ_BLOCK = 1 << 16
+
+
+def _read_rows(path: Path, reader, header, names) -> tuple[np.ndarray, np.ndarray]:
+    """The numbers of the named columns in every non-blank row, ``(rows, len(names))``, and
+    each row's line in the file; converted block by block, so that memory holds floats rather
+    than a million rows of strings. ``ValueError`` naming the row and column otherwise."""
     index = [header.index(c) for c in names]
-    data = np.empty((len(rows), len(names)))
-    for r, (line, row) in enumerate(rows):
+    blocks, line_blocks = [], []
+    block, block_lines = np.empty((READ_BLOCK, len(names))), np.empty(READ_BLOCK, np.int64)
+    filled = 0
+    for row in reader:
+        if not any(c.strip() for c in row):
+            continue
+        line = reader.line_num
         if any(cell.strip() for cell in row[len(header) :]):
             raise ValueError(
                 f"{path}: row {line}: {len(row)} cells but the header names {len(header)} "
@@ -212,35 +271,22 @@ def _read_table(path, *, degrees: bool, rates: bool):
             )
         for j, col in enumerate(index):
             try:
-                data[r, j] = float(row[col])
+                block[filled, j] = float(row[col])
             except (ValueError, IndexError):
                 cell = row[col] if col < len(row) else "(missing)"
                 raise ValueError(
                     f"{path}: row {line}, column {names[j]}: not a number: {cell!r}"
                 ) from None
-    if len(rows) < 2:
-        raise ValueError(f"{path}: need at least two rows of data, got {len(rows)}")
-    lines = [line for line, _ in rows]
-    bad = np.argwhere(~np.isfinite(data))
-    if len(bad):
-        r, j = bad[0]
-        raise ValueError(f"{path}: row {lines[r]}, column {names[j]}: NaN or inf")
-    steps = np.diff(data[:, 0])
-    if np.any(steps <= 0):
-        r = int(np.flatnonzero(steps <= 0)[0]) + 1
-        kind = "repeated" if steps[r - 1] == 0 else "decreasing"
-        raise ValueError(
-            f"{path}: row {lines[r]}: time {data[r, 0]} is {kind} (times must increase strictly)"
-        )
-    poses = data[:, 1:7]
-    if not degrees:
-        _suspect_degrees(path, poses[:, 3:])
-    blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_COLUMNS]
-    if degrees:  # angles, angular rates and accelerations: degrees to radians
-        blocks = [
-            b if b is None else np.column_stack([b[:, :3], np.deg2rad(b[:, 3:])]) for b in blocks
-        ]
-    return (data[:, 0], *blocks)
+        block_lines[filled] = line
+        filled += 1
+        if filled == READ_BLOCK:
+            blocks.append(block)
+            line_blocks.append(block_lines)
+            block, block_lines = np.empty_like(block), np.empty_like(block_lines)
+            filled = 0
+    blocks.append(block[:filled])
+    line_blocks.append(block_lines[:filled])
+    return np.concatenate(blocks), np.concatenate(line_blocks)
 
 
 def _suspect_degrees(path: Path, angles: np.ndarray) -> None:

@@ -19,6 +19,10 @@ from ._trajectory import Spline, fit_spline
 PROGRESS_ROWS = 20_000
 
 
+#: Stretches of trouble named in a warning; the count says how many more there are.
+NAMED_SPANS = 5
+
+
 @dataclass(frozen=True)
 class TrajectoryForces:
     """Forces at a log's rows and the dense check between them.
@@ -28,7 +32,8 @@ class TrajectoryForces:
         spline: the natural cubic spline through the rows' poses.
         analysis: :class:`gsp_jax.ForceAnalysis` at the rows (rates from the spline).
         check: :class:`gsp_jax.TrajectoryCheck`, sampled ``samples_per_interval`` times per
-            interval between rows.
+            interval between rows (its dense analysis kept only if asked: flags and condition
+            numbers otherwise).
         samples_per_interval: that density.
         noise: what the printed precision implies for the accelerations the forces use (a
             :class:`gsp_jax.DerivativeNoise`), or None where they were given.
@@ -50,7 +55,9 @@ class TrajectoryForces:
             ("outside the stroke limits", self.check.out_of_stroke_intervals),
         ]:
             if intervals:
-                spans = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in intervals)
+                spans = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in intervals[:NAMED_SPANS])
+                if len(intervals) > NAMED_SPANS:
+                    spans += f" and {len(intervals) - NAMED_SPANS} more stretches"
                 out.append(
                     f"trajectory {name} at t = {spans} "
                     f"(checked {self.samples_per_interval} samples per interval)"
@@ -75,6 +82,7 @@ def trajectory_forces(
     velocities=None,
     accelerations=None,
     printed_degrees: bool = False,
+    keep_dense_analysis: bool = False,
 ) -> TrajectoryForces:
     """Forces at each row of a pose log (``times`` ``(T,)`` s, ``poses`` ``(T, 6)`` m and rad)
     and the dense check between rows.
@@ -87,7 +95,9 @@ def trajectory_forces(
     so when it is a large fraction of the signal; ``printed_degrees`` says the log printed its
     angles in degrees (converted since), so that their printed step is read in degrees rather
     than judged absent. ``progress`` (default: for more than
-    :data:`PROGRESS_ROWS` rows) shows a bar.
+    :data:`PROGRESS_ROWS` rows) shows a bar. The dense check keeps its condition numbers and
+    flags, and its whole analysis only if ``keep_dense_analysis`` (memory: about 260 bytes per
+    dense state, against 10).
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
     rho, rho_dot, rho_ddot = rates_from_samples(
@@ -106,5 +116,13 @@ def trajectory_forces(
     options = dict(external_wrench=external_wrench, gravity=gravity, friction=friction, legs=legs)
     progress = len(times) > PROGRESS_ROWS if progress is None else progress
     analysis = sweep(platform, rho, rho_dot, rho_ddot, progress=progress, **options)
-    check = check_trajectory(platform, spline, samples_per_interval=samples_per_interval, **options)
+    del rho, rho_dot, rho_ddot  # the rows' rates: not needed by the dense check, and large
+    check = check_trajectory(
+        platform,
+        spline,
+        samples_per_interval=samples_per_interval,
+        keep_analysis=keep_dense_analysis,
+        progress=progress,
+        **options,
+    )
     return TrajectoryForces(times, spline, analysis, check, samples_per_interval, noise)

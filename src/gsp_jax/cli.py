@@ -96,9 +96,10 @@ def _forces_command(args) -> int:
     print(f"Forces: {path}")
     if args.plot:
         fig = plotting.plot_forces_and_condition(
-            check.times,
-            check.analysis.forces,
-            check.analysis.condition_number,
+            times,
+            analysis.forces,
+            check.condition_number,
+            condition_x=check.times,
             marks=None,
             title=f"{Path(args.trajectory).name}: actuator forces and condition number",
         )

@@ -7,6 +7,28 @@ from matplotlib.figure import Figure
 
 from ._kinematics import NEAR_SINGULAR_CONDITION
 
+#: Points per drawn curve: a longer one is reduced to the extremes of as many buckets (what
+#: a figure a few thousand pixels wide can show), so a spike between samples stays visible.
+DRAWN_POINTS = 4000
+
+
+def _envelope(x, y) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, y)`` reduced to at most :data:`DRAWN_POINTS` points: the first, smallest, largest
+    and last sample of each of equal buckets, in order (min-max decimation; NaN ignored).
+    Bucket by bucket, so that a curve of millions of samples is never copied whole."""
+    n = len(x)
+    if n <= DRAWN_POINTS:
+        return x, y
+    edges = np.linspace(0, n, DRAWN_POINTS // 4 + 1).astype(int)
+    rows = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        bucket = y[a:b]
+        rows += [a, b - 1]
+        if not np.isnan(bucket).all():
+            rows += [a + int(np.nanargmin(bucket)), a + int(np.nanargmax(bucket))]
+    rows = np.unique(rows)
+    return x[rows], y[rows]
+
 
 def _shade_near_singular(ax, x, near_singular) -> None:
     """Shade the stretches of x where near_singular holds."""
@@ -25,13 +47,18 @@ def plot_forces_and_condition(
     xlabel: str = "t [s]",
     marks=None,
     title: str | None = None,
+    condition_x=None,
 ) -> Figure:
     """Actuator forces (symmetric log axis) above the condition number (log axis).
+
+    Curves longer than :data:`DRAWN_POINTS` are drawn by their extremes per bucket (min-max
+    decimation, spikes kept); the shading uses every sample.
 
     Args:
         x: sample positions, shape ``(N,)`` (time, or a track parameter).
         forces: Q in N, shape ``(N, 6)``.
-        condition_number: shape ``(N,)``; stretches above ``threshold`` are shaded in both.
+        condition_number: shape ``(N,)``, or ``(M,)`` at ``condition_x`` (e.g. a dense check
+            between a log's rows); stretches above ``threshold`` are shaded in both panels.
         xlabel: label of the x axis.
         marks: optional x positions to mark with vertical lines (e.g. waypoints).
         title: optional figure title.
@@ -40,20 +67,26 @@ def plot_forces_and_condition(
         a matplotlib ``Figure``; save it with ``fig.savefig(path)``.
     """
     x, forces, cond = np.asarray(x), np.asarray(forces), np.asarray(condition_number)
+    x_c = x if condition_x is None else np.asarray(condition_x)
+    if len(x_c) != len(cond):
+        raise ValueError(
+            f"condition_number: expected {len(x_c)} values (one per "
+            f"{'x' if condition_x is None else 'condition_x'}), got {len(cond)}"
+        )
     fig = Figure(figsize=(8, 6), layout="constrained")
     ax_q, ax_c = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
     for leg in range(forces.shape[1]):
-        ax_q.plot(x, forces[:, leg], label=f"Q{leg + 1}")
+        ax_q.plot(*_envelope(x, forces[:, leg]), label=f"Q{leg + 1}")
     ax_q.set_yscale("symlog", linthresh=10.0)
     ax_q.set_ylabel("actuator force [N] (symlog)")
     ax_q.legend(ncols=6, fontsize="small", loc="upper left")
-    ax_c.semilogy(x, cond, color="k")
+    ax_c.semilogy(*_envelope(x_c, cond), color="k")
     ax_c.axhline(threshold, color="tab:red", ls="--", lw=1, label=f"threshold {threshold:g}")
     ax_c.set_ylabel("condition number")
     ax_c.set_xlabel(xlabel)
     ax_c.legend(fontsize="small", loc="upper left")
     for ax in (ax_q, ax_c):
-        _shade_near_singular(ax, x, ~(cond <= threshold))
+        _shade_near_singular(ax, x_c, ~(cond <= threshold))
         for mark in [] if marks is None else marks:
             ax.axvline(mark, color="0.6", lw=0.8, ls=":")
         ax.grid(True, which="major", alpha=0.3)
