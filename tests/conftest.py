@@ -1,9 +1,15 @@
 """Strict JAX settings for the whole suite: x64 on, dtype and rank promotion checked."""
 
 import gc
+import os
 
 import jax
 import pytest
+
+# The command line caches compiled programs in the user's cache folder by default; the suite
+# (in process and in the commands it starts) runs uncached, so that it neither writes there nor
+# depends on what an earlier run left. tests/test_compile_cache.py turns it on in a tmp folder.
+os.environ["GSP_JAX_CACHE_DIR"] = ""
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")

@@ -28,6 +28,7 @@ from ._command_inputs import (
     read_inputs,
     terminate,
 )
+from ._compile_cache import CACHE_ENV, cache_dir, default_cache_dir, use_compile_cache
 
 
 def _paper_command(args) -> int:
@@ -289,6 +290,17 @@ def _add_load_options(parser, wrench_help: str) -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="gsp-jax", description=__doc__)
+    parser.add_argument(
+        "--cache-dir",
+        metavar="DIR",
+        help="folder of the persistent compilation cache, which makes every run after the "
+        f"first compile nothing (default: ${CACHE_ENV} if set, else {default_cache_dir()})",
+    )
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help=f"compile without the persistent cache (as does an empty ${CACHE_ENV})",
+    )
     commands = parser.add_subparsers(dest="command", required=True)
     paper = commands.add_parser("paper", help="reproduce the paper's example (§7)")
     paper.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -400,6 +412,7 @@ def main(argv=None) -> int:
         import jax
 
         jax.config.update("jax_enable_x64", True)  # near-singular poses need float64
+        use_compile_cache(cache_dir(args.cache_dir, args.no_cache))
         return args.run(args)
     except InputError as err:
         print(f"gsp-jax: error: {err}", file=sys.stderr)
