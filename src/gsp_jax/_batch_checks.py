@@ -19,14 +19,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._batching import map_states
+from ._batching import map_states, unbatched
 from ._checks import describe_states
 from ._kinematics import (
     NEAR_SINGULAR_CONDITION,
     characteristic_length,
     homogenised_jacobian,
+    measures_from_twist_jacobian,
 )
-from ._linalg import frobenius_condition, singular_values
+from ._linalg import frobenius_condition
 from ._motion import RigidMotion, motion_from_euler
 from ._solve import legs_and_jacobian, solved_matrix
 from ._state_checks import NearSingularWarning
@@ -42,32 +43,30 @@ def _motion(pose) -> RigidMotion:
     return RigidMotion(position, rotation, zero, zero, zero, zero)
 
 
-def _matrix(platform, pose, method):
-    """Leg lengths q and the homogenised matrix that ``method`` solves with, at the pose."""
+def _solved(platform, pose, method):
+    """Leg lengths q and the matrix that ``method`` solves with, at the pose."""
     q, J = legs_and_jacobian(platform, _motion(pose))
     rho = pose[0] if len(pose) == 1 else None
-    solved = solved_matrix(platform, rho, q, J, method)
-    return q, homogenised_jacobian(solved, q, characteristic_length(platform))
+    return q, solved_matrix(platform, rho, q, J, method)
 
 
 def screen(platform, q, solved) -> tuple:
     """Per state: ``(within_stroke, cond_F)`` from the leg lengths and the matrix solved with,
     for :func:`check_batch`; part of a force program, it shares their computation."""
     within = jnp.all((q >= platform.leg_min) & (q <= platform.leg_max))
-    return within, frobenius_condition(
-        homogenised_jacobian(solved, q, characteristic_length(platform))
-    )
+    homogenised = homogenised_jacobian(solved, q, characteristic_length(platform))
+    return within, frobenius_condition(homogenised)
 
 
 def _screen(platform, pose, *, method):
-    q, J = legs_and_jacobian(platform, _motion(pose))
-    rho = pose[0] if len(pose) == 1 else None
-    return screen(platform, q, solved_matrix(platform, rho, q, J, method))
+    return screen(platform, *_solved(platform, pose, method))
 
 
 def _condition(platform, pose, *, method):
-    sigma = singular_values(_matrix(platform, pose, method)[1])
-    return sigma[0] / sigma[-1]
+    """The condition number force_analysis judges (the same function computes both)."""
+    q, solved = _solved(platform, pose, method)
+    length = characteristic_length(platform)
+    return measures_from_twist_jacobian(solved, q, length, jnp.inf).condition_number
 
 
 @cache
@@ -103,19 +102,17 @@ def _caller_level() -> int:
     return level
 
 
-def is_concrete(*trees) -> bool:
-    """No leaf of the trees is a tracer: the values can be checked now."""
-    leaves = jax.tree_util.tree_leaves(trees)
-    return not any(isinstance(x, jax.core.Tracer) for x in leaves)
+def _flat(pose: tuple, batch_shape) -> tuple:
+    """Each pose array with its batch dimensions flattened: ``(n, ...)``."""
+    n = int(np.prod(batch_shape, dtype=int))
+    return tuple(jnp.reshape(x, (n, *x.shape[len(batch_shape) :])) for x in pose)
 
 
 def screen_batch(platform, pose: tuple, *, method: str, batch_shape, platform_batched=None):
     """:func:`screen` over a batch of poses (as in :func:`check_batch`), flat ``(n,)`` each."""
-    n = int(np.prod(batch_shape, dtype=int))
     if platform_batched is None:
-        platform_batched = jax.tree_util.tree_map(lambda _: False, platform)
-    flat = tuple(jnp.reshape(x, (n, *x.shape[len(batch_shape) :])) for x in pose)
-    return _map("screen", method, platform, platform_batched, flat)
+        platform_batched = unbatched(platform)
+    return _map("screen", method, platform, platform_batched, _flat(pose, batch_shape))
 
 
 def check_batch(
@@ -145,8 +142,8 @@ def check_batch(
     if n == 0:
         return
     if platform_batched is None:
-        platform_batched = jax.tree_util.tree_map(lambda _: False, platform)
-    flat = tuple(jnp.reshape(x, (n, *x.shape[len(batch_shape) :])) for x in pose)  # (n, ...) each
+        platform_batched = unbatched(platform)
+    flat = _flat(pose, batch_shape)
     within, bound = (np.asarray(x).reshape(n) for x in screened)
     outside = ~within.reshape(batch_shape)
     if outside.any():

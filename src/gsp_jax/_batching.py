@@ -37,7 +37,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from tqdm import tqdm
 
 from . import _entrywise
-from ._checks import check_count
+from ._checks import check_count, is_concrete
 
 Backend = Literal["auto", "vmap", "entrywise"]
 BACKENDS = ("auto", "vmap", "entrywise")
@@ -215,10 +215,6 @@ def _compiled_rule(fn, treedef, flags: tuple[bool, ...], backend: str):
     return jax.jit(run)
 
 
-def _is_concrete(tree) -> bool:
-    return not any(isinstance(x, jax.core.Tracer) for x in jax.tree_util.tree_leaves(tree))
-
-
 @cache
 def vmap_in_blocks(fn, backend: Backend = "auto", check=None):
     """``fn`` (a per-state function of positional pytrees) such that ``jax.vmap`` maps it by
@@ -240,7 +236,7 @@ def vmap_in_blocks(fn, backend: Backend = "auto", check=None):
         leaves, treedef = jax.tree_util.tree_flatten(args)
         flags = tuple(jax.tree_util.tree_leaves(in_batched))
         out = _compiled_rule(fn, treedef, flags, backend)(*leaves)
-        if check is not None and _is_concrete((args, out)):
+        if check is not None and is_concrete(args, out):
             check(axis_size, in_batched, args, out)
         return out, True
 

@@ -4,6 +4,12 @@ import jax
 import numpy as np
 
 
+def is_concrete(*trees) -> bool:
+    """No leaf of the pytrees is a tracer: their values can be checked now."""
+    leaves = jax.tree_util.tree_leaves(trees)
+    return not any(isinstance(x, jax.core.Tracer) for x in leaves)
+
+
 def check_array(
     name: str,
     x,

@@ -14,9 +14,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ._batch_checks import check_batch, check_vmapped, is_concrete, screen
+from ._batch_checks import check_batch, check_vmapped, screen
 from ._batching import Backend, map_batch, vmap_in_blocks
-from ._checks import check_array
+from ._checks import check_array, is_concrete
 from ._friction import JointFriction
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of

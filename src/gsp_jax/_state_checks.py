@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._checks import check_array
+from ._checks import check_array, is_concrete
 from ._kinematics import (
     NEAR_SINGULAR_CONDITION,
     characteristic_length,
@@ -145,9 +145,7 @@ def batch_inputs(platform, rho, rho_dot, rho_ddot, external_wrench, gravity, met
 def warn_if_eager_and_unsafe(platform, q, J, forces) -> None:
     """Eager calls only: out-of-stroke poses raise, near-singular ones warn with the condition
     number of ``J``, the matrix the forces were solved with (see ``_solve.solved_matrix``)."""
-    if isinstance(forces, jax.core.Tracer) or any(
-        isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(platform)
-    ):
+    if not is_concrete(forces, platform):
         return
     q = np.asarray(q)
     low, high = np.asarray(platform.leg_min), np.asarray(platform.leg_max)

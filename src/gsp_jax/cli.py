@@ -293,8 +293,9 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--cache-dir",
         metavar="DIR",
-        help="folder of the persistent compilation cache, which makes every run after the "
-        f"first compile nothing (default: ${CACHE_ENV} if set, else {default_cache_dir()})",
+        help="folder of the persistent compilation cache, from which every run after the "
+        "first reads its compiled programs back instead of compiling them (default: "
+        f"${CACHE_ENV} if set, else {default_cache_dir()})",
     )
     parser.add_argument(
         "--no-cache",
