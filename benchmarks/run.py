@@ -159,6 +159,7 @@ def _batch_kernel(platform, rho, rho_dot, rho_ddot):
 
     loads = gsp_jax.Loads(None, jnp.asarray(G, rho.dtype))
     options = {"platform_axis": False, "backend": "auto", "batch_shape": rho.shape[:-1]}
+    options["whole"] = int(np.prod(rho.shape[:-1]))
     return _kernel.lower(
         _row_program("twist"), platform, (rho, rho_dot, rho_ddot), loads, None, **options
     )

@@ -32,3 +32,18 @@ def _release_compiled_programs():
     yield
     jax.clear_caches()
     gc.collect()
+
+
+@pytest.fixture(scope="module")
+def entrywise_always():
+    """``backend="auto"`` evaluates entrywise at every batch size in the module using it, so
+    that the entrywise route is tested on small batches (cheap to compile), which it otherwise
+    leaves to vmap."""
+    from gsp_jax import _batching
+
+    saved = _batching.ENTRYWISE_MIN_STATES
+    jax.clear_caches()  # programs traced under the other threshold
+    _batching.ENTRYWISE_MIN_STATES = 0
+    yield
+    _batching.ENTRYWISE_MIN_STATES = saved
+    jax.clear_caches()

@@ -8,11 +8,14 @@ import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax import _batching
+from gsp_jax import _batching, _pieces
 from gsp_jax._analysis import _row_program as analysis_row
 from gsp_jax._forces import _row_program as forces_row
 from gsp_jax._loads import Loads
 from gsp_jax._solve import twist_state_forces
+
+# Small batches, entrywise: the evaluation under test (see conftest.entrywise_always).
+pytestmark = pytest.mark.usefixtures("entrywise_always")
 
 FRICTION = gsp_jax.JointFriction(viscous=40.0, coulomb=8.0, spherical_viscous=1.5)
 LEGS = gsp_jax.ILLUSTRATIVE_LEGS
@@ -31,12 +34,12 @@ def test_pieces_cover_every_state_once(n, most):
     """Equal pieces of at most ``most`` states (even if asked: then at most most + 1), each a
     run of consecutive states; every state keeps the result of a position that holds it."""
     for even in (False, True):
-        count, size = _batching.piece_layout(n, most, even=even)
+        count, size = _pieces.piece_layout(n, most, even=even)
         assert size <= most + (1 if even else 0) and count * size >= n
         assert not even or size % 2 == 0
-        rows = _batching.piece_rows(n, count, size).reshape(count, size)
+        rows = _pieces.piece_rows(n, count, size).reshape(count, size)
         assert np.all(np.diff(rows, axis=1) >= 0) and rows.max() == n - 1
-        kept = _batching.kept_positions(n, count, size)
+        kept = _pieces.kept_positions(n, count, size)
         np.testing.assert_array_equal(rows.reshape(-1)[kept], np.arange(n))
         if size <= n:  # no copies: every piece is a run of distinct states
             assert np.all(np.diff(rows, axis=1) == 1)
@@ -84,8 +87,8 @@ def test_backends_give_the_same_forces(paper, options):
 
 def test_every_shipped_force_program_is_entrywise(paper):
     """Under backend='auto' the force programs behind actuator_forces_batch (every method and
-    load, wrench absent, shared or per state) and the twist form take the entrywise
-    evaluation; the analysis (singular values: a loop and a sort; flags: jnp.all) takes vmap."""
+    load, wrench absent, shared or per state), the twist form and the analysis (singular values
+    by Jacobi sweeps in a fixed loop, flags by jnp.all) take the entrywise evaluation."""
     rho, rho_dot, rho_ddot, wrench = (x[:4] for x in _states(4))
     g = jnp.asarray(9.8)
     for method in ("twist", "paper"):
@@ -123,21 +126,21 @@ def test_every_shipped_force_program_is_entrywise(paper):
     kind, missing = _batching.evaluator(
         analysis_row("twist"), flags, (paper, (rho, rho_dot, rho_ddot), shared)
     )
-    assert kind == "vmap" and missing == {"scan", "sort"}
+    assert kind == "entrywise" and not missing
 
 
 def test_entrywise_asked_for_falls_back_loudly(paper):
     """backend='entrywise' on a program outside the subset warns naming the primitives and
     gives vmap's values; strict=True refuses."""
     rho, rho_dot, rho_ddot, _ = _states(40)
-    with pytest.warns(gsp_jax.EntrywiseFallbackWarning, match="sort"):
-        loud = gsp_jax.force_analysis(paper, rho, rho_dot, rho_ddot, backend="entrywise")
-    quiet = gsp_jax.force_analysis(paper, rho, rho_dot, rho_ddot, backend="vmap")
-    for a, b in zip(loud, quiet, strict=True):
-        np.testing.assert_array_equal(a, b)
 
     def fn(x):
-        return jnp.sort(x)
+        return jnp.sort(x) * x[0]
+
+    x = jax.random.normal(jax.random.key(2), (40, 5))
+    with pytest.warns(gsp_jax.EntrywiseFallbackWarning, match="sort"):
+        loud = jax.jit(lambda x: _batching.map_states(fn, (True,), (x,), backend="entrywise"))(x)
+    np.testing.assert_array_equal(loud, jax.vmap(fn)(x))
 
     with pytest.raises(ValueError, match="sort"):
         jax.jit(

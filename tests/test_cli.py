@@ -84,7 +84,7 @@ def test_table3_with_legs(paper_json, tmp_path, capsys):
     regular = [0, 1, 2, 4, 5]
     np.testing.assert_allclose(ours[regular], ref[regular], rtol=1e-12)
     # Point 4 is singular: two programs that differ only by zero-mass terms round differently
-    # (the entrywise evaluation fuses each its own way), and the condition number amplifies it.
+    # (XLA fuses each its own way), and the condition number amplifies it.
     cond = report["singularity"]["cond_twist_homogenised"][3]
     scale = np.abs(ref[3]).max()
     assert np.abs(ours[3] - ref[3]).max() <= 100 * cond * np.finfo(float).eps * scale

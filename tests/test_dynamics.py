@@ -84,8 +84,9 @@ def test_matches_independent_newton_euler():
         rho_dot, rho_ddot, wrench = _rates(seed, num)
         result = force_analysis(platform, poses, rho_dot, rho_ddot, external_wrench=wrench)
         Q = actuator_forces_batch(platform, poses, rho_dot, rho_ddot, external_wrench=wrench)
-        # The same per-state program, evaluated entrywise (forces alone) and vmapped (with the
-        # singular values): equal up to the order of sums (measured: 3e-13 relative).
+        # The same force program inside two compiled programs (forces alone, and with the
+        # singular values), fused each its own way: equal up to the order of sums (measured:
+        # 3e-13 relative).
         scale = np.max(np.abs(np.asarray(Q)), axis=1, keepdims=True)
         assert np.max(np.abs(np.asarray(Q - result.forces)) / scale) < 1e-11
         for i in np.nonzero(np.asarray(result.condition_number) < 1e3)[0]:

@@ -15,6 +15,9 @@ from gsp_jax._batching import ENTRYWISE_BLOCK, map_states
 from gsp_jax._loads import Loads
 from gsp_jax._solve import state_forces
 
+# Small batches, entrywise: the evaluation under test (see conftest.entrywise_always).
+pytestmark = pytest.mark.usefixtures("entrywise_always")
+
 FRICTION = gsp_jax.JointFriction(viscous=40.0, coulomb=8.0, spherical_viscous=1.5)
 LEGS = gsp_jax.Legs()
 
@@ -62,7 +65,7 @@ def test_user_route_equals_per_state(paper, options):
 
 def test_every_option_is_evaluated_entrywise(paper):
     """The twist, paper, friction and legs programs contain only primitives the evaluation
-    handles (so none falls back to vmapped blocks); the singular values (a loop, a sort) do not."""
+    handles (so none falls back to vmapped blocks), and so do the singular values."""
     x = jnp.zeros(6)
     for friction, legs, method in [
         (None, None, "twist"),
@@ -78,7 +81,7 @@ def test_every_option_is_evaluated_entrywise(paper):
     closed = jax.make_jaxpr(lambda r: gsp_jax.singularity_measures(paper, r).condition_number)(
         jnp.asarray(gsp_jax.paper_poses()[1])
     )
-    assert _entrywise.unsupported(closed.jaxpr) == {"scan", "sort"}
+    assert not _entrywise.unsupported(closed.jaxpr)
 
 
 @pytest.mark.parametrize("n", [ENTRYWISE_BLOCK + 37, 2 * ENTRYWISE_BLOCK + 2, 1001])
@@ -242,3 +245,56 @@ def test_sine_and_cosine_in_the_evaluation(scale):
     ref = jax.vmap(fn)(x)
     for o, r in zip(out, ref, strict=True):
         np.testing.assert_allclose(o, r, rtol=1e-15, atol=4e-16)
+
+
+def test_fixed_loops_against_vmap():
+    """A ``fori_loop`` with static bounds (carry partly constant, a batched and a shared value
+    closed over) is evaluated entrywise and agrees with vmap; a ``scan`` over inputs is
+    reported, not evaluated."""
+
+    def fn(x, w):
+        def body(i, carry):
+            a, b, k = carry
+            return a * w[0] + jnp.sin(b) * x[1], a - b * w[1] + i, k + 1
+
+        return jax.lax.fori_loop(0, 5, body, (x[0], jnp.zeros((), x.dtype), jnp.int32(0)))
+
+    x = jax.random.normal(jax.random.key(1), (50, 2))
+    w = jnp.array([0.5, -0.25])
+    out = jax.jit(
+        lambda x, w: map_states(fn, (True, False), (x, w), backend="entrywise", strict=True)
+    )(x, w)
+    ref = jax.vmap(fn, (0, None))(x, w)
+    for o, r in zip(out, ref, strict=True):
+        assert o.dtype == r.dtype and o.shape == r.shape
+        np.testing.assert_allclose(o, r, rtol=1e-14, atol=1e-14)
+
+    def scanned(x):
+        return jax.lax.scan(lambda c, xi: (c + xi, c * xi), 0.0, x)[1]
+
+    jaxpr = jax.make_jaxpr(scanned)(jnp.zeros(3)).jaxpr
+    assert _entrywise.unsupported(jaxpr) == {"scan (with scanned inputs or stacked outputs)"}
+
+
+def test_singular_values_entrywise():
+    """The Jacobi singular values evaluated entrywise against LAPACK, to cond 1e8, with equal
+    singular values (orthogonal matrices) and an exactly singular matrix among them."""
+    from gsp_jax._linalg import singular_values
+
+    rng = np.random.default_rng(3)
+    mats = []
+    for cond in np.logspace(0, 8, 60):
+        U, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        mats.append(U @ np.diag(np.logspace(0, -np.log10(cond), 6)) @ V.T)
+    mats += [np.linalg.qr(rng.normal(size=(6, 6)))[0], np.diag([3.0, 1, 2, 0, 5, 4])]
+    A = jnp.asarray(np.stack(mats))
+    out = jax.jit(
+        lambda A: map_states(singular_values, (True,), (A,), backend="entrywise", strict=True)
+    )(A)
+    ref = np.linalg.svd(np.asarray(A), compute_uv=False)
+    eps = np.finfo(float).eps
+    # Backward stable: every σ within a few eps of σ_max, so cond · eps relative to itself.
+    err = np.max(np.abs(np.asarray(out) - ref) / ref[:, :1], axis=1)
+    assert np.max(err) < 20 * eps
+    np.testing.assert_array_equal(np.asarray(out)[-1], [5.0, 4, 3, 2, 1, 0])

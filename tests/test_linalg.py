@@ -74,3 +74,30 @@ def test_singular_value_derivatives(cond):
     # Step 1e-4 of the smallest singular value: the scale on which log cond bends.
     eps = 1e-4 * float(np.linalg.svd(np.asarray(A), compute_uv=False)[-1])
     check_grads(log_cond, (A,), order=1, modes=("fwd", "rev"), eps=eps)
+
+
+def test_descending_network_sorts():
+    """The max/min network behind singular_values sorts every ordering of six values, ties
+    included, exactly as a sort does."""
+    import itertools
+
+    from gsp_jax._linalg import _descending
+
+    values = np.array([3.0, 1.0, 3.0, -2.0, 0.0, 7.5])
+    perms = np.array(list(itertools.permutations(values)))
+    out = np.asarray(jax.jit(jax.vmap(_descending))(jnp.asarray(perms)))
+    np.testing.assert_array_equal(out, np.broadcast_to(np.sort(values)[::-1], perms.shape))
+
+
+def test_gradient_of_jit_of_vmap():
+    """jax.grad of jit of vmap of the singular values (the design objective's route) runs and
+    agrees with the unjitted gradient: a stacked result once came out of the batched custom_jvp
+    with its batch axis mislabelled."""
+    A = jax.random.normal(jax.random.key(0), (10, 6, 6))
+    B = jax.random.normal(jax.random.key(1), (6, 6))
+
+    def f(B):
+        s = jax.vmap(lambda a: singular_values(a + B))(A)
+        return jnp.sum(jnp.log(s[:, 0]) - jnp.log(s[:, -1]))
+
+    np.testing.assert_allclose(jax.grad(jax.jit(f))(B), jax.grad(f)(B), rtol=1e-12, atol=1e-12)

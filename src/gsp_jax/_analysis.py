@@ -13,8 +13,8 @@ from ._friction import JointFriction
 from ._kinematics import (
     NEAR_SINGULAR_CONDITION,
     characteristic_length,
+    homogenised_condition,
     leg_accelerations,
-    measures_from_twist_jacobian,
 )
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
@@ -63,8 +63,8 @@ def analyse_state(
     """:class:`ForceAnalysis` of one state given by its pose rates (``(6,)`` each)."""
     solution = solve_state(platform, rho, rho_dot, rho_ddot, loads, method=method)
     motion, q, J, forces = solution
-    measures = measures_from_twist_jacobian(
-        solved_matrix(platform, rho, q, J, method), q, characteristic_length(platform), threshold
+    condition = homogenised_condition(
+        solved_matrix(platform, rho, q, J, method), q, characteristic_length(platform)
     )
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
@@ -74,8 +74,8 @@ def analyse_state(
     finite = jnp.all(jnp.isfinite(forces)) & jnp.all(jnp.isfinite(inputs))
     return ForceAnalysis(
         forces,
-        measures.condition_number,
-        measures.near_singular,
+        condition,
+        ~(condition <= threshold),
         within,
         finite,
         q,

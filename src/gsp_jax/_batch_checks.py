@@ -24,8 +24,8 @@ from ._checks import describe_states
 from ._kinematics import (
     NEAR_SINGULAR_CONDITION,
     characteristic_length,
+    homogenised_condition,
     homogenised_jacobian,
-    measures_from_twist_jacobian,
 )
 from ._linalg import frobenius_condition
 from ._motion import RigidMotion, motion_from_euler
@@ -66,7 +66,7 @@ def _condition(platform, pose, *, method):
     """The condition number force_analysis judges (the same function computes both)."""
     q, solved = _solved(platform, pose, method)
     length = characteristic_length(platform)
-    return measures_from_twist_jacobian(solved, q, length, jnp.inf).condition_number
+    return homogenised_condition(solved, q, length)
 
 
 @cache

@@ -12,16 +12,15 @@ a progress bar (:func:`map_chunks`) and the sharding over devices. It chooses th
   :data:`ENTRYWISE_BLOCK` states (:mod:`gsp_jax._entrywise`), its derivatives those of the
   vmapped blocks (a ``custom_jvp``). A program outside its subset falls back to ``"vmap"`` with
   an :class:`EntrywiseFallbackWarning` naming the primitives, or raises under ``strict=True``;
-* ``"auto"`` (default): entrywise where the program is in the subset, else vmap, silently (the
-  tests check that every per-state force program the library ships is entrywise).
+* ``"auto"`` (default): entrywise for batches of at least :data:`ENTRYWISE_MIN_STATES` states
+  where the program is in the subset, else vmap, silently (the tests check that every per-state
+  force program the library ships is entrywise). The entrywise program takes longer to compile
+  and runs faster, so it pays only on large batches, or on batches of the same shape repeated.
 
 Either way the values are vmap's, up to the order of sums.
 
-One padding policy for blocks, chunks and shards alike (:func:`piece_rows`): a batch is cut
-into pieces of equal size; the last piece ends at the batch's end, overlapping the one before
-(the overlapped states are computed twice, with the same values, and kept once); only a batch
-smaller than one piece is completed with copies of its last state, whose results are dropped.
-No filler state is ever invented, so no NaN or singular filler enters a solve.
+Blocks, chunks, device shards and process pieces (:mod:`gsp_jax._processes`) all cut a batch
+by one padding policy (:mod:`gsp_jax._pieces`): no filler state is ever invented.
 """
 
 import ctypes
@@ -36,8 +35,9 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from tqdm import tqdm
 
-from . import _entrywise
+from . import _entrywise, _processes
 from ._checks import check_count, is_concrete
+from ._pieces import kept_positions, piece_layout, piece_rows, piece_starts
 
 Backend = Literal["auto", "vmap", "entrywise"]
 BACKENDS = ("auto", "vmap", "entrywise")
@@ -50,6 +50,11 @@ BLOCK = 8192
 #: ``benchmarks/results_float64.md``).
 ENTRYWISE_BLOCK = 131072
 
+#: Batches smaller than this are mapped with vmap under ``backend="auto"``: a few seconds more
+#: compilation than vmap's would outweigh a run that takes milliseconds either way (measured in
+#: ``benchmarks/results_float64.md``).
+ENTRYWISE_MIN_STATES = 65536
+
 
 class EntrywiseFallbackWarning(UserWarning):
     """The entrywise evaluation was asked for, and the program uses a primitive outside its
@@ -59,33 +64,6 @@ class EntrywiseFallbackWarning(UserWarning):
 def check_backend(backend) -> None:
     if backend not in BACKENDS:
         raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
-
-
-def piece_layout(n: int, most: int, *, even: bool = False) -> tuple[int, int]:
-    """``(count, size)`` of the equal pieces of at most ``most`` states that cover ``n``
-    (``size`` rounded up to even if asked: odd sizes cost XLA's CPU loops their vectorisation).
-    """
-    count = -(-n // most)
-    size = -(-n // count)
-    return count, (size + size % 2 if even else size)
-
-
-def piece_starts(n: int, count: int, size: int) -> np.ndarray:
-    """First state of each piece: ``i · size``, the last ones shifted back to end at ``n``."""
-    return np.minimum(np.arange(count) * size, max(n - size, 0))
-
-
-def piece_rows(n: int, count: int, size: int) -> np.ndarray:
-    """The state at each of the ``count · size`` positions of the pieces (the policy above)."""
-    rows = piece_starts(n, count, size)[:, None] + np.arange(size)[None, :]
-    return np.minimum(rows, n - 1).reshape(-1)
-
-
-def kept_positions(n: int, count: int, size: int) -> np.ndarray:
-    """For each of the ``n`` states, the position in the pieces whose result it keeps."""
-    state = np.arange(n)
-    piece = np.minimum(state // size, count - 1)
-    return piece * size + state - piece_starts(n, count, size)[piece]
 
 
 def in_blocks(one, batched: list, out_shapes: list, n: int, most: int) -> list:
@@ -136,17 +114,27 @@ def _per_state_program(fn, in_batched, args):
 
 def evaluator(fn, in_batched, args, backend: Backend = "auto") -> tuple[str, frozenset]:
     """Which evaluator :func:`map_states` uses for ``fn`` on ``args`` (``"entrywise"`` or
-    ``"vmap"``), and the primitives of ``fn`` outside the entrywise subset."""
+    ``"vmap"``) given a batch of at least :data:`ENTRYWISE_MIN_STATES` states, and the
+    primitives of ``fn`` outside the entrywise subset."""
     check_backend(backend)
     closed = _per_state_program(fn, in_batched, jax.tree_util.tree_map(jnp.asarray, args))[0]
     missing = frozenset(_entrywise.unsupported(closed.jaxpr))
     return ("vmap" if backend == "vmap" or missing else "entrywise"), missing
 
 
-def map_states(fn, in_batched, args, *, backend: Backend = "auto", strict: bool = False):
+def map_states(
+    fn,
+    in_batched,
+    args,
+    *,
+    backend: Backend = "auto",
+    strict: bool = False,
+    whole: int | None = None,
+):
     """``jax.vmap(fn)`` over the leading axis of the leaves of ``args`` flagged in
     ``in_batched`` (a matching pytree of bools; the others are shared), by the evaluator that
-    ``backend`` chooses (see the module docstring), in blocks. Call inside ``jit``."""
+    ``backend`` chooses (see the module docstring) for a batch of ``whole`` states (default:
+    these), in blocks. Call inside ``jit``."""
     check_backend(backend)
     closed, out_shapes, leaves, flags, call = _per_state_program(fn, in_batched, args)
     out_leaves, out_tree = jax.tree_util.tree_flatten(out_shapes)
@@ -177,7 +165,8 @@ def map_states(fn, in_batched, args, *, backend: Backend = "auto", strict: bool 
         if strict:
             raise ValueError(message)
         warnings.warn(message + "; mapped with vmap instead", EntrywiseFallbackWarning, 3)
-    if backend == "vmap" or missing:
+    small = (n if whole is None else whole) < ENTRYWISE_MIN_STATES
+    if backend == "vmap" or missing or (backend == "auto" and small):
         return jax.tree_util.tree_unflatten(out_tree, vmapped(*leaves))
 
     def entrywise(*full):
@@ -256,11 +245,12 @@ def _flat(x, batch_shape) -> jax.Array:
     return jnp.broadcast_to(x, (*batch_shape, x.shape[-1])).reshape(-1, x.shape[-1])
 
 
-@partial(jax.jit, static_argnames=("fn", "platform_axis", "batch_shape", "backend"))
-def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, backend):
-    """Flatten the states, map ``fn`` over them (:func:`map_states`), vmap over a leading
-    platform axis if asked, and give the results the shape ``batch_shape``, in one compiled
-    call (flattening and reshaping eagerly would copy every array).
+@partial(jax.jit, static_argnames=("fn", "platform_axis", "batch_shape", "backend", "whole"))
+def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, backend, whole):
+    """Flatten the states, map ``fn`` over them (:func:`map_states`, choosing the evaluator
+    for ``whole`` states), vmap over a leading platform axis if asked, and give the results
+    the shape ``batch_shape``, in one compiled call (flattening and reshaping eagerly would
+    copy every array).
 
     ``states``: arrays ``(*batch_shape, k)`` (or broadcastable to it), or flat ``(M, k)`` in
     pieces whose results ``kept`` picks (sharded over devices)."""
@@ -269,7 +259,7 @@ def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, b
 
     def over_states(pl):
         in_batched = (unbatched(pl), tuple(True for _ in states), unbatched(shared))
-        return map_states(fn, in_batched, (pl, states, shared), backend=backend)
+        return map_states(fn, in_batched, (pl, states, shared), backend=backend, whole=whole)
 
     out = jax.vmap(over_states)(platform) if platform_axis else over_states(platform)
     lead = 1 if platform_axis else 0
@@ -315,25 +305,37 @@ def map_batch(
         shared: a pytree shared by every state.
         backend: the evaluator (see the module docstring).
 
-    With several devices, the states are cut into one piece per device and sharded over them.
+    With several devices, the states are cut into one piece per device and sharded over them;
+    with several processes (``jax.distributed``), into one piece per process first
+    (:mod:`gsp_jax._processes`).
     """
     check_backend(backend)
     batch_shape = tuple(states[0].shape[:-1])
     if 0 in batch_shape:  # no state: the results' structure, empty
         return _empty(fn, platform, states, shared, batch_shape, platform_axis)
+    n = int(np.prod(batch_shape, dtype=int))
+    options = dict(platform_axis=platform_axis, backend=backend, whole=n)
+    if not _processes.split_between_processes(batch_shape, platform, states, shared):
+        return _on_devices(fn, platform, states, shared, batch_shape, **options)
+    rows, count, size = _processes.process_rows(n)
+    mine = tuple(_flat(jnp.asarray(x), batch_shape)[rows] for x in states)
+    local = _on_devices(fn, platform, mine, shared, (size,), **options)
+    lead = 1 if platform_axis else 0
+    kept = kept_positions(n, count, size)
+
+    def restore(x):
+        x = np.take(x, kept, axis=lead)
+        return jnp.asarray(x.reshape(*x.shape[:lead], *batch_shape, *x.shape[lead + 1 :]))
+
+    return jax.tree_util.tree_map(restore, _processes.gather_pieces(local, lead))
+
+
+def _on_devices(fn, platform, states, shared, batch_shape, **options):
+    """:func:`map_batch` on this process's devices."""
     kept = None
     if len(jax.local_devices()) > 1 and batch_shape:
         states, kept = _shard(states, batch_shape)
-    return _kernel(
-        fn,
-        platform,
-        states,
-        shared,
-        kept,
-        platform_axis=platform_axis,
-        batch_shape=batch_shape,
-        backend=backend,
-    )
+    return _kernel(fn, platform, states, shared, kept, batch_shape=batch_shape, **options)
 
 
 def _empty(fn, platform, states, shared, batch_shape, platform_axis):
@@ -342,7 +344,7 @@ def _empty(fn, platform, states, shared, batch_shape, platform_axis):
     one = tuple(jax.ShapeDtypeStruct((1, x.shape[-1]), x.dtype) for x in states)
 
     def call(*rows):
-        options = dict(platform_axis=platform_axis, batch_shape=(1,), backend="vmap")
+        options = dict(platform_axis=platform_axis, batch_shape=(1,), backend="vmap", whole=1)
         return _kernel(fn, platform, rows, shared, None, **options)
 
     lead = 1 if platform_axis else 0

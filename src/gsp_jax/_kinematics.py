@@ -150,14 +150,22 @@ def homogenised_jacobian(J: Array, q: Array, length) -> Array:
     return J / (2 * q)[:, None] * scale[None, :]
 
 
+def _condition_and_smallest(A):
+    s = singular_values(A)
+    return s[0] / s[-1], s[-1]
+
+
+@jax.jit
+def homogenised_condition(J, q, length) -> Array:
+    """``condition_number`` of :class:`SingularityMeasures` alone (one SVD rather than two):
+    what force analyses flag by."""
+    return _condition_and_smallest(homogenised_jacobian(J, q, length))[0]
+
+
 @jax.jit
 def measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures:
-    def cond_and_min(A):
-        s = singular_values(A)
-        return s[0] / s[-1], s[-1]
-
-    cond, smin = cond_and_min(homogenised_jacobian(J, q, length))
-    raw_cond, raw_smin = cond_and_min(J)
+    cond, smin = _condition_and_smallest(homogenised_jacobian(J, q, length))
+    raw_cond, raw_smin = _condition_and_smallest(J)
     near = ~(cond <= threshold)
     return SingularityMeasures(cond, smin, raw_cond, raw_smin, near)
 

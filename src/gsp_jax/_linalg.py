@@ -84,34 +84,56 @@ def frobenius_condition(A: Array) -> Array:
 def _jacobi(A: Array, with_vectors: bool):
     """One-sided Jacobi: columns of ``A V`` rotated in pairs until mutually orthogonal.
 
+    Every entry is carried as its own scalar, so under ``jax.vmap`` each is one array over the
+    batch and the sweeps are elementwise arithmetic on them (a batch of small matrices would
+    vectorise along their size-6 axes, which XLA on CPU does poorly); the entrywise evaluator
+    runs the same loop.
+
     Returns ``(cols, V)``: ``cols[j]`` is column j of ``A V`` (its norm a singular value),
     ``V`` the accumulated rotations (None unless ``with_vectors``).
     """
     n = A.shape[0]
     tiny = jnp.finfo(A.dtype).tiny
 
+    def dot(x, y):
+        return sum(a * b for a, b in zip(x, y, strict=True))
+
+    def rotated(c, s, x, y):
+        pairs = list(zip(x, y, strict=True))
+        return [c * a - s * b for a, b in pairs], [s * a + c * b for a, b in pairs]
+
     def sweep(_, state):
-        # state[0][j] is column j of A V, state[1][j] row j of Vᵀ; every pair once (unrolled).
-        cols, vecs = list(state[0]), list(state[1]) if with_vectors else None
+        # state: column j of A V as n scalars, then (if with_vectors) row j of Vᵀ likewise;
+        # every pair once (unrolled).
+        cols = [list(state[j * n : (j + 1) * n]) for j in range(n)]
+        vecs = (
+            [list(state[(n + j) * n : (n + j + 1) * n]) for j in range(n)] if with_vectors else None
+        )
+        # Squared column norms, recomputed once per sweep and updated after each rotation
+        # (‖a_p'‖² = ‖a_p‖² - t γ, ‖a_q'‖² = ‖a_q‖² + t γ): one dot product per pair, not three.
+        norms = [dot(a, a) for a in cols]
         for p in range(n - 1):
             for q in range(p + 1, n):
-                a_p, a_q = cols[p], cols[q]
-                alpha, beta, gamma = a_p @ a_p, a_q @ a_q, a_p @ a_q
-                rotate = jnp.abs(gamma) > tiny
-                safe_gamma = jnp.where(rotate, gamma, 1.0)
-                zeta = (beta - alpha) / (2 * safe_gamma)
-                t = jnp.where(zeta >= 0, 1.0, -1.0) / (jnp.abs(zeta) + jnp.sqrt(1 + zeta * zeta))
-                c = jnp.where(rotate, 1 / jnp.sqrt(1 + t * t), 1.0)
-                s = jnp.where(rotate, c * t, 0.0)
-                cols[p], cols[q] = c * a_p - s * a_q, s * a_p + c * a_q
+                alpha, beta, gamma = norms[p], norms[q], dot(cols[p], cols[q])
+                # tan of the rotation angle, the root of t² + 2ζt - 1 = 0 (ζ = (β - α)/2γ)
+                # of least modulus, written without forming ζ: one square root, one division.
+                d = beta - alpha
+                den = jnp.abs(d) + jnp.sqrt(d * d + 4 * gamma * gamma)
+                t = jnp.where(d >= 0, 2.0, -2.0) * gamma / jnp.where(den > tiny, den, 1.0)
+                c = jax.lax.rsqrt(1 + t * t)
+                s = c * t
+                cols[p], cols[q] = rotated(c, s, cols[p], cols[q])
+                norms[p], norms[q] = alpha - t * gamma, beta + t * gamma
                 if with_vectors:
-                    v_p, v_q = vecs[p], vecs[q]
-                    vecs[p], vecs[q] = c * v_p - s * v_q, s * v_p + c * v_q
-        return jnp.stack(cols), jnp.stack(vecs) if with_vectors else state[1]
+                    vecs[p], vecs[q] = rotated(c, s, vecs[p], vecs[q])
+        return tuple(x for rows in (cols + (vecs or [])) for x in rows)
 
-    init = (A.T, jnp.eye(n, dtype=A.dtype) if with_vectors else jnp.zeros((), A.dtype))
-    cols, vecs_T = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, init)
-    return cols, vecs_T.T if with_vectors else None
+    init = [A[i, j] for j in range(n) for i in range(n)]
+    if with_vectors:
+        init += [jnp.asarray(float(i == j), A.dtype) for j in range(n) for i in range(n)]
+    out = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, tuple(init))
+    cols = jnp.stack(out[: n * n]).reshape(n, n)
+    return cols, jnp.stack(out[n * n :]).reshape(n, n).T if with_vectors else None
 
 
 @jax.custom_jvp
@@ -124,7 +146,26 @@ def singular_values(A: Array) -> Array:
     differentiated), exact where the singular values are distinct.
     """
     cols, _ = _jacobi(A, with_vectors=False)
-    return jnp.sort(jnp.sqrt(jnp.sum(cols * cols, axis=1)))[::-1]
+    return _descending(jnp.sqrt(jnp.sum(cols * cols, axis=1)))
+
+
+def _descending(x: Array) -> Array:
+    """``x`` (static length n) sorted largest first by an odd-even transposition network of
+    ``max``/``min``: n rounds of compare-exchanges, the same for every input, so elementwise
+    (in :mod:`gsp_jax._entrywise`'s subset, unlike ``sort``). NaN propagates through the pairs
+    it meets instead of sorting last."""
+    v = [x[i] for i in range(x.shape[0])]
+    for r in range(len(v)):
+        for i in range(r % 2, len(v) - 1, 2):
+            v[i], v[i + 1] = jnp.maximum(v[i], v[i + 1]), jnp.minimum(v[i], v[i + 1])
+    # Assembled by selects rather than jnp.stack: under vmap a stack of batched scalars comes
+    # out with its batch axis last, and jax.grad of jit of vmap of this custom_jvp function
+    # then mislabels it (jax 0.10.2: a slice of the result fails).
+    index = jnp.arange(len(v))
+    out = jnp.zeros_like(x)
+    for i, value in enumerate(v):
+        out = jnp.where(index == i, value, out)
+    return out
 
 
 @singular_values.defjvp

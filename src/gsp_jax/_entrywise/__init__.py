@@ -23,15 +23,17 @@ The subset of JAX a per-state program may use to be evaluated here:
   powers, integer bitwise and/or/not (:data:`PRIMITIVES`);
 * static-shape structure: slicing, indexing by Python integers, reshapes, transposes,
   broadcasting, concatenation, stacking, splitting, padding, ``iota``, ``dot_general``
-  (matrix products, einsum), ``reduce_sum``;
+  (matrix products, einsum), ``reduce_sum``, ``reduce_max``/``min``/``and``/``or``;
 * nested ``jit``, ``custom_jvp`` and ``custom_vjp`` functions (their primal bodies are
-  evaluated; :mod:`gsp_jax._linalg`'s solve is written in this subset).
+  evaluated; :mod:`gsp_jax._linalg`'s solve is written in this subset);
+* ``fori_loop`` with static bounds (a ``scan`` without scanned inputs or stacked outputs): run as
+  a loop over the entries stacked, its body evaluated entry by entry once (the singular values'
+  Jacobi sweeps).
 
-Not in it: loops (``while``, ``scan``, ``fori_loop``), ``cond``, gathers and scatters (indexing
-by traced integers), sorts, reductions other than sums, random numbers, LAPACK calls. A program
-that uses any of them is reported by :func:`unsupported` before anything is evaluated, and the
-batching module maps it with ``vmap`` instead (loudly, where the entrywise evaluation was asked
-for by name).
+Not in it: ``while`` loops, ``scan`` over inputs, ``cond``, gathers and scatters (indexing by
+traced integers), sorts, random numbers, LAPACK calls. A program that uses any of them is
+reported by :func:`unsupported` before anything is evaluated, and the batching module maps it
+with ``vmap`` instead (loudly, where the entrywise evaluation was asked for by name).
 
 Tested against JAX :data:`TESTED_JAX` (primitive names and parameters are JAX internals; the
 equivalence tests are what would catch a change).

@@ -4,9 +4,10 @@ distinct input and materialised where they are reused.
 
 import jax.numpy as jnp
 import numpy as np
+from jax import lax
 from jax.extend import core as jcore
 
-from ._entries import constant_entries, map_entries, shared_entries
+from ._entries import constant_entries, map_entries, shared_entries, split_entries
 from ._fold import is_const
 from ._materialise import materialise
 from ._primitives import CALLS, ELEMENTWISE, MATERIALISED, STRUCTURAL, integer_pow, iota
@@ -66,7 +67,12 @@ def _materialise_pending(out: np.ndarray, pending: list, memo: dict) -> np.ndarr
 
 
 def evaluate(
-    jaxpr: jcore.Jaxpr, consts: list, args: list[np.ndarray], memo: dict | None = None
+    jaxpr: jcore.Jaxpr,
+    consts: list,
+    args: list[np.ndarray],
+    memo: dict | None = None,
+    *,
+    materialised: bool = True,
 ) -> list[np.ndarray]:
     """Run ``jaxpr`` on entry arrays (see the module docstring); returns entry arrays."""
     env = {}
@@ -87,7 +93,7 @@ def evaluate(
         if name in ELEMENTWISE:
             pending = []
             out = map_entries(_memoised(name, ELEMENTWISE[name], memo, pending), *ins)
-            outs = [_materialise_pending(out, pending, memo)]
+            outs = [_materialise_pending(out, pending, memo) if materialised else out]
         elif name in STRUCTURAL:
             outs = [STRUCTURAL[name](*ins, **params)]
         elif name == "integer_pow":
@@ -104,10 +110,52 @@ def evaluate(
             outs = np.split(ins[0], np.cumsum(params["sizes"])[:-1], axis=params["axis"])
         elif name in CALLS:
             closed = params[CALLS[name]]
-            outs = evaluate(closed.jaxpr, closed.consts, ins, memo)
+            outs = evaluate(closed.jaxpr, closed.consts, ins, memo, materialised=materialised)
+        elif name == "scan":
+            outs = _loop(params, ins)
         else:
             raise NotImplementedError(f"entrywise evaluation of {name}")
         for v, out in zip(eqn.outvars, outs, strict=True):
             out = _conform(out.reshape(v.aval.shape), v.aval)
             env[v] = out
     return [read(v) for v in jaxpr.outvars]
+
+
+def _block_size(values: list[np.ndarray]) -> tuple[int, ...]:
+    """``(B,)`` if any entry is batched over a block of B states, else ``()``."""
+    for x in values:
+        for e in x.reshape(-1):
+            if not is_const(e) and jnp.ndim(e) == 1:
+                return (e.shape[0],)
+    return ()
+
+
+def _loop(params: dict, ins: list[np.ndarray]) -> list[np.ndarray]:
+    """A ``scan`` without scanned inputs or stacked outputs (``fori_loop`` with static bounds)
+    as a loop whose carry is the entries stacked, ``(*shape, B)``, and whose body evaluates the
+    scan's body entry by entry: the body is traced once, not unrolled ``length`` times. Every
+    carried entry is an array (constants cannot be folded across iterations). Nothing in the
+    body is materialised: XLA fuses a loop body only within itself, and measured on the
+    library's Jacobi sweeps, barriers there cost compile time and run time alike."""
+    closed = params["jaxpr"]
+    consts, carry = ins[: params["num_consts"]], ins[params["num_consts"] :]
+    size = _block_size(ins)
+    avals = [v.aval for v in closed.jaxpr.outvars]
+
+    def pack(values):
+        return [
+            jnp.stack(
+                [jnp.broadcast_to(jnp.asarray(e, a.dtype), size) for e in x.reshape(-1)], axis=0
+            ).reshape(*a.shape, *size)
+            for x, a in zip(values, avals, strict=True)
+        ]
+
+    def unpack(arrays):
+        return [split_entries(x, x.shape[: x.ndim - len(size)]) for x in arrays]
+
+    def body(_, arrays):
+        return pack(
+            evaluate(closed.jaxpr, closed.consts, [*consts, *unpack(arrays)], materialised=False)
+        )
+
+    return unpack(lax.fori_loop(0, params["length"], body, pack(carry)))

@@ -179,6 +179,7 @@ PRIMITIVES = frozenset(
         "iota",
         "split",
         "unstack",
+        "scan",  # without scanned inputs or stacked outputs: see unsupported
     ]
 )
 
@@ -193,7 +194,13 @@ def unsupported(jaxpr: jcore.Jaxpr) -> set[str]:
     out = set()
     for eqn in jaxpr.eqns:
         name = eqn.primitive.name
-        if name not in PRIMITIVES:
+        if name == "scan":
+            carried = eqn.params["num_carry"]
+            scanned = len(eqn.invars) - eqn.params["num_consts"] - carried
+            if scanned or len(eqn.outvars) != carried:
+                out.add("scan (with scanned inputs or stacked outputs)")
+            out |= unsupported(eqn.params["jaxpr"].jaxpr)
+        elif name not in PRIMITIVES:
             out.add(name)
         elif name in CALLS:
             out |= unsupported(eqn.params[CALLS[name]].jaxpr)
