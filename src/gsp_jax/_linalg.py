@@ -81,7 +81,7 @@ def frobenius_condition(A: Array) -> Array:
     return jnp.sqrt(jnp.sum(A * A)) * inverse_norm
 
 
-def _jacobi(A: Array, with_vectors: bool):
+def _jacobi(A: Array) -> Array:
     """One-sided Jacobi: columns of ``A V`` rotated in pairs until mutually orthogonal.
 
     Every entry is carried as its own scalar, so under ``jax.vmap`` each is one array over the
@@ -89,8 +89,7 @@ def _jacobi(A: Array, with_vectors: bool):
     vectorise along their size-6 axes, which XLA on CPU does poorly); the entrywise evaluator
     runs the same loop.
 
-    Returns ``(cols, V)``: ``cols[j]`` is column j of ``A V`` (its norm a singular value),
-    ``V`` the accumulated rotations (None unless ``with_vectors``).
+    Returns ``cols``: row j is column j of ``A V`` (its norm a singular value).
     """
     n = A.shape[0]
     tiny = jnp.finfo(A.dtype).tiny
@@ -98,17 +97,9 @@ def _jacobi(A: Array, with_vectors: bool):
     def dot(x, y):
         return sum(a * b for a, b in zip(x, y, strict=True))
 
-    def rotated(c, s, x, y):
-        pairs = list(zip(x, y, strict=True))
-        return [c * a - s * b for a, b in pairs], [s * a + c * b for a, b in pairs]
-
     def sweep(_, state):
-        # state: column j of A V as n scalars, then (if with_vectors) row j of Vᵀ likewise;
-        # every pair once (unrolled).
+        # state: column j of A V as n scalars, j = 0..n-1; every pair once (unrolled).
         cols = [list(state[j * n : (j + 1) * n]) for j in range(n)]
-        vecs = (
-            [list(state[(n + j) * n : (n + j + 1) * n]) for j in range(n)] if with_vectors else None
-        )
         # Squared column norms, recomputed once per sweep and updated after each rotation
         # (‖a_p'‖² = ‖a_p‖² - t γ, ‖a_q'‖² = ‖a_q‖² + t γ): one dot product per pair, not three.
         norms = [dot(a, a) for a in cols]
@@ -122,18 +113,15 @@ def _jacobi(A: Array, with_vectors: bool):
                 t = jnp.where(d >= 0, 2.0, -2.0) * gamma / jnp.where(den > tiny, den, 1.0)
                 c = jax.lax.rsqrt(1 + t * t)
                 s = c * t
-                cols[p], cols[q] = rotated(c, s, cols[p], cols[q])
+                pairs = list(zip(cols[p], cols[q], strict=True))
+                cols[p] = [c * a - s * b for a, b in pairs]
+                cols[q] = [s * a + c * b for a, b in pairs]
                 norms[p], norms[q] = alpha - t * gamma, beta + t * gamma
-                if with_vectors:
-                    vecs[p], vecs[q] = rotated(c, s, vecs[p], vecs[q])
-        return tuple(x for rows in (cols + (vecs or [])) for x in rows)
+        return tuple(x for col in cols for x in col)
 
-    init = [A[i, j] for j in range(n) for i in range(n)]
-    if with_vectors:
-        init += [jnp.asarray(float(i == j), A.dtype) for j in range(n) for i in range(n)]
-    out = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, tuple(init))
-    cols = jnp.stack(out[: n * n]).reshape(n, n)
-    return cols, jnp.stack(out[n * n :]).reshape(n, n).T if with_vectors else None
+    init = tuple(A[i, j] for j in range(n) for i in range(n))
+    out = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, init)
+    return jnp.stack(out).reshape(n, n)
 
 
 @jax.custom_jvp
@@ -143,9 +131,10 @@ def singular_values(A: Array) -> Array:
 
     Agrees with LAPACK's SVD to about ``cond * eps`` relative (tested to cond 1e12).
     Differentiable: ``dσ_j = u_jᵀ dA v_j`` (the singular vectors are computed only when
-    differentiated), exact where the singular values are distinct.
+    differentiated), exact where the singular values are distinct, to about
+    ``(σ_1/σ_j) eps · ‖dA‖``.
     """
-    cols, _ = _jacobi(A, with_vectors=False)
+    cols = _jacobi(A)
     return _descending(jnp.sqrt(jnp.sum(cols * cols, axis=1)))
 
 
@@ -172,9 +161,14 @@ def _descending(x: Array) -> Array:
 @jax.jit
 def _singular_values_jvp(primals, tangents):
     (A,), (dA,) = primals, tangents
-    cols, V = _jacobi(A, with_vectors=True)
+    cols = _jacobi(A)
     sigma = jnp.sqrt(jnp.sum(cols * cols, axis=1))
+    safe = jnp.where(sigma > 0, sigma, 1.0)[:, None]
+    U = cols / safe  # rows: left singular vectors u_j (A V = U Σ)
+    # Rows v_jᵀ = u_jᵀ A / σ_j (Aᵀ u_j = σ_j v_j) rather than the rotations accumulated, which
+    # would double the sweeps' work; v_j then carries an error of about (σ_1/σ_j) eps, and so
+    # does dσ_j relative to ‖dA‖.
+    V_T = U @ A / safe
+    d_sigma = jnp.einsum("ji,ik,jk->j", U, dA, V_T)
     order = jnp.argsort(-sigma)
-    U = cols / jnp.where(sigma > 0, sigma, 1.0)[:, None]  # rows: left singular vectors
-    d_sigma = jnp.einsum("ji,ik,kj->j", U, dA, V)
     return sigma[order], d_sigma[order]
