@@ -341,7 +341,7 @@ def main():
         }
         if n <= args.loop_max:
             candidates["numpy loop"] = (lambda *a: numpy_loop(platform, *a), (rho, rd, rdd))
-        if n == args.sizes[-1]:
+        if n in (args.sizes[0], args.sizes[-1]):
             states_j = (jrho, jrd, jrdd)
             for name, lower, call in [
                 ("naive jax (15)", naive.lower, states_j),
@@ -349,9 +349,10 @@ def main():
                 ("actuator_forces_batch", _batch_kernel, (platform, *states_j)),
                 ("force_analysis (with flags)", analysis.lower, states_j),
             ]:
+                jax.clear_caches()  # each compiled afresh, not found traced at another size
                 start = time.perf_counter()
                 lower(*call).compile()
-                compile_times[name] = time.perf_counter() - start
+                compile_times[name, n] = time.perf_counter() - start
         errors = {}
         for name, (fn, call) in candidates.items():
             out = fn(*call)  # warm-up and compile
@@ -392,8 +393,8 @@ def main():
             f"| {n:,} | {name} | {rate:,.0f} | {rate / baseline[n]:.2f} | {err:.1e} "
             f"| {mem / 2**20:.1f} |"
         )
-    lines += ["", "Compile time at the largest N:"] + [
-        f"- {k}: {v:.2f} s" for k, v in compile_times.items()
+    lines += ["", "Compile time (`lower().compile()`), at the smallest and the largest N:"] + [
+        f"- N = {n:,}, {name}: {v:.2f} s" for (name, n), v in compile_times.items()
     ]
     n_solve = args.sizes[-1]
     lines += [

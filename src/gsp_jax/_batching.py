@@ -15,7 +15,7 @@ a progress bar (:func:`map_chunks`) and the sharding over devices. It chooses th
 * ``"auto"`` (default): entrywise for batches of at least :data:`ENTRYWISE_MIN_STATES` states
   where the program is in the subset, else vmap, silently (the tests check that every per-state
   force program the library ships is entrywise). The entrywise program takes longer to compile
-  and runs faster, so it pays only on large batches, or on batches of the same shape repeated.
+  and runs several times faster, which a small batch does not pay back.
 
 Either way the values are vmap's, up to the order of sums.
 
@@ -50,10 +50,11 @@ BLOCK = 8192
 #: ``benchmarks/results_float64.md``).
 ENTRYWISE_BLOCK = 131072
 
-#: Batches smaller than this are mapped with vmap under ``backend="auto"``: a few seconds more
-#: compilation than vmap's would outweigh a run that takes milliseconds either way (measured in
-#: ``benchmarks/results_float64.md``).
-ENTRYWISE_MIN_STATES = 65536
+#: Batches smaller than this are mapped with vmap under ``backend="auto"``: the entrywise
+#: program takes about a second more to compile, and below this size vmap's run takes tens of
+#: milliseconds at most (measured in ``benchmarks/results_float64.md``), so compilation is
+#: what a user of a small batch waits for.
+ENTRYWISE_MIN_STATES = 4096
 
 
 class EntrywiseFallbackWarning(UserWarning):
