@@ -424,6 +424,7 @@ def main():
         f"value_and_grad {step_s * 1e3:.1f} ms per step, compile {compile_s:.2f} s.",
     ]
     out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     (out / f"results_{args.dtype}.md").write_text("\n".join(lines) + "\n")
     from matplotlib.figure import Figure
 
