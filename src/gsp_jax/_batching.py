@@ -37,7 +37,7 @@ from tqdm import tqdm
 
 from . import _entrywise, _processes
 from ._checks import check_count, is_concrete
-from ._pieces import kept_positions, piece_layout, piece_rows, piece_starts
+from ._pieces import piece_layout, piece_rows, piece_starts, pieces_for
 
 Backend = Literal["auto", "vmap", "entrywise"]
 BACKENDS = ("auto", "vmap", "entrywise")
@@ -268,22 +268,27 @@ def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, b
     def restore(x):
         if kept is not None:
             x = jnp.take(x, kept, axis=lead)
-        return x.reshape(*x.shape[:lead], *batch_shape, *x.shape[lead + 1 :])
+        return _unflat(x, lead, batch_shape)
 
     return jax.tree_util.tree_map(restore, out)
 
 
+def _unflat(x, lead: int, batch_shape: tuple):
+    """``x`` with its flat state axis ``lead`` given the batch's shape (NumPy or JAX)."""
+    return x.reshape(*x.shape[:lead], *batch_shape, *x.shape[lead + 1 :])
+
+
 def _shard(states: tuple, batch_shape: tuple) -> tuple[tuple, np.ndarray]:
-    """The states flattened, cut into one piece per device (:func:`piece_rows`) and placed
+    """The states flattened, cut into one piece per device (:func:`pieces_for`) and placed
     with ``NamedSharding(Mesh(devices, ("batch",)), PartitionSpec("batch"))``; and the
     positions whose results the states keep."""
     devices = jax.local_devices()
-    n = int(np.prod(batch_shape, dtype=int))
-    count, size = len(devices), -(-n // len(devices))
-    rows = piece_rows(n, count, size)
+    rows, kept = pieces_for(int(np.prod(batch_shape, dtype=int)), len(devices))
     sharding = NamedSharding(Mesh(np.array(devices), ("batch",)), PartitionSpec("batch"))
-    placed = tuple(jax.device_put(_flat(x, batch_shape)[rows], sharding) for x in states)
-    return placed, kept_positions(n, count, size)
+    placed = tuple(
+        jax.device_put(_flat(x, batch_shape)[rows.reshape(-1)], sharding) for x in states
+    )
+    return placed, kept
 
 
 def map_batch(
@@ -318,15 +323,13 @@ def map_batch(
     options = dict(platform_axis=platform_axis, backend=backend, whole=n)
     if not _processes.split_between_processes(batch_shape, platform, states, shared):
         return _on_devices(fn, platform, states, shared, batch_shape, **options)
-    rows, count, size = _processes.process_rows(n)
+    rows, kept = _processes.process_rows(n)
     mine = tuple(_flat(jnp.asarray(x), batch_shape)[rows] for x in states)
-    local = _on_devices(fn, platform, mine, shared, (size,), **options)
+    local = _on_devices(fn, platform, mine, shared, (len(rows),), **options)
     lead = 1 if platform_axis else 0
-    kept = kept_positions(n, count, size)
 
     def restore(x):
-        x = np.take(x, kept, axis=lead)
-        return jnp.asarray(x.reshape(*x.shape[:lead], *batch_shape, *x.shape[lead + 1 :]))
+        return jnp.asarray(_unflat(np.take(x, kept, axis=lead), lead, batch_shape))
 
     return jax.tree_util.tree_map(restore, _processes.gather_pieces(local, lead))
 

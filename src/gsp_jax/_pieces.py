@@ -33,3 +33,10 @@ def kept_positions(n: int, count: int, size: int) -> np.ndarray:
     state = np.arange(n)
     piece = np.minimum(state // size, count - 1)
     return piece * size + state - piece_starts(n, count, size)[piece]
+
+
+def pieces_for(n: int, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` states cut into ``count`` equal pieces (one per device or process): the state at
+    each position, ``(count, size)``, and for each state the position whose result it keeps."""
+    size = -(-n // count)
+    return piece_rows(n, count, size).reshape(count, size), kept_positions(n, count, size)

@@ -5,7 +5,7 @@ result.
 
 The contract is SPMD, as JAX's own: every process runs the same script and calls the library
 with the same arguments, in the same order (each builds the same grid, or reads the same file).
-The pieces follow :func:`gsp_jax._pieces.piece_rows` (equal pieces, the last shifted back),
+The pieces follow :func:`gsp_jax._pieces.pieces_for` (equal pieces, the last shifted back),
 and the results are gathered with :func:`jax.experimental.multihost_utils.process_allgather`
 (on CPU through the gloo collectives: ``jax.config.update("jax_cpu_collectives_implementation",
 "gloo")`` before ``jax.distributed.initialize``). Each state is computed by the same per-state
@@ -21,7 +21,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 
 from ._checks import is_concrete
-from ._pieces import piece_rows
+from ._pieces import pieces_for
 
 
 def split_between_processes(batch_shape: tuple, *trees) -> bool:
@@ -30,13 +30,11 @@ def split_between_processes(batch_shape: tuple, *trees) -> bool:
     return jax.process_count() > 1 and bool(batch_shape) and is_concrete(*trees)
 
 
-def process_rows(n: int) -> tuple[np.ndarray, int, int]:
-    """The rows of a batch of ``n`` states that this process computes, and ``(count, size)``
-    of the pieces (one per process)."""
-    count = jax.process_count()
-    size = -(-n // count)
-    rows = piece_rows(n, count, size).reshape(count, size)[jax.process_index()]
-    return rows, count, size
+def process_rows(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of a batch of ``n`` states that this process computes (one equal piece per
+    process), and for each state the position in the gathered pieces whose result it keeps."""
+    rows, kept = pieces_for(n, jax.process_count())
+    return rows[jax.process_index()], kept
 
 
 def gather_pieces(local, lead: int):
