@@ -48,3 +48,53 @@ def test_a_second_run_reads_the_cache_and_prints_the_same(tmp_path):
     other = tmp_path / "env-cache"
     assert _workspace(tmp_path, "--no-cache", env={CACHE_ENV: str(other)}) == first
     assert not other.exists()
+
+
+def test_a_traced_program_is_kept_and_called_without_tracing(tmp_path, monkeypatch):
+    import jax.numpy as jnp
+    import numpy as np
+
+    from gsp_jax import _compile_cache
+
+    traces = []
+
+    def fn(tree, scale):
+        traces.append(1)  # runs only while tracing
+        return {"sum": tree["a"] * scale + tree["b"], "pair": (tree["a"], jnp.sin(tree["b"]))}
+
+    args = ({"a": np.arange(3.0), "b": np.ones(3)}, 2.0)
+    expected = fn(*args)
+    traces.clear()
+    monkeypatch.setattr(_compile_cache, "_programs", tmp_path)
+    first = _compile_cache.cached_call("probe", fn, *args, static="v1")
+    assert traces == [1] and len(list(tmp_path.glob("probe-*.bin"))) == 1
+    again = _compile_cache.cached_call("probe", fn, *args, static="v1")
+    assert traces == [1]  # read back, not traced
+    for result in (first, again):
+        np.testing.assert_array_equal(result["sum"], expected["sum"])
+        np.testing.assert_array_equal(result["pair"][1], expected["pair"][1])
+    # another static option, shape or dtype is another program
+    _compile_cache.cached_call("probe", fn, *args, static="v2")
+    _compile_cache.cached_call("probe", fn, {"a": np.arange(4.0), "b": np.ones(4)}, 2.0)
+    _compile_cache.cached_call(
+        "probe", fn, {"a": np.arange(3, dtype="f4"), "b": np.ones(3, "f4")}, 2.0
+    )
+    assert len(traces) == 4 and len(list(tmp_path.glob("probe-*.bin"))) == 4
+    # a damaged file is traced anew and rewritten, with the same answer
+    for path in tmp_path.glob("probe-*.bin"):
+        path.write_bytes(b"not a program")
+    traces.clear()
+    result = _compile_cache.cached_call("probe", fn, *args, static="v1")
+    assert traces == [1]
+    np.testing.assert_array_equal(result["sum"], expected["sum"])
+    assert _compile_cache.cached_call("probe", fn, *args, static="v1") and traces == [1]
+    assert not list(tmp_path.glob("*.tmp"))  # written atomically, nothing left behind
+
+
+def test_without_the_cache_it_is_jit(monkeypatch):
+    import numpy as np
+
+    from gsp_jax import _compile_cache
+
+    monkeypatch.setattr(_compile_cache, "_programs", None)
+    assert float(_compile_cache.cached_call("probe", lambda x: x * 2, np.float64(3.0))) == 6.0

@@ -7,9 +7,18 @@ library never does). Where: ``--cache-dir DIR``, else the environment variable
 :data:`CACHE_ENV`, else the user's cache folder (:func:`default_cache_dir`); ``--no-cache`` or
 an empty :data:`CACHE_ENV` turns it off. A cache already configured for JAX itself
 (``JAX_COMPILATION_CACHE_DIR``) is left as it is.
+
+Compiling is not all a run repeats: tracing the Python functions into a program costs seconds
+too. So the command line's few large programs go through :func:`cached_call`, which keeps each
+traced program (``jax.export``) beside the compiled ones and calls it in the next run without
+tracing. Its key is everything the program depends on: the library's own source, the JAX
+version, the backend, x64, the arguments' shapes, dtypes and structure, and the caller's
+static options; anything else about a program read back (a damaged file) means tracing anew.
 """
 
+import hashlib
 import os
+import pickle
 import sys
 from pathlib import Path
 
@@ -56,4 +65,81 @@ def use_compile_cache(folder: Path | None) -> Path | None:
     jax.config.update("jax_compilation_cache_dir", str(folder))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    global _programs
+    _programs = folder / "programs"
     return folder
+
+
+#: Folder of the traced programs, set by :func:`use_compile_cache` (None: not kept).
+_programs: Path | None = None
+
+
+def _source_digest() -> str:
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(path.relative_to(Path(__file__).parent).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def _key(name, static, leaves, in_tree) -> str:
+    import jax
+    import jaxlib
+
+    parts = [
+        name,
+        repr(static),
+        str(in_tree),
+        jax.__version__,
+        jaxlib.__version__,
+        jax.default_backend(),
+        str(jax.config.jax_enable_x64),
+        _source_digest(),
+    ]
+    parts += [f"{jax.numpy.shape(x)}{jax.numpy.result_type(x)}" for x in leaves]
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:24]
+
+
+def cached_call(name: str, fn, *args, static=()):
+    """``fn(*args)``, with ``fn`` traced at most once per installation while the command
+    line's cache is on (:func:`use_compile_cache`); otherwise simply ``jax.jit(fn)(*args)``.
+
+    Args:
+        name: the program's name (its files' prefix).
+        fn: a pure function of array pytrees ``args``; every option it closes over that
+            changes the program must be in ``static``.
+        args: pytrees of arrays (NumPy or JAX) and Python scalars.
+        static: hashable description (by ``repr``) of what ``fn`` closes over.
+    """
+    import jax
+
+    if _programs is None:
+        return jax.jit(fn)(*args)
+    leaves, in_tree = jax.tree.flatten(args)
+    path = _programs / f"{name}-{_key(name, static, leaves, in_tree)}.bin"
+    try:
+        serialized, out_tree = pickle.loads(path.read_bytes())
+        exported = jax.export.deserialize(serialized)
+    except Exception:  # absent or unreadable: trace it (again) and keep it
+        box = {}
+
+        def flat(*flat_args):
+            out, box["out_tree"] = jax.tree.flatten(fn(*jax.tree.unflatten(in_tree, flat_args)))
+            return out
+
+        exported = jax.export.export(jax.jit(flat))(*leaves)
+        out_tree = box["out_tree"]
+        _write(path, pickle.dumps((exported.serialize(), out_tree)))
+    return jax.tree.unflatten(out_tree, exported.call(*leaves))
+
+
+def _write(path: Path, data: bytes) -> None:
+    """Atomically (a reader sees the old file or the new, never half of one); a cache that
+    cannot be written is only slower."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_suffix(f".{os.getpid()}.tmp")
+        partial.write_bytes(data)
+        os.replace(partial, path)
+    except OSError:
+        pass

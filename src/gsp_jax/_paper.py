@@ -14,6 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._compile_cache import cached_call
 from ._forces import actuator_forces_twist
 from ._kinematics import jacobians, leg_lengths, singularity_measures
 from ._legs import Legs
@@ -109,24 +110,39 @@ class PaperExample:
         return change / np.abs(self.forces_full).max(axis=1)
 
 
-def _forces(platform, poses, gravity, legs=None):
-    """The §7f motion at each pose; P at rest (the paper gives no velocity), which only the
-    legs' inertia would feel."""
+def _forces(platform, rho, gravity, legs):
+    """Q for the §7f motion at one pose; P at rest (the paper gives no velocity), which only
+    the legs' inertia would feel."""
+    return actuator_forces_twist(
+        platform,
+        rho[:3],
+        rotation_matrix(rho[3:]),
+        jnp.asarray(ACCELERATION_WORLD),
+        jnp.asarray(OMEGA_BODY),
+        jnp.asarray(EPSILON_BODY),
+        external_wrench=jnp.asarray(PAPER_EXTERNAL_WRENCH),
+        gravity=gravity,
+        legs=legs,
+    )
 
-    def one(rho):
-        return actuator_forces_twist(
-            platform,
-            rho[:3],
-            rotation_matrix(rho[3:]),
-            jnp.asarray(ACCELERATION_WORLD),
-            jnp.asarray(OMEGA_BODY),
-            jnp.asarray(EPSILON_BODY),
-            external_wrench=jnp.asarray(PAPER_EXTERNAL_WRENCH),
-            gravity=gravity,
-            legs=legs,
-        )
 
-    return np.asarray(jax.jit(jax.vmap(one))(poses))
+def _example_arrays(platform, poses, track, legs):
+    """Every array of :func:`paper_example` in one compiled program: the gravity-on and
+    gravity-off forces are one vmap over the six points and the track (gravity per row), so
+    the program holds each per-state function once."""
+    n = poses.shape[0]
+    q = jax.vmap(leg_lengths, (None, 0))(platform, poses)
+    dpsi_drho = jax.vmap(lambda qq, r: jacobians(platform, qq, r)[1])(q, poses)
+    measures = jax.vmap(lambda r: singularity_measures(platform, r))(
+        jnp.concatenate([poses, track])
+    )
+    rows = jnp.concatenate([poses, poses, track])
+    gravity = jnp.concatenate(
+        [jnp.full(n, STANDARD_GRAVITY), jnp.zeros(n), jnp.full(track.shape[0], STANDARD_GRAVITY)]
+    )
+    forces = jax.vmap(lambda r, g: _forces(platform, r, g, None))(rows, gravity)
+    with_legs = jax.vmap(lambda r: _forces(platform, r, STANDARD_GRAVITY, legs))(poses)
+    return q, dpsi_drho, measures, forces, with_legs
 
 
 def paper_example(
@@ -143,30 +159,30 @@ def paper_example(
     what the paper's massless legs leave out. Needs float64.
     """
     platform = paper_platform()
-    poses = paper_poses()
-    q = jax.vmap(leg_lengths, (None, 0))(platform, poses)
-    dpsi_drho = jax.vmap(lambda qq, r: jacobians(platform, qq, r)[1])(q, poses)
-    measures = jax.vmap(lambda r: singularity_measures(platform, r))(poses)
+    poses_np = np.asarray(paper_poses())
+    n = poses_np.shape[0]
     s = np.linspace(0.0, 5.0, 5 * samples_per_segment + 1)
     segment = np.minimum(np.floor(s).astype(int), 4)
     frac = (s - segment)[:, None]
-    poses_np = np.asarray(poses)
     track = poses_np[segment] * (1 - frac) + poses_np[segment + 1] * frac
-    track_measures = jax.jit(jax.vmap(lambda r: singularity_measures(platform, r)))(track)
+    legs = jax.tree.map(lambda v: np.asarray(v, poses_np.dtype), legs)
+    q, dpsi_drho, measures, forces, with_legs = jax.device_get(
+        cached_call("paper_example", _example_arrays, platform, poses_np, track, legs)
+    )
     return PaperExample(
         poses=poses_np,
-        leg_lengths=np.asarray(q),
+        leg_lengths=q,
         table2=PAPER_TABLE2.T,
-        cond_dpsi_drho=np.linalg.cond(np.asarray(dpsi_drho)),
-        cond_twist_raw=np.asarray(measures.raw_condition_number),
-        cond_twist_homogenised=np.asarray(measures.condition_number),
-        near_singular=np.asarray(measures.near_singular),
-        forces_full=_forces(platform, poses, STANDARD_GRAVITY),
-        forces_paper_conventions=-_forces(platform, poses, 0.0),
+        cond_dpsi_drho=np.linalg.cond(dpsi_drho),
+        cond_twist_raw=measures.raw_condition_number[:n],
+        cond_twist_homogenised=measures.condition_number[:n],
+        near_singular=measures.near_singular[:n],
+        forces_full=forces[:n],
+        forces_paper_conventions=-forces[n : 2 * n],
         legs=legs,
-        forces_with_legs=_forces(platform, poses, STANDARD_GRAVITY, legs),
+        forces_with_legs=with_legs,
         table3=PAPER_TABLE3.T,
         track_s=s + 1.0,
-        track_forces=_forces(platform, jnp.asarray(track), STANDARD_GRAVITY),
-        track_condition=np.asarray(track_measures.condition_number),
+        track_forces=forces[2 * n :],
+        track_condition=measures.condition_number[n:],
     )
