@@ -2,18 +2,36 @@
 
 import gc
 import os
+import shutil
+import tempfile
 
 import jax
 import pytest
 
-# The command line caches compiled programs in the user's cache folder by default; the suite
-# (in process and in the commands it starts) runs uncached, so that it neither writes there nor
-# depends on what an earlier run left. tests/test_compile_cache.py turns it on in a tmp folder.
-os.environ["GSP_JAX_CACHE_DIR"] = ""
+# One compilation cache for the whole run, new each run and removed at its end: both xdist
+# workers (started after this module runs in the controller, they inherit its environment),
+# every command the tests start (through the command line's own GSP_JAX_CACHE_DIR) and every
+# module after jax.clear_caches() read back what another compiled, and nothing depends on an
+# earlier run or touches the user's cache folder. tests/test_compile_cache.py points the
+# command line at folders of its own.
+if "GSP_JAX_TEST_CACHE" not in os.environ:
+    os.environ["GSP_JAX_TEST_CACHE"] = tempfile.mkdtemp(prefix="gsp_jax-test-cache-")
+    _OWNS_CACHE = True
+else:
+    _OWNS_CACHE = False
+os.environ["GSP_JAX_CACHE_DIR"] = os.environ["GSP_JAX_TEST_CACHE"]
+jax.config.update("jax_compilation_cache_dir", os.environ["GSP_JAX_TEST_CACHE"])
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
+jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")
 jax.config.update("jax_numpy_rank_promotion", "raise")
+
+
+def pytest_unconfigure(config):
+    if _OWNS_CACHE:
+        shutil.rmtree(os.environ["GSP_JAX_TEST_CACHE"], ignore_errors=True)
 
 
 @pytest.fixture(scope="session")

@@ -133,15 +133,20 @@ def test_float32_stays_float32(paper):
 def test_nan_stays_in_its_state(paper):
     """Constant folding (0 · x = 0) must not hide a NaN: a NaN in any input of one state gives
     NaN forces wherever the per-state program gives them (every input but the linear velocity,
-    which a rigid platform's forces do not depend on), and no other state is touched."""
-    states = _states(20)
-    for k in range(3):
-        for j in range(6):
-            bad = [s.at[7, j].set(jnp.nan) if i == k else s for i, s in enumerate(states)]
-            out, ref = np.asarray(_user(paper, *bad)), np.asarray(_per_state(paper, *bad))
-            np.testing.assert_array_equal(np.isnan(out), np.isnan(ref))
-            assert np.isnan(out[7]).all() == (k != 1 or j >= 3), (k, j)
-            assert np.isfinite(np.delete(out, 7, axis=0)).all(), (k, j)
+    which a rigid platform's forces do not depend on), and no other state is touched. All 18
+    cases (input k, component j) in one batch of 18 groups of 20 states, the NaN in state 7 of
+    its group, so the two programs compile once."""
+    states = [jnp.tile(s, (18, 1)) for s in _states(20)]
+    cases = [(k, j) for k in range(3) for j in range(6)]
+    bad = list(states)
+    for case, (k, j) in enumerate(cases):
+        bad[k] = bad[k].at[20 * case + 7, j].set(jnp.nan)
+    out, ref = np.asarray(_user(paper, *bad)), np.asarray(_per_state(paper, *bad))
+    np.testing.assert_array_equal(np.isnan(out), np.isnan(ref))
+    for case, (k, j) in enumerate(cases):
+        group = out[20 * case : 20 * (case + 1)]
+        assert np.isnan(group[7]).all() == (k != 1 or j >= 3), (k, j)
+        assert np.isfinite(np.delete(group, 7, axis=0)).all(), (k, j)
 
 
 def test_derivatives_under_vmap_are_the_per_state_ones(paper):
