@@ -98,3 +98,22 @@ def test_without_the_cache_it_is_jit(monkeypatch):
 
     monkeypatch.setattr(_compile_cache, "_programs", None)
     assert float(_compile_cache.cached_call("probe", lambda x: x * 2, np.float64(3.0))) == 6.0
+
+
+def test_only_programs_a_name_can_vouch_for_are_kept():
+    from functools import partial
+
+    from gsp_jax import _analysis, _compile_cache
+
+    row = _analysis._row_program("paper")  # what force_analysis maps
+    assert _compile_cache.stable_name(row) == (
+        "gsp_jax._analysis._analysis_of_row([('method', 'paper')])"
+    )
+    assert (
+        _compile_cache.stable_name(_analysis.force_analysis) == "gsp_jax._analysis.force_analysis"
+    )
+    scale = 2.0
+    assert _compile_cache.stable_name(lambda x: x) is None
+    assert _compile_cache.stable_name(lambda x: scale * x) is None  # closes over a value
+    assert _compile_cache.stable_name(partial(_analysis._analysis_of_row, 1.0)) is None
+    assert _compile_cache.stable_name(partial(_analysis._analysis_of_row, method=[1])) is None

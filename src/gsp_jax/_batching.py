@@ -35,7 +35,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from tqdm import tqdm
 
-from . import _entrywise, _processes
+from . import _compile_cache, _entrywise, _processes
 from ._checks import check_count, is_concrete
 from ._pieces import piece_layout, piece_rows, piece_starts, pieces_for
 
@@ -339,6 +339,14 @@ def _on_devices(fn, platform, states, shared, batch_shape, **options):
     kept = None
     if len(jax.local_devices()) > 1 and batch_shape:
         states, kept = _shard(states, batch_shape)
+    name = _compile_cache.stable_name(fn) if _compile_cache.keeping_programs() else None
+    if kept is None and name is not None and is_concrete(platform, states, shared):
+        # the command line: the kernel traced once per installation (see _compile_cache)
+        def kernel(pl, st, sh):
+            return _kernel(fn, pl, st, sh, None, batch_shape=batch_shape, **options)
+
+        static = (name, batch_shape, sorted(options.items()))
+        return _compile_cache.cached_call("kernel", kernel, platform, states, shared, static=static)
     return _kernel(fn, platform, states, shared, kept, batch_shape=batch_shape, **options)
 
 

@@ -74,6 +74,33 @@ def use_compile_cache(folder: Path | None) -> Path | None:
 _programs: Path | None = None
 
 
+def keeping_programs() -> bool:
+    """Whether :func:`cached_call` keeps traced programs (the command line's cache is on)."""
+    return _programs is not None
+
+
+def stable_name(fn) -> str | None:
+    """A description of ``fn`` that names the same program in every run: a module-level
+    function, or a ``functools.partial`` of one with keywords of plain values (str, int,
+    float, bool, None). None for anything else (a closure, a lambda, a bound method), whose
+    program a name cannot vouch for."""
+    import functools
+
+    plain = (str, int, float, bool, type(None))
+    if isinstance(fn, functools.partial):
+        inner = stable_name(fn.func)
+        if inner is None or fn.args or not all(isinstance(v, plain) for v in fn.keywords.values()):
+            return None
+        return f"{inner}({sorted(fn.keywords.items())!r})"
+    qualname = getattr(fn, "__qualname__", "")
+    module = sys.modules.get(getattr(fn, "__module__", None) or "")
+    if not qualname or "<" in qualname or getattr(fn, "__closure__", None):
+        return None
+    if module is None or getattr(module, qualname, None) is not fn:
+        return None
+    return f"{module.__name__}.{qualname}"
+
+
 def _source_digest() -> str:
     digest = hashlib.sha256()
     for path in sorted(Path(__file__).parent.rglob("*.py")):
