@@ -66,11 +66,20 @@ def test_a_traced_program_is_kept_and_called_without_tracing(tmp_path, monkeypat
     expected = fn(*args)
     traces.clear()
     monkeypatch.setattr(_compile_cache, "_programs", tmp_path)
+    monkeypatch.setattr(_compile_cache, "_loaded", {})  # what this process has read
     first = _compile_cache.cached_call("probe", fn, *args, static="v1")
     assert traces == [1] and len(list(tmp_path.glob("probe-*.bin"))) == 1
+    _compile_cache._loaded.clear()  # as in the next run
     again = _compile_cache.cached_call("probe", fn, *args, static="v1")
     assert traces == [1]  # read back, not traced
-    for result in (first, again):
+    (tmp_path / "unreadable").mkdir()
+    for path in tmp_path.glob("probe-*.bin"):  # in one run the program is read once
+        path.rename(tmp_path / "unreadable" / path.name)
+    repeated = _compile_cache.cached_call("probe", fn, *args, static="v1")
+    assert traces == [1]
+    for path in (tmp_path / "unreadable").iterdir():
+        path.rename(tmp_path / path.name)
+    for result in (first, again, repeated):
         np.testing.assert_array_equal(result["sum"], expected["sum"])
         np.testing.assert_array_equal(result["pair"][1], expected["pair"][1])
     # another static option, shape or dtype is another program
@@ -83,10 +92,12 @@ def test_a_traced_program_is_kept_and_called_without_tracing(tmp_path, monkeypat
     # a damaged file is traced anew and rewritten, with the same answer
     for path in tmp_path.glob("probe-*.bin"):
         path.write_bytes(b"not a program")
+    _compile_cache._loaded.clear()
     traces.clear()
     result = _compile_cache.cached_call("probe", fn, *args, static="v1")
     assert traces == [1]
     np.testing.assert_array_equal(result["sum"], expected["sum"])
+    _compile_cache._loaded.clear()
     assert _compile_cache.cached_call("probe", fn, *args, static="v1") and traces == [1]
     assert not list(tmp_path.glob("*.tmp"))  # written atomically, nothing left behind
 

@@ -16,6 +16,7 @@ version, the backend, x64, the arguments' shapes, dtypes and structure, and the 
 static options; anything else about a program read back (a damaged file) means tracing anew.
 """
 
+import functools
 import hashlib
 import os
 import pickle
@@ -84,8 +85,6 @@ def stable_name(fn) -> str | None:
     function, or a ``functools.partial`` of one with keywords of plain values (str, int,
     float, bool, None). None for anything else (a closure, a lambda, a bound method), whose
     program a name cannot vouch for."""
-    import functools
-
     plain = (str, int, float, bool, type(None))
     if isinstance(fn, functools.partial):
         inner = stable_name(fn.func)
@@ -101,7 +100,9 @@ def stable_name(fn) -> str | None:
     return f"{module.__name__}.{qualname}"
 
 
+@functools.cache
 def _source_digest() -> str:
+    """The library's own sources, read once per process."""
     digest = hashlib.sha256()
     for path in sorted(Path(__file__).parent.rglob("*.py")):
         digest.update(path.relative_to(Path(__file__).parent).as_posix().encode())
@@ -127,6 +128,11 @@ def _key(name, static, leaves, in_tree) -> str:
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:24]
 
 
+#: Programs this process has read or traced, by file: a jitted call of each and its output
+#: structure, so a batch done in chunks reads and deserialises its program once.
+_loaded: dict = {}
+
+
 def cached_call(name: str, fn, *args, static=()):
     """``fn(*args)``, with ``fn`` traced at most once per installation while the command
     line's cache is on (:func:`use_compile_cache`); otherwise simply ``jax.jit(fn)(*args)``.
@@ -144,6 +150,17 @@ def cached_call(name: str, fn, *args, static=()):
         return jax.jit(fn)(*args)
     leaves, in_tree = jax.tree.flatten(args)
     path = _programs / f"{name}-{_key(name, static, leaves, in_tree)}.bin"
+    if path not in _loaded:
+        _loaded[path] = _load_or_trace(path, fn, leaves, in_tree)
+    call, out_tree = _loaded[path]
+    return jax.tree.unflatten(out_tree, call(*leaves))
+
+
+def _load_or_trace(path: Path, fn, leaves, in_tree):
+    """The program kept at ``path``, or ``fn`` traced and kept there: a jitted call of it on
+    the flat arguments, and its output structure."""
+    import jax
+
     try:
         serialized, out_tree = pickle.loads(path.read_bytes())
         exported = jax.export.deserialize(serialized)
@@ -157,16 +174,16 @@ def cached_call(name: str, fn, *args, static=()):
         exported = jax.export.export(jax.jit(flat))(*leaves)
         out_tree = box["out_tree"]
         _write(path, pickle.dumps((exported.serialize(), out_tree)))
-    return jax.tree.unflatten(out_tree, exported.call(*leaves))
+    return jax.jit(exported.call), out_tree
 
 
 def _write(path: Path, data: bytes) -> None:
-    """Atomically (a reader sees the old file or the new, never half of one); a cache that
-    cannot be written is only slower."""
+    """Atomically (:func:`gsp_jax._io.replacing`); a cache that cannot be written is only
+    slower."""
+    from ._io import replacing  # here: the command line's --help should not wait for it
+
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_suffix(f".{os.getpid()}.tmp")
-        partial.write_bytes(data)
-        os.replace(partial, path)
+        with replacing(path, binary=True) as f:
+            f.write(data)
     except OSError:
         pass
