@@ -18,6 +18,7 @@ from ._kinematics import (
 )
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
+from ._parametrisations import Parametrisation
 from ._platform import Platform
 from ._solve import Method, solve_state, solved_matrix
 from ._state_checks import as_array, batch_inputs, check_threshold
@@ -58,13 +59,23 @@ class ForceAnalysis(NamedTuple):
 
 
 def analyse_state(
-    platform: Platform, rho, rho_dot, rho_ddot, loads: Loads, threshold, *, method: Method
+    platform: Platform,
+    rho,
+    rho_dot,
+    rho_ddot,
+    loads: Loads,
+    threshold,
+    *,
+    method: Method,
+    parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
-    """:class:`ForceAnalysis` of one state given by its pose rates (``(6,)`` each)."""
-    solution = solve_state(platform, rho, rho_dot, rho_ddot, loads, method=method)
+    """:class:`ForceAnalysis` of one state given by its pose rates (``(6,)`` each for Z-X-Z,
+    a pose's size in ``parametrisation`` otherwise)."""
+    options = dict(method=method, parametrisation=parametrisation)
+    solution = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
     motion, q, J, forces = solution
     condition = homogenised_condition(
-        solved_matrix(platform, rho, q, J, method), q, characteristic_length(platform)
+        solved_matrix(platform, rho, q, J, **options), q, characteristic_length(platform)
     )
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
@@ -80,20 +91,23 @@ def analyse_state(
         finite,
         q,
         q_dot,
-        leg_accelerations(platform, rho, rho_dot, rho_ddot),
+        leg_accelerations(platform, rho, rho_dot, rho_ddot, parametrisation=parametrisation),
         forces * q_dot,
     )
 
 
-def _analysis_of_row(platform, states, shared, *, method):
+def _analysis_of_row(platform, states, shared, *, method, parametrisation="zxz"):
     loads, threshold = shared
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
-    return analyse_state(platform, rho, rho_dot, rho_ddot, loads, threshold, method=method)
+    options = dict(method=method, parametrisation=parametrisation)
+    return analyse_state(platform, rho, rho_dot, rho_ddot, loads, threshold, **options)
 
 
 @cache
-def _row_program(method: str):
-    return partial(_analysis_of_row, method=method)
+def _row_program(method: str, parametrisation: str = "zxz"):
+    if parametrisation == "zxz":  # the name the compile cache has kept it under
+        return partial(_analysis_of_row, method=method)
+    return partial(_analysis_of_row, method=method, parametrisation=parametrisation)
 
 
 def analyse_batch(
@@ -107,12 +121,13 @@ def analyse_batch(
     method: Method = "twist",
     platform_axis: bool = False,
     backend: Backend = "auto",
+    parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
-    """:func:`analyse_state` over states ``(..., 6)`` (and platforms along a leading axis if
+    """:func:`analyse_state` over states ``(..., m)`` (and platforms along a leading axis if
     ``platform_axis``), through :func:`gsp_jax._batching.map_batch`; inputs already checked."""
     states, shared_loads = batch_states(rho, rho_dot, rho_ddot, loads)
     return map_batch(
-        _row_program(method),
+        _row_program(method, parametrisation),
         platform,
         states,
         (shared_loads, threshold),
@@ -134,6 +149,7 @@ def force_analysis(
     friction: JointFriction | None = None,
     legs: Legs | None = None,
     backend: Backend = "auto",
+    parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
     """Actuator forces with condition number and flags for each state (any leading dims).
 
@@ -142,14 +158,22 @@ def force_analysis(
     Arguments as in :func:`gsp_jax.actuator_forces`; ``threshold`` on the homogenised
     condition number; ``backend`` chooses the evaluator (see :mod:`gsp_jax._batching`: the
     same values either way). With ``friction``, ``power`` is the actuators' (friction losses
-    included).
+    included). ``parametrisation`` as in :func:`gsp_jax.actuator_forces`: the flags judge the
+    mechanism (the twist Jacobian), whatever writes the pose.
     """
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
-        platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=False
+        platform,
+        rho,
+        rho_dot,
+        rho_ddot,
+        external_wrench,
+        gravity,
+        method,
+        finite=False,
+        parametrisation=parametrisation,
     )
     loads = Loads(wrench, gravity, friction, legs)
     check_threshold(threshold)
     threshold = as_array(threshold, rho.dtype)
-    return analyse_batch(
-        platform, rho, rho_dot, rho_ddot, loads, threshold, method=method, backend=backend
-    )
+    options = dict(method=method, backend=backend, parametrisation=parametrisation)
+    return analyse_batch(platform, rho, rho_dot, rho_ddot, loads, threshold, **options)

@@ -28,26 +28,28 @@ from ._kinematics import (
     homogenised_jacobian,
 )
 from ._linalg import frobenius_condition
-from ._motion import RigidMotion, motion_from_euler
+from ._motion import RigidMotion
+from ._parametrisations import motion_from_pose
 from ._solve import legs_and_jacobian, solved_matrix
 from ._state_checks import NearSingularWarning
 
 
-def _motion(pose) -> RigidMotion:
-    """A motion at rest at the pose: ``(rho,)`` (Euler) or ``(position, rotation)``."""
+def _motion(pose, parametrisation="zxz") -> RigidMotion:
+    """A motion at rest at the pose: ``(rho,)`` (in ``parametrisation``) or
+    ``(position, rotation)``."""
     if len(pose) == 1:
         zero = jnp.zeros_like(pose[0])
-        return motion_from_euler(pose[0], zero, zero)
+        return motion_from_pose(pose[0], zero, zero, parametrisation)
     position, rotation = pose
     zero = jnp.zeros_like(position)
     return RigidMotion(position, rotation, zero, zero, zero, zero)
 
 
-def _solved(platform, pose, method):
+def _solved(platform, pose, method, parametrisation):
     """Leg lengths q and the matrix that ``method`` solves with, at the pose."""
-    q, J = legs_and_jacobian(platform, _motion(pose))
+    q, J = legs_and_jacobian(platform, _motion(pose, parametrisation))
     rho = pose[0] if len(pose) == 1 else None
-    return q, solved_matrix(platform, rho, q, J, method)
+    return q, solved_matrix(platform, rho, q, J, method, parametrisation)
 
 
 def screen(platform, q, solved) -> tuple:
@@ -58,20 +60,24 @@ def screen(platform, q, solved) -> tuple:
     return within, frobenius_condition(homogenised)
 
 
-def _screen(platform, pose, *, method):
-    return screen(platform, *_solved(platform, pose, method))
+def _screen(platform, pose, *, method, parametrisation):
+    return screen(platform, *_solved(platform, pose, method, parametrisation))
 
 
-def _condition(platform, pose, *, method):
+def _condition(platform, pose, *, method, parametrisation):
     """The condition number force_analysis judges (the same function computes both)."""
-    q, solved = _solved(platform, pose, method)
+    q, solved = _solved(platform, pose, method, parametrisation)
     length = characteristic_length(platform)
     return homogenised_condition(solved, q, length)
 
 
 @cache
-def _mapped(kind: str, method: str, treedef, flags: tuple[bool, ...]):
-    fn = partial(_screen if kind == "screen" else _condition, method=method)
+def _mapped(kind: str, method: str, parametrisation: str, treedef, flags: tuple[bool, ...]):
+    fn = partial(
+        _screen if kind == "screen" else _condition,
+        method=method,
+        parametrisation=parametrisation,
+    )
 
     def run(*leaves):
         args = jax.tree_util.tree_unflatten(treedef, leaves)
@@ -80,14 +86,14 @@ def _mapped(kind: str, method: str, treedef, flags: tuple[bool, ...]):
     return jax.jit(run)
 
 
-def _map(kind, method, platform, platform_batched, pose):
+def _map(kind, method, platform, platform_batched, pose, parametrisation="zxz"):
     """``kind``'s per-state program over the poses (flat ``(n, ...)``) and, where
     ``platform_batched`` flags a leaf, over the platforms alongside them."""
     args = (platform, pose)
     in_batched = (platform_batched, tuple(True for _ in pose))
     leaves, treedef = jax.tree_util.tree_flatten(args)
     flags = tuple(jax.tree_util.tree_leaves(in_batched))
-    return _mapped(kind, method, treedef, flags)(*leaves)
+    return _mapped(kind, method, parametrisation, treedef, flags)(*leaves)
 
 
 _LIBRARIES = (os.path.dirname(jax.__file__), os.path.dirname(__file__))
@@ -108,11 +114,20 @@ def _flat(pose: tuple, batch_shape) -> tuple:
     return tuple(jnp.reshape(x, (n, *x.shape[len(batch_shape) :])) for x in pose)
 
 
-def screen_batch(platform, pose: tuple, *, method: str, batch_shape, platform_batched=None):
+def screen_batch(
+    platform,
+    pose: tuple,
+    *,
+    method: str,
+    batch_shape,
+    platform_batched=None,
+    parametrisation: str = "zxz",
+):
     """:func:`screen` over a batch of poses (as in :func:`check_batch`), flat ``(n,)`` each."""
     if platform_batched is None:
         platform_batched = unbatched(platform)
-    return _map("screen", method, platform, platform_batched, _flat(pose, batch_shape))
+    flat = _flat(pose, batch_shape)
+    return _map("screen", method, platform, platform_batched, flat, parametrisation)
 
 
 def check_batch(
@@ -125,13 +140,15 @@ def check_batch(
     platform_batched=None,
     forces=None,
     threshold: float = NEAR_SINGULAR_CONDITION,
+    parametrisation: str = "zxz",
 ) -> None:
     """Raise for states outside the stroke limits and warn for near-singular ones.
 
     Args:
         platform: the platform, or platforms with a leading batch axis on the leaves flagged
             in ``platform_batched`` (default: none).
-        pose: ``(rho,)`` with ``rho`` ``(*batch_shape, 6)`` (Euler, m and rad), or
+        pose: ``(rho,)`` with ``rho`` ``(*batch_shape, m)`` (a pose in ``parametrisation``,
+            m and rad), or
             ``(position, rotation)`` ``(*batch_shape, 3)`` and ``(*batch_shape, 3, 3)``.
         screened: ``(within_stroke, cond_F)`` of each state, ``batch_shape`` or flat
             (:func:`screen` in the force program, or :func:`screen_batch`).
@@ -151,7 +168,8 @@ def check_batch(
         one_platform = jax.tree_util.tree_map(
             lambda x, b: x[first] if b else x, platform, platform_batched
         )
-        q, _ = legs_and_jacobian(one_platform, _motion(tuple(x[first] for x in flat)))
+        first_pose = tuple(x[first] for x in flat)
+        q, _ = legs_and_jacobian(one_platform, _motion(first_pose, parametrisation))
         raise ValueError(
             f"states outside the stroke limits: {describe_states(outside)}; the first has leg "
             f"lengths {np.round(np.asarray(q), 4)} m, limits "
@@ -163,7 +181,14 @@ def check_batch(
         return
     pick = jax.tree_util.tree_map(lambda x, b: x[suspect] if b else x, platform, platform_batched)
     condition = np.asarray(
-        _map("condition", method, pick, platform_batched, tuple(x[suspect] for x in flat))
+        _map(
+            "condition",
+            method,
+            pick,
+            platform_batched,
+            tuple(x[suspect] for x in flat),
+            parametrisation,
+        )
     )
     near = np.zeros(n, bool)
     near[suspect] = ~(condition <= threshold)
@@ -187,7 +212,9 @@ def _along(x, batched: bool, axis_size: int):
     return x if batched else jnp.broadcast_to(x, (axis_size, *np.shape(x)))
 
 
-def check_vmapped(axis_size, in_batched, args, forces, *, method: str) -> None:
+def check_vmapped(
+    axis_size, in_batched, args, forces, *, method: str, parametrisation: str = "zxz"
+) -> None:
     """:func:`check_batch` after an eager ``jax.vmap`` of a per-state force function whose
     arguments are ``(platform, rho, ...)`` (Euler poses) or ``(platform, motion, ...)`` (a
     :class:`gsp_jax._motion.RigidMotion`)."""
@@ -200,6 +227,11 @@ def check_vmapped(axis_size, in_batched, args, forces, *, method: str) -> None:
         )
     else:
         pose = (_along(pose, pose_batched, axis_size),)
-    options = dict(method=method, batch_shape=(axis_size,), platform_batched=platform_batched)
+    options = dict(
+        method=method,
+        batch_shape=(axis_size,),
+        platform_batched=platform_batched,
+        parametrisation=parametrisation,
+    )
     screened = screen_batch(platform, pose, **options)
     check_batch(platform, pose, screened, forces=forces, **options)

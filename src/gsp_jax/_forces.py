@@ -20,7 +20,8 @@ from ._checks import check_array, is_concrete
 from ._friction import JointFriction
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
-from ._motion import RigidMotion, motion_from_euler
+from ._motion import RigidMotion
+from ._parametrisations import Parametrisation, motion_from_pose
 from ._platform import Platform
 from ._solve import (
     Method,
@@ -41,10 +42,11 @@ from ._state_checks import (
 
 
 @cache
-def _vmappable(method: str):
+def _vmappable(method: str, parametrisation: str = "zxz"):
     """:func:`state_forces` for ``method``, mapped in blocks under ``jax.vmap``."""
-    check = partial(check_vmapped, method=method)
-    return vmap_in_blocks(partial(state_forces, method=method), check=check)
+    options = dict(method=method, parametrisation=parametrisation)
+    check = partial(check_vmapped, **options)
+    return vmap_in_blocks(partial(state_forces, **options), check=check)
 
 
 def actuator_forces(
@@ -58,6 +60,7 @@ def actuator_forces(
     method: Method = "twist",
     friction: JointFriction | None = None,
     legs: Legs | None = None,
+    parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "6"]:
     """The six actuator forces Q (15) that make the platform follow a motion.
 
@@ -84,13 +87,18 @@ def actuator_forces(
             friction takes.
         legs: optional :class:`gsp_jax.Legs` (masses and inertias); Q is then the force in
             each prismatic joint, the legs' own weight and inertia included.
+        parametrisation: how ``rho`` and its rates write the orientation (default the
+            paper's Z-X-Z; ``"xyz"`` roll-pitch-yaw, ``"zyx"``, ``"quaternion"`` (7 entries),
+            ``"rotvec"``, ``"matrix"`` (12): see :mod:`gsp_jax._parametrisations`). The rates
+            are the time derivatives of those coordinates.
 
     Returns:
         Q in N, shape ``(6,)``, positive when the actuator pushes the platform away from A_i.
     """
-    check_options(method, gravity)
-    if check_states(rho, rho_dot, rho_ddot, external_wrench) != ():
-        raise ValueError(f"rho: expected shape (6,), got {np.shape(rho)}; batch with vmap")
+    check_options(method, gravity, parametrisation)
+    states = check_states(rho, rho_dot, rho_ddot, external_wrench, parametrisation=parametrisation)
+    if states != ():
+        raise ValueError(f"rho: expected one pose, got shape {np.shape(rho)}; batch with vmap")
     dtype = state_dtype(
         platform, rho=rho, rho_dot=rho_dot, rho_ddot=rho_ddot, external_wrench=external_wrench
     )
@@ -99,10 +107,12 @@ def actuator_forces(
         None if external_wrench is None else jnp.asarray(external_wrench, dtype)
     )  # None: folded
     loads = Loads(wrench, jnp.asarray(gravity, dtype), friction, legs)
-    forces = _vmappable(method)(platform, rho, rho_dot, rho_ddot, loads)
+    forces = _vmappable(method, parametrisation)(platform, rho, rho_dot, rho_ddot, loads)
     if not isinstance(forces, jax.core.Tracer):  # eager: the stroke check and the warning
-        q, J = legs_and_jacobian(platform, motion_from_euler(rho, rho_dot, rho_ddot))
-        warn_if_eager_and_unsafe(platform, q, solved_matrix(platform, rho, q, J, method), forces)
+        motion = motion_from_pose(rho, rho_dot, rho_ddot, parametrisation)
+        q, J = legs_and_jacobian(platform, motion)
+        solved = solved_matrix(platform, rho, q, J, method, parametrisation)
+        warn_if_eager_and_unsafe(platform, q, solved, forces)
     return forces
 
 
@@ -177,21 +187,26 @@ def actuator_forces_twist(
     return forces
 
 
-def _forces_of_row(platform, states, loads, *, method):
+def _forces_of_row(platform, states, loads, *, method, parametrisation="zxz"):
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
-    return state_forces(platform, rho, rho_dot, rho_ddot, loads, method=method)
+    options = dict(method=method, parametrisation=parametrisation)
+    return state_forces(platform, rho, rho_dot, rho_ddot, loads, **options)
 
 
-def _checked_forces_of_row(platform, states, loads, *, method):
+def _checked_forces_of_row(platform, states, loads, *, method, parametrisation="zxz"):
     """The forces and what :func:`check_batch` needs, from one solve."""
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
-    _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, method=method)
-    return forces, screen(platform, q, solved_matrix(platform, rho, q, J, method))
+    options = dict(method=method, parametrisation=parametrisation)
+    _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
+    return forces, screen(platform, q, solved_matrix(platform, rho, q, J, **options))
 
 
 @cache
-def _row_program(method: str, checked: bool = False):
-    return partial(_checked_forces_of_row if checked else _forces_of_row, method=method)
+def _row_program(method: str, checked: bool = False, parametrisation: str = "zxz"):
+    row = _checked_forces_of_row if checked else _forces_of_row
+    if parametrisation == "zxz":  # the name the compile cache has kept it under
+        return partial(row, method=method)
+    return partial(row, method=method, parametrisation=parametrisation)
 
 
 def actuator_forces_batch(
@@ -206,10 +221,12 @@ def actuator_forces_batch(
     friction: JointFriction | None = None,
     legs: Legs | None = None,
     backend: Backend = "auto",
+    parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "*batch 6"]:
     """:func:`actuator_forces` over states with any leading dimensions, compiled once per
     shape. ``external_wrench`` may be one wrench or one per state; ``backend`` chooses the
-    evaluator (:mod:`gsp_jax._batching`: the same values either way).
+    evaluator (:mod:`gsp_jax._batching`: the same values either way); ``parametrisation`` as
+    in :func:`actuator_forces` (``rho`` then ``(..., m)``, m entries of its pose).
 
     With concrete inputs it checks the states as :func:`actuator_forces` checks one: NaN or
     inf raises ``ValueError`` naming the argument and the rows, states outside the stroke
@@ -217,13 +234,22 @@ def actuator_forces_batch(
     :class:`NearSingularWarning`, each naming the states by index and count. Use
     :func:`force_analysis` for flags per state instead."""
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
-        platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, finite=True
+        platform,
+        rho,
+        rho_dot,
+        rho_ddot,
+        external_wrench,
+        gravity,
+        method,
+        finite=True,
+        parametrisation=parametrisation,
     )
     states, shared = batch_states(rho, rho_dot, rho_ddot, Loads(wrench, gravity, friction, legs))
     if not is_concrete(platform, states, shared):  # traced: flags come from force_analysis
-        return map_batch(_row_program(method), platform, states, shared, backend=backend)
-    program = _row_program(method, checked=True)
+        program = _row_program(method, parametrisation=parametrisation)
+        return map_batch(program, platform, states, shared, backend=backend)
+    program = _row_program(method, checked=True, parametrisation=parametrisation)
     forces, screened = map_batch(program, platform, states, shared, backend=backend)
-    batch_shape = np.shape(rho)[:-1]
-    check_batch(platform, (rho,), screened, method=method, batch_shape=batch_shape, forces=forces)
+    options = dict(method=method, batch_shape=np.shape(rho)[:-1], parametrisation=parametrisation)
+    check_batch(platform, (rho,), screened, forces=forces, **options)
     return forces

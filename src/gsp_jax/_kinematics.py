@@ -18,8 +18,14 @@ from jaxtyping import ArrayLike, Float
 
 from ._checks import check_array
 from ._linalg import singular_values, solve
+from ._parametrisations import (
+    Parametrisation,
+    coordinates_from_rotation,
+    pose_size,
+    rotation_from_coordinates,
+)
 from ._platform import Platform
-from ._rotations import euler_angles, hat, rotation_matrix, so3_exp
+from ._rotations import hat, so3_exp
 
 #: Near-singular threshold on the homogenised condition number (see singularity_measures).
 NEAR_SINGULAR_CONDITION = 1e3
@@ -36,51 +42,71 @@ def psi_pose(platform: Platform, q: Array, p_world: Array, R_world_platform: Arr
     return jnp.sum(legs_world**2, axis=-1) - q**2
 
 
-def _check_pose(rho) -> None:
-    check_array("rho", rho, (6,))
+def split_pose(rho, parametrisation: Parametrisation = "zxz", name: str = "rho"):
+    """``(p_world, R_world_platform)`` of a pose in ``parametrisation``, its shape checked
+    (``ValueError`` naming ``name``)."""
+    check_array(name, rho, (pose_size(parametrisation),))
+    rho = jnp.asarray(rho)
+    return rho[:3], rotation_from_coordinates(rho[3:], parametrisation)
 
 
 def psi(
-    platform: Platform, q: Float[ArrayLike, "6"], rho: Float[ArrayLike, "6"]
+    platform: Platform,
+    q: Float[ArrayLike, "6"],
+    rho: Float[ArrayLike, " m"],
+    *,
+    parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "6"]:
     """The position equation Ψ(q, ρ) of the paper's eq. (1); zero where q and ρ agree.
 
     Args:
         platform: the manipulator.
         q: leg lengths, metres, shape ``(6,)``.
-        rho: pose ``(x, y, z, psi, theta, phi)``, metres and radians, shape ``(6,)``.
+        rho: pose ``(x, y, z, psi, theta, phi)``, metres and radians, shape ``(6,)``; or
+            ``(x, y, z, c...)`` in another ``parametrisation`` (see
+            :mod:`gsp_jax._parametrisations`: ``"xyz"`` roll-pitch-yaw, ``"quaternion"``, ...).
 
     Returns:
         ``Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i²`` in m², shape ``(6,)``.
     """
     check_array("q", q, (6,))
-    _check_pose(rho)
-    rho = jnp.asarray(rho)
-    return psi_pose(platform, jnp.asarray(q), rho[:3], rotation_matrix(rho[3:]))
+    p_world, R_world_platform = split_pose(rho, parametrisation)
+    return psi_pose(platform, jnp.asarray(q), p_world, R_world_platform)
 
 
 def jacobians(
-    platform: Platform, q: Float[ArrayLike, "6"], rho: Float[ArrayLike, "6"]
-) -> tuple[Float[Array, "6 6"], Float[Array, "6 6"]]:
+    platform: Platform,
+    q: Float[ArrayLike, "6"],
+    rho: Float[ArrayLike, " m"],
+    *,
+    parametrisation: Parametrisation = "zxz",
+) -> tuple[Float[Array, "6 6"], Float[Array, "6 m"]]:
     """``(dpsi_dq, dpsi_drho)`` of Ψ, both by :func:`jax.jacfwd`.
 
     ``dpsi_dq = diag(-2 q)``: Ψ holds ``-q_i²`` (the paper prints ``diag(2 q_i)``, dropping the
-    sign; its eq. (15) is right with the true derivative). ``dpsi_drho`` is singular at
-    ``theta = 0`` (Euler-angle degeneracy) and at true singularities of the mechanism.
+    sign; its eq. (15) is right with the true derivative). ``dpsi_drho`` (one column per pose
+    coordinate of ``parametrisation``) is singular where the parametrisation is (Z-X-Z:
+    ``theta = 0``) and at true singularities of the mechanism.
     """
-    return jax.jacfwd(psi, argnums=(1, 2))(platform, jnp.asarray(q), jnp.asarray(rho))
+    return jax.jacfwd(partial(psi, parametrisation=parametrisation), argnums=(1, 2))(
+        platform, jnp.asarray(q), jnp.asarray(rho)
+    )
 
 
-def leg_vectors(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 3"]:
-    """Inverse kinematics: the leg vectors ``l_i = B_i - A_i`` in the world frame, metres."""
-    _check_pose(rho)
-    rho = jnp.asarray(rho)
-    return leg_vectors_pose(platform, rho[:3], rotation_matrix(rho[3:]))
+def leg_vectors(
+    platform: Platform, rho: Float[ArrayLike, " m"], *, parametrisation: Parametrisation = "zxz"
+) -> Float[Array, "6 3"]:
+    """Inverse kinematics: the leg vectors ``l_i = B_i - A_i`` in the world frame, metres
+    (``rho`` as in :func:`psi`)."""
+    return leg_vectors_pose(platform, *split_pose(rho, parametrisation))
 
 
-def leg_lengths(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6"]:
-    """Inverse kinematics: the leg lengths ``q_i = |l_i|``, metres, shape ``(6,)``."""
-    return jnp.linalg.norm(leg_vectors(platform, rho), axis=-1)
+def leg_lengths(
+    platform: Platform, rho: Float[ArrayLike, " m"], *, parametrisation: Parametrisation = "zxz"
+) -> Float[Array, "6"]:
+    """Inverse kinematics: the leg lengths ``q_i = |l_i|``, metres, shape ``(6,)`` (``rho``
+    as in :func:`psi`)."""
+    return jnp.linalg.norm(leg_vectors(platform, rho, parametrisation=parametrisation), axis=-1)
 
 
 def twist_jacobian_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
@@ -92,30 +118,32 @@ def twist_jacobian_pose(platform: Platform, p_world: Array, R_world_platform: Ar
     return jax.jacfwd(perturbed)(jnp.zeros(6, p_world.dtype))
 
 
-def twist_jacobian(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 6"]:
+def twist_jacobian(
+    platform: Platform, rho: Float[ArrayLike, " m"], *, parametrisation: Parametrisation = "zxz"
+) -> Float[Array, "6 6"]:
     """∂Ψ/∂(dp_world, dtheta_body) at the pose: Ψ's Jacobian in twist coordinates (jacfwd at 0).
 
     Row i is ``2 (l_i, r_Bi × R^T l_i)``. Regular at ``theta = 0``; singular only where the
-    mechanism is. ``dpsi_drho = twist_jacobian @ blockdiag(I3, Γ1)`` (Γ1 of eq. (10)).
+    mechanism is. ``dpsi_drho = twist_jacobian @ blockdiag(I3, Γ1)`` (Γ1 of eq. (10)). Other
+    conventions (ω in the world frame, unit rows, ...): :func:`gsp_jax.reference_jacobian`.
 
     Returns:
         shape ``(6, 6)``: rows m², translational columns per metre, rotational per radian.
     """
-    _check_pose(rho)
-    rho = jnp.asarray(rho)
-    return twist_jacobian_pose(platform, rho[:3], rotation_matrix(rho[3:]))
+    return twist_jacobian_pose(platform, *split_pose(rho, parametrisation))
 
 
-def analytic_jacobian(platform: Platform, rho: Float[ArrayLike, "6"]) -> Float[Array, "6 6"]:
+def analytic_jacobian(
+    platform: Platform, rho: Float[ArrayLike, " m"], *, parametrisation: Parametrisation = "zxz"
+) -> Float[Array, "6 6"]:
     """The classic hand-derived Jacobian, kept only to cross-check autodiff.
 
     ``q_dot = J @ (v_world, omega_world)``: row i is ``(u_i, (R b_i) × u_i)`` with ``u_i`` the
-    unit leg vector. Relation: ``twist_jacobian = diag(2q) @ J @ blockdiag(I3, R)``.
+    unit leg vector. Relation: ``twist_jacobian = diag(2q) @ J @ blockdiag(I3, R)``; it is
+    :func:`gsp_jax.reference_jacobian`'s ``"world"`` convention, there by autodiff.
     """
-    _check_pose(rho)
-    rho = jnp.asarray(rho)
-    R = rotation_matrix(rho[3:])
-    legs_world = leg_vectors_pose(platform, rho[:3], R)
+    p_world, R = split_pose(rho, parametrisation)
+    legs_world = leg_vectors_pose(platform, p_world, R)
     u_world = legs_world / jnp.linalg.norm(legs_world, axis=-1, keepdims=True)
     arms_world = platform.platform_anchors @ R.T
     return jnp.concatenate([u_world, jnp.cross(arms_world, u_world)], axis=-1)
@@ -172,27 +200,29 @@ def measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures
 
 def singularity_measures(
     platform: Platform,
-    rho: Float[ArrayLike, "6"],
+    rho: Float[ArrayLike, " m"],
     *,
     length_scale: float | None = None,
     threshold: float = NEAR_SINGULAR_CONDITION,
+    parametrisation: Parametrisation = "zxz",
 ) -> SingularityMeasures:
     """Condition numbers and smallest singular values of the twist Jacobian at a pose.
 
     Args:
         platform: the manipulator.
-        rho: pose, metres and radians, shape ``(6,)``.
+        rho: pose, metres and radians, shape ``(6,)`` (or as in :func:`psi` for another
+            ``parametrisation``; the measures are of the mechanism, whatever it is).
         length_scale: L in metres for the homogenised measures (default: RMS radius
             of the platform anchors, :func:`characteristic_length`).
         threshold: homogenised condition number above which the pose is flagged near-singular
             (default ``NEAR_SINGULAR_CONDITION = 1e3``: leg forces then amplify the load on the
             platform a thousandfold).
     """
-    _check_pose(rho)
+    p_world, R_world_platform = split_pose(rho, parametrisation)
     length = characteristic_length(platform) if length_scale is None else length_scale
-    rho = jnp.asarray(rho)
-    J = twist_jacobian(platform, rho)
-    return measures_from_twist_jacobian(J, leg_lengths(platform, rho), length, threshold)
+    J = twist_jacobian_pose(platform, p_world, R_world_platform)
+    q = jnp.linalg.norm(leg_vectors_pose(platform, p_world, R_world_platform), axis=-1)
+    return measures_from_twist_jacobian(J, q, length, threshold)
 
 
 class ForwardKinematicsResult(NamedTuple):
@@ -251,10 +281,11 @@ def _newton_jvp(max_iter, primals, tangents):
 def forward_kinematics(
     platform: Platform,
     q: Float[ArrayLike, "6"],
-    rho0: Float[ArrayLike, "6"],
+    rho0: Float[ArrayLike, " m"],
     *,
     tol: float | None = None,
     max_iter: int = 50,
+    parametrisation: Parametrisation = "zxz",
 ) -> ForwardKinematicsResult:
     """The pose whose leg lengths are ``q``, by Newton–Raphson on Ψ from the guess ``rho0``.
 
@@ -273,24 +304,31 @@ def forward_kinematics(
         tol: convergence tolerance on ``max |leg_lengths - q|``, metres (default
             ``1e3 · eps · max(q)`` of the dtype: ~2e-13 m per metre of leg in float64).
         max_iter: Newton step limit.
+        parametrisation: how ``rho0`` and the returned ``rho`` write the orientation (see
+            :mod:`gsp_jax._parametrisations`); the solve itself never uses it.
 
     Returns:
         a :class:`ForwardKinematicsResult`; an unreachable leg set gives ``converged = False``.
     """
     check_array("q", q, (6,), positive=True)
-    check_array("rho0", rho0, (6,))
+    check_array("rho0", rho0, (pose_size(parametrisation),))
     q = jnp.asarray(q)
     rho0 = jnp.asarray(rho0, dtype=q.dtype)
     tol = 1e3 * jnp.finfo(q.dtype).eps * jnp.max(q) if tol is None else tol
-    return _forward_kinematics(platform, q, rho0, jnp.asarray(tol, q.dtype), max_iter)
+    return _forward_kinematics(
+        platform, q, rho0, jnp.asarray(tol, q.dtype), max_iter, parametrisation
+    )
 
 
-@partial(jax.jit, static_argnums=(4,))
-def _forward_kinematics(platform, q, rho0, tol, max_iter) -> ForwardKinematicsResult:
-    p, R, it = _newton(max_iter, tol, platform, q, rho0[:3], rotation_matrix(rho0[3:]))
+@partial(jax.jit, static_argnums=(4, 5))
+def _forward_kinematics(
+    platform, q, rho0, tol, max_iter, parametrisation
+) -> ForwardKinematicsResult:
+    R0 = rotation_from_coordinates(rho0[3:], parametrisation)
+    p, R, it = _newton(max_iter, tol, platform, q, rho0[:3], R0)
     residual = jnp.max(jnp.abs(jnp.linalg.norm(leg_vectors_pose(platform, p, R), axis=-1) - q))
     converged = residual <= tol
-    rho = jnp.concatenate([p, euler_angles(R, rho0[3:])])
+    rho = jnp.concatenate([p, coordinates_from_rotation(R, parametrisation, rho0[3:])])
     return ForwardKinematicsResult(rho, p, R, converged, residual, it)
 
 
@@ -323,16 +361,18 @@ def sample_poses(
 
 def leg_accelerations(
     platform: Platform,
-    rho: Float[ArrayLike, "6"],
-    rho_dot: Float[ArrayLike, "6"],
-    rho_ddot: Float[ArrayLike, "6"],
+    rho: Float[ArrayLike, " m"],
+    rho_dot: Float[ArrayLike, " m"],
+    rho_ddot: Float[ArrayLike, " m"],
+    *,
+    parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "6"]:
     """q̈ = (∂q/∂ρ) ρ̈ + ρ̇ᵀ (∂²q/∂ρ²) ρ̇, by nested jvp of the leg lengths, m/s² (one state;
-    batch with vmap)."""
+    batch with vmap; ``rho`` as in :func:`psi`)."""
     rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
 
     def q(r):
-        return leg_lengths(platform, r)
+        return leg_lengths(platform, r, parametrisation=parametrisation)
 
     def q_dot(r):
         return jax.jvp(q, (r,), (rho_dot,))[1]

@@ -9,6 +9,10 @@ With ``∂Ψ/∂ρ = J K1`` (J: the twist Jacobian) and ``∂Ψ/∂q = diag(-2q)
 ``method="paper"`` evaluates (15) literally, with jacfwd's ∂Ψ/∂ρ and K1: singular at θ = 0,
 where the Euler angles are.
 
+A pose in another parametrisation (:mod:`gsp_jax._parametrisations`) enters through its
+motion, ``motion_from_pose``; ``"paper"`` then uses that parametrisation's ∂Ψ/∂ρ and
+``K = blockdiag(I3, Γ)``, which needs three orientation coordinates.
+
 ``Q_i`` is the force actuator i exerts on the platform along the leg, from A_i towards B_i,
 positive when it pushes. With legs it is the force in the prismatic joint; with friction it
 includes what the prismatic joints' friction takes.
@@ -25,7 +29,8 @@ from ._kinematics import jacobians, leg_vectors_pose, twist_jacobian_pose
 from ._legs import legs_wrench
 from ._linalg import solve
 from ._loads import Loads
-from ._motion import RigidMotion, k1_matrix, motion_from_euler
+from ._motion import RigidMotion, k1_matrix
+from ._parametrisations import Parametrisation, body_rate_matrix, motion_from_pose
 from ._platform import Platform
 from ._wrench import platform_wrench
 
@@ -49,9 +54,10 @@ def forces_for_motion(
     *,
     method: Method = "twist",
     rho: Array | None = None,
+    parametrisation: Parametrisation = "zxz",
 ) -> Array:
     """Q of eq. (15) for a motion whose leg lengths ``q`` and twist Jacobian ``J`` are known;
-    ``rho`` (the pose's Euler coordinates) is needed by ``method="paper"`` only."""
+    ``rho`` (the pose in ``parametrisation``) is needed by ``method="paper"`` only."""
     F1 = platform_wrench(
         platform, motion, external_wrench=loads.external_wrench, gravity=loads.gravity
     )
@@ -64,16 +70,36 @@ def forces_for_motion(
     if method == "twist":
         return -2 * q * solve(J.T, F1) + prismatic
     # eq. (15) literally: Q = [(∂Ψ/∂ρ)⁻¹ (∂Ψ/∂q)]ᵀ K1ᵀ F1.
-    dpsi_dq, dpsi_drho = jacobians(platform, q, rho)
-    Q = jax.vmap(solve, (None, 1), 1)(dpsi_drho, dpsi_dq).T @ k1_matrix(rho[3:]).T @ F1
+    dpsi_dq, dpsi_drho = jacobians(platform, q, rho, parametrisation=parametrisation)
+    Q = jax.vmap(solve, (None, 1), 1)(dpsi_drho, dpsi_dq).T @ rate_map(rho, parametrisation).T @ F1
     return Q + prismatic
 
 
-def solved_matrix(platform: Platform, rho, q: Array, J: Array, method: Method) -> Array:
+def rate_map(rho: Array, parametrisation: Parametrisation = "zxz") -> Array:
+    """K with ``twist = K @ rho_dot``: K1 of eq. (12) for Z-X-Z, ``blockdiag(I3, Γ)`` for
+    another parametrisation (Γ by autodiff, :func:`gsp_jax.body_rate_matrix`)."""
+    if parametrisation == "zxz":
+        return k1_matrix(rho[3:])
+    Gamma = body_rate_matrix(rho[3:], parametrisation)
+    top = jnp.concatenate([jnp.eye(3, dtype=rho.dtype), jnp.zeros_like(Gamma)], axis=1)
+    bottom = jnp.concatenate([jnp.zeros((3, 3), rho.dtype), Gamma], axis=1)
+    return jnp.concatenate([top, bottom])
+
+
+def solved_matrix(
+    platform: Platform,
+    rho,
+    q: Array,
+    J: Array,
+    method: Method,
+    parametrisation: Parametrisation = "zxz",
+) -> Array:
     """The Jacobian that ``method`` solves with, whose conditioning bounds its forces' error:
     the twist Jacobian J for ``"twist"``, ∂Ψ/∂ρ = J K1 for ``"paper"`` (singular at θ = 0,
     where the mechanism may be regular). Columns in the twist's units (m, rad), like J."""
-    return J if method == "twist" else jacobians(platform, q, rho)[1]
+    if method == "twist":
+        return J
+    return jacobians(platform, q, rho, parametrisation=parametrisation)[1]
 
 
 class StateSolution(NamedTuple):
@@ -86,21 +112,41 @@ class StateSolution(NamedTuple):
 
 
 def solve_state(
-    platform: Platform, rho, rho_dot, rho_ddot, loads: Loads, *, method: Method = "twist"
+    platform: Platform,
+    rho,
+    rho_dot,
+    rho_ddot,
+    loads: Loads,
+    *,
+    method: Method = "twist",
+    parametrisation: Parametrisation = "zxz",
 ) -> StateSolution:
-    """One state given by its pose rates (``(6,)`` each, m and rad), solved by eq. (15)."""
-    motion = motion_from_euler(rho, rho_dot, rho_ddot)
+    """One state given by its pose rates (``(6,)`` each for Z-X-Z, m and rad; the size of a
+    pose in ``parametrisation`` otherwise), solved by eq. (15)."""
+    motion = motion_from_pose(rho, rho_dot, rho_ddot, parametrisation)
     q, J = legs_and_jacobian(platform, motion)
-    forces = forces_for_motion(platform, motion, q, J, loads, method=method, rho=rho)
+    forces = forces_for_motion(
+        platform, motion, q, J, loads, method=method, rho=rho, parametrisation=parametrisation
+    )
     return StateSolution(motion, q, J, forces)
 
 
 def state_forces(
-    platform: Platform, rho, rho_dot, rho_ddot, loads: Loads, *, method: Method = "twist"
+    platform: Platform,
+    rho,
+    rho_dot,
+    rho_ddot,
+    loads: Loads,
+    *,
+    method: Method = "twist",
+    parametrisation: Parametrisation = "zxz",
 ) -> Array:
     """Q (N, ``(6,)``) at one state given by pose rates: the per-state program of
     :func:`gsp_jax.actuator_forces`."""
-    return solve_state(platform, rho, rho_dot, rho_ddot, loads, method=method).forces
+    solution = solve_state(
+        platform, rho, rho_dot, rho_ddot, loads, method=method, parametrisation=parametrisation
+    )
+    return solution.forces
 
 
 def twist_state_forces(platform: Platform, motion: RigidMotion, loads: Loads) -> Array:

@@ -14,6 +14,7 @@ from ._kinematics import (
     characteristic_length,
     measures_from_twist_jacobian,
 )
+from ._parametrisations import COORDINATE_COUNTS, check_parametrisation, pose_size
 from ._solve import METHODS
 
 
@@ -21,18 +22,28 @@ class NearSingularWarning(UserWarning):
     """Forces computed at a pose whose twist Jacobian is near-singular."""
 
 
-def check_options(method, gravity) -> None:
+def check_options(method, gravity, parametrisation="zxz") -> None:
     if method not in METHODS:
         raise ValueError(f"method: expected 'twist' or 'paper', got {method!r}")
+    if check_parametrisation(parametrisation) != 3 and method == "paper":
+        raise ValueError(
+            f"method='paper' needs three orientation coordinates (eq. (15) inverts ∂Ψ/∂ρ); "
+            f"{parametrisation!r} has {COORDINATE_COUNTS[parametrisation]}: use method='twist'"
+        )
     check_array("gravity", gravity, ())
 
 
-def check_states(rho, rho_dot, rho_ddot, external_wrench, *, finite=True) -> tuple[int, ...]:
-    """Shapes ``(..., 6)`` alike for the three rates; the wrench one or one per state. Returns
-    the batch shape."""
+def check_states(
+    rho, rho_dot, rho_ddot, external_wrench, *, finite=True, parametrisation="zxz"
+) -> tuple[int, ...]:
+    """Shapes ``(..., m)`` alike for the three rates (m entries of a pose in
+    ``parametrisation``, 6 for Z-X-Z); the wrench one or one per state. Returns the batch
+    shape."""
     shape = np.shape(rho)
-    if shape[-1:] != (6,):
-        raise ValueError(f"rho: expected shape (..., 6), got {shape}")
+    size = pose_size(parametrisation)
+    if shape[-1:] != (size,):
+        where = "" if parametrisation == "zxz" else f" for parametrisation {parametrisation!r}"
+        raise ValueError(f"rho: expected shape (..., {size}){where}, got {shape}")
     for name, value in [("rho", rho), ("rho_dot", rho_dot), ("rho_ddot", rho_ddot)]:
         check_array(name, value, shape, finite=finite, states=True)
     if external_wrench is not None:
@@ -129,11 +140,24 @@ def as_array(x, dtype=None):
     return np.asarray(x, dtype)
 
 
-def batch_inputs(platform, rho, rho_dot, rho_ddot, external_wrench, gravity, method, *, finite):
+def batch_inputs(
+    platform,
+    rho,
+    rho_dot,
+    rho_ddot,
+    external_wrench,
+    gravity,
+    method,
+    *,
+    finite,
+    parametrisation="zxz",
+):
     """Checked inputs of a batched entry point: ``(rho, rho_dot, rho_ddot, wrench, gravity)``
     as arrays of one dtype (:func:`state_dtype`), the wrench None where absent."""
-    check_options(method, gravity)
-    check_states(rho, rho_dot, rho_ddot, external_wrench, finite=finite)
+    check_options(method, gravity, parametrisation)
+    check_states(
+        rho, rho_dot, rho_ddot, external_wrench, finite=finite, parametrisation=parametrisation
+    )
     dtype = state_dtype(
         platform, rho=rho, rho_dot=rho_dot, rho_ddot=rho_ddot, external_wrench=external_wrench
     )
