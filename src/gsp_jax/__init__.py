@@ -120,11 +120,14 @@ from ._sweeps import stack_platforms as stack_platforms
 from ._sweeps import sweep as sweep
 from ._sweeps import workspace_map as workspace_map
 from ._trajectory import MAX_PLAUSIBLE_TILT as MAX_PLAUSIBLE_TILT
+from ._trajectory import QUATERNION_NORM_TOLERANCE as QUATERNION_NORM_TOLERANCE
 from ._trajectory import Spline as Spline
+from ._trajectory import TrajectoryLog as TrajectoryLog
 from ._trajectory import dense_times as dense_times
 from ._trajectory import evaluate_spline as evaluate_spline
 from ._trajectory import fit_spline as fit_spline
 from ._trajectory import paper_track as paper_track
+from ._trajectory import read_trajectory as read_trajectory
 from ._trajectory import read_trajectory_csv as read_trajectory_csv
 from ._trajectory import read_trajectory_rates as read_trajectory_rates
 from ._trajectory import sample_spline as sample_spline

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._smoothing import (
-    ANGLES,
     COORDINATES,
     check_samples,
     lowpass,
@@ -61,8 +60,9 @@ class DerivativeNoise:
         acceleration_rms: the signal's own RMS acceleration ``(d,)``, m/s² or rad/s².
         fraction: ``acceleration_noise / acceleration_rms`` ``(d,)``. The denominator is
             floored at 1 % of the largest ``acceleration_rms`` of the same kind (translations
-            0:3, angles 3:6; all columns when d != 6), so a coordinate that hardly moves is
-            judged against the motion that does happen; 0 where there is no noise, inf where
+            0:3, orientation coordinates 3:; all columns when d < 6), so a coordinate that
+            hardly moves is judged against the motion that does happen; 0 where there is no
+            noise, inf where
             there is noise but nothing of its kind moves.
     """
 
@@ -74,6 +74,7 @@ class DerivativeNoise:
     velocity_rms: np.ndarray
     acceleration_rms: np.ndarray
     fraction: np.ndarray
+    columns: tuple[str, ...] | None = None
 
     @property
     def noisy(self) -> bool:
@@ -90,9 +91,12 @@ class DerivativeNoise:
             )
         d = self.fraction.shape[0]
         j = int(np.argmax(np.where(np.isnan(self.fraction), -1.0, self.fraction)))
-        name, unit = (
-            (COORDINATES[j], "rad" if j >= 3 else "m") if d == 6 else (f"column {j}", "units")
-        )
+        names = self.columns or (COORDINATES if d == 6 else None)
+        if names is None:
+            name, unit = f"column {j}", "units"
+        else:  # a quaternion's components have no unit
+            name = names[j]
+            unit = "m" if j < 3 else ("1" if name.startswith("q") else "rad")
         smoothed = "" if self.cutoff_hz is None else f", smoothed at {self.cutoff_hz:.4g} Hz,"
         head = (
             f"rounding to {_format_step(self.resolution[j])} at {self.rate:.4g} Hz{smoothed} "
@@ -128,7 +132,7 @@ def _format_step(step: float) -> str:
 
 
 def derivative_noise(
-    times, poses, resolution=None, *, cutoff_hz=None, order: int = 4
+    times, poses, resolution=None, *, cutoff_hz=None, order: int = 4, columns=None
 ) -> DerivativeNoise:
     """What the printed precision of logged poses implies for the natural spline's derivatives.
 
@@ -160,11 +164,12 @@ def derivative_noise(
             each column of ``poses`` (pass it when the values were converted after reading).
         cutoff_hz: optional low-pass cut-off, Hz, as for :func:`smooth_samples`.
         order: its Butterworth order.
+        columns: the columns' names for the message (default ``x .. phi`` for six columns).
 
     Returns:
         A :class:`DerivativeNoise`; its ``message`` says the result in one line.
     """
-    times, poses = check_samples(times, poses, six=False)
+    times, poses = check_samples(times, poses, size=None)
     n, d = poses.shape
     if resolution is None:
         resolution = printed_resolution(poses)
@@ -189,7 +194,8 @@ def derivative_noise(
     dt = (times[-1] - times[0]) / (n - 1)
     velocity_rms = _signal_rms(times, poses, sigma, dt, order=1)
     acceleration_rms = _signal_rms(times, poses, sigma, dt, order=2)
-    groups = [slice(0, 3), ANGLES] if d == 6 else [slice(0, d)]
+    # Positions and orientation coordinates apart (a pose of any parametrisation, d >= 6).
+    groups = [slice(0, 3), slice(3, d)] if d >= 6 else [slice(0, d)]
     floor = np.zeros(d)
     for group in groups:
         floor[group] = _FLOOR_SHARE * acceleration_rms[group].max()
@@ -205,6 +211,7 @@ def derivative_noise(
         velocity_rms=velocity_rms,
         acceleration_rms=acceleration_rms,
         fraction=fraction,
+        columns=None if columns is None else tuple(columns),
     )
 
 

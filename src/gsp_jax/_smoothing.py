@@ -12,6 +12,7 @@ import jax
 import numpy as np
 
 from ._checks import check_count
+from ._parametrisations import pose_size
 from ._trajectory import fit_spline, sample_spline
 
 COORDINATES = ("x", "y", "z", "psi", "theta", "phi")
@@ -59,7 +60,7 @@ def smooth_samples(times, poses, cutoff_hz, *, order: int = 4) -> np.ndarray:
     Returns:
         float64 ``(n, 6)``: the smoothed poses, angles unwrapped.
     """
-    times, poses = check_samples(times, poses, six=True)
+    times, poses = check_samples(times, poses, size=6)
     return lowpass(times, unwrap_angles(poses), cutoff_hz, order)
 
 
@@ -94,7 +95,7 @@ def lowpass(times: np.ndarray, values: np.ndarray, cutoff_hz, order) -> np.ndarr
 
 
 def rates_from_samples(
-    times, poses, *, cutoff_hz=None, velocities=None, accelerations=None
+    times, poses, *, cutoff_hz=None, velocities=None, accelerations=None, parametrisation="zxz"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(rho, rho_dot, rho_ddot)`` at the rows of a pose log, for the force analysis.
 
@@ -103,7 +104,10 @@ def rates_from_samples(
     gives the rates at the rows. The angles are unwrapped in either case, since a 2π jump
     would otherwise be a spike in the rates. Where ``velocities`` or ``accelerations`` are
     given (logged by the controller), they are returned as given instead of the spline's:
-    not smoothed, and not checked against the poses.
+    not smoothed, and not checked against the poses. In another ``parametrisation`` the
+    orientation coordinates are smoothed and splined as they are, angles unwrapped where
+    they are angles (``"xyz"``, ``"zyx"``); a quaternion log's signs are made continuous
+    (``q`` and ``-q`` are one rotation) before, by :func:`continuous_quaternions`.
 
     Args:
         times: ``(n,)`` strictly increasing, s (uniformly sampled when smoothing).
@@ -115,16 +119,20 @@ def rates_from_samples(
     Returns:
         rho, rho_dot, rho_ddot: float64 ``(n, 6)`` each.
     """
-    times, poses = check_samples(times, poses, six=True)
-    n = poses.shape[0]
+    times, poses = check_samples(times, poses, size=pose_size(parametrisation))
+    n, m = poses.shape
     given = {
-        name: _check_rates(name, value, n)
+        name: _check_rates(name, value, (n, m))
         for name, value in [("velocities", velocities), ("accelerations", accelerations)]
     }
-    if cutoff_hz is None:
+    if parametrisation in ("zxz", "xyz", "zyx"):
         rho = unwrap_angles(poses)
+    elif parametrisation == "quaternion":
+        rho = continuous_quaternions(poses)
     else:
-        rho = smooth_samples(times, poses, cutoff_hz)
+        rho = poses
+    if cutoff_hz is not None:
+        rho = lowpass(times, rho, cutoff_hz, 4)
     _, rho_dot, rho_ddot = spline_rates(times, rho)
     if given["velocities"] is not None:
         rho_dot = given["velocities"]
@@ -133,12 +141,12 @@ def rates_from_samples(
     return rho, rho_dot, rho_ddot
 
 
-def _check_rates(name: str, value, n: int):
+def _check_rates(name: str, value, shape: tuple[int, int]):
     if value is None:
         return None
     value = np.array(value, dtype=np.float64)
-    if value.shape != (n, 6):
-        raise ValueError(f"{name}: expected shape ({n}, 6) to match the poses, got {value.shape}")
+    if value.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape} to match the poses, got {value.shape}")
     if not np.all(np.isfinite(value)):
         raise ValueError(f"{name}: contains NaN or inf")
     return value
@@ -150,22 +158,34 @@ def spline_rates(times, values):
         return tuple(np.asarray(a, dtype=np.float64) for a in sample_spline(spline, times))
 
 
+def continuous_quaternions(poses: np.ndarray) -> np.ndarray:
+    """Poses ``(n, 7)`` with quaternions ``(qw, qx, qy, qz)`` in columns 3:7, each row's sign
+    flipped where needed so that consecutive quaternions have a positive dot product."""
+    q = poses[:, 3:]
+    flips = np.concatenate([[1.0], np.sign(np.sum(q[1:] * q[:-1], axis=1))])
+    flips[flips == 0] = 1.0
+    out = poses.copy()
+    out[:, 3:] = q * np.cumprod(flips)[:, None]
+    return out
+
+
 def unwrap_angles(poses: np.ndarray) -> np.ndarray:
     out = poses.copy()
     out[:, ANGLES] = np.unwrap(poses[:, ANGLES], axis=0)
     return out
 
 
-def check_samples(times, poses, *, six: bool) -> tuple[np.ndarray, np.ndarray]:
+def check_samples(times, poses, *, size: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Float64 ``times`` ``(n,)`` and ``poses`` ``(n, size)`` (any width if None), finite,
+    the times increasing strictly; ``ValueError`` naming the argument otherwise."""
     times = np.asarray(times, dtype=np.float64)
     poses = np.asarray(poses, dtype=np.float64)
     if times.ndim != 1 or times.shape[0] < 2:
         raise ValueError(f"times: expected shape (n,) with n >= 2, got {times.shape}")
     n = times.shape[0]
-    if poses.ndim != 2 or poses.shape[0] != n or (six and poses.shape[1] != 6):
+    if poses.ndim != 2 or poses.shape[0] != n or (size is not None and poses.shape[1] != size):
         raise ValueError(
-            f"poses: expected shape ({n}, {6 if six else 'd'}) to match the times, "
-            f"got {poses.shape}"
+            f"poses: expected shape ({n}, {size or 'd'}) to match the times, got {poses.shape}"
         )
     if not np.all(np.isfinite(times)):
         raise ValueError("times: contains NaN or inf")

@@ -19,6 +19,7 @@ from ._friction import JointFriction
 from ._kinematics import NEAR_SINGULAR_CONDITION
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads
+from ._parametrisations import Parametrisation, pose_size
 from ._platform import Platform
 from ._state_checks import as_array, batch_inputs, check_threshold
 from ._trajectory import Spline, dense_times, sample_spline
@@ -77,14 +78,15 @@ def sweep(
     friction: JointFriction | None = None,
     legs: Legs | None = None,
     backend: Backend = "auto",
+    parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
     """:func:`gsp_jax.force_analysis` in chunks of ``chunk_size`` states, with a progress bar.
 
     For batches too large for one call (memory) or long enough to want a progress bar. The
     chunks have equal sizes, the last one shifted back over the one before (see
     :func:`gsp_jax._batching.map_chunks`), so the kernel compiles once. ``external_wrench`` is
-    one wrench for all states; ``friction``, ``legs`` and ``backend`` as in
-    :func:`gsp_jax.force_analysis`.
+    one wrench for all states; ``friction``, ``legs``, ``backend`` and ``parametrisation``
+    as in :func:`gsp_jax.force_analysis`.
     """
     rho, rho_dot, rho_ddot = (np.asarray(x) for x in (rho, rho_dot, rho_ddot))
     batch_shape = rho.shape[:-1]
@@ -99,9 +101,11 @@ def sweep(
             friction=friction,
             legs=legs,
             backend=backend,
+            parametrisation=parametrisation,
         )
 
-    flat = [x.reshape(-1, 6) for x in (rho, rho_dot, rho_ddot)]
+    size = pose_size(parametrisation)
+    flat = [x.reshape(-1, size) for x in (rho, rho_dot, rho_ddot)]
     joined = map_chunks(analyse, flat, chunk_size=chunk_size, progress=progress)
     return jax.tree_util.tree_map(lambda x: x.reshape(*batch_shape, *x.shape[1:]), joined)
 
@@ -247,10 +251,12 @@ def check_trajectory(
     keep_analysis: bool = True,
     chunk_size: int = 1 << 16,
     progress: bool = False,
+    parametrisation: Parametrisation = "zxz",
 ) -> TrajectoryCheck:
     """Forces and flags along a spline trajectory, sampled ``samples_per_interval`` times per
-    knot interval, so that a singularity crossed between samples is found. ``friction`` and
-    ``legs`` as in :func:`gsp_jax.actuator_forces`.
+    knot interval, so that a singularity crossed between samples is found. ``friction``,
+    ``legs`` and ``parametrisation`` (what the spline's coordinates are) as in
+    :func:`gsp_jax.actuator_forces`.
 
     The dense states are sampled and analysed in chunks of ``chunk_size`` (with a progress bar
     if asked), so memory is bounded by what is kept: with ``keep_analysis=False`` only the
@@ -270,6 +276,7 @@ def check_trajectory(
             threshold=threshold,
             friction=friction,
             legs=legs,
+            parametrisation=parametrisation,
         )
         if keep_analysis:
             return analysis

@@ -23,17 +23,39 @@ from ._checks import check_count
 from ._platform import paper_poses
 
 COLUMNS = ("t", "x", "y", "z", "psi", "theta", "phi")
+#: The orientation columns of a trajectory CSV, by parametrisation (see
+#: :mod:`gsp_jax._parametrisations`); a file names exactly one set.
+ORIENTATION_COLUMNS = {
+    "zxz": ("psi", "theta", "phi"),
+    "xyz": ("roll", "pitch", "yaw"),
+    "quaternion": ("qw", "qx", "qy", "qz"),
+    "rotvec": ("rx", "ry", "rz"),
+}
+
+
+def pose_columns(parametrisation: str) -> tuple[str, ...] | None:
+    """``x, y, z`` and the orientation columns of a CSV in ``parametrisation`` (None for a
+    parametrisation that CSV files do not carry)."""
+    if parametrisation not in ORIENTATION_COLUMNS:
+        return None
+    return ("x", "y", "z", *ORIENTATION_COLUMNS[parametrisation])
+
+
 #: The optional rate columns of a trajectory CSV: pose velocities and accelerations.
 RATE_COLUMNS = {
     "velocities": tuple(f"{c}_dot" for c in COLUMNS[1:]),
     "accelerations": tuple(f"{c}_ddot" for c in COLUMNS[1:]),
 }
+#: Largest ``|‖q‖ - 1|`` of a logged quaternion: a unit quaternion printed to 3 decimals is
+#: within 2e-3; a column that is not a quaternion at all is far outside.
+QUATERNION_NORM_TOLERANCE = 0.02
 #: Largest |theta| (rad) not suspected of being degrees read as radians. A Gough–Stewart
 #: platform tilts its plate by at most ~60° (1.05 rad) before legs hit their stroke or
 #: joint limits or the platform nears singularity; past 90° the plate would face sideways.
 #: 1.6 rad (92°) is therefore beyond any real tilt, while a tilt logged in degrees exceeds it
 #: as soon as it reaches 1.6°. psi and phi (turns about z) legitimately reach ±π, so they are
-#: judged only against 2π.
+#: judged only against 2π (roll and pitch are tilts, yaw a turn about z; likewise the
+#: rotation vector's rx, ry and rz).
 MAX_PLAUSIBLE_TILT = 1.6
 
 
@@ -180,10 +202,31 @@ def paper_track(duration: float = 5.0, dtype=None) -> Spline:
     return fit_spline(jnp.linspace(0.0, duration, 6, dtype=poses.dtype), poses)
 
 
-def _read_table(path, *, degrees: bool, rates: bool):
-    """The one reader behind :func:`read_trajectory_csv` and :func:`read_trajectory_rates`:
-    ``(t, poses, velocities, accelerations)``, the last two None unless ``rates`` and present.
-    Rows are numbered as lines of the file (the header is row 1)."""
+class TrajectoryLog(NamedTuple):
+    """A trajectory CSV as read by :func:`read_trajectory`.
+
+    Attributes:
+        times: ``(n,)`` s.
+        poses: ``(n, m)``: ``x, y, z`` (m) and the orientation coordinates in the file's
+            ``parametrisation`` (radians, converted from degrees if asked).
+        velocities, accelerations: the logged rates of those coordinates ``(n, m)``, or None
+            where the file has no such columns.
+        parametrisation: ``"zxz"``, ``"xyz"``, ``"quaternion"`` or ``"rotvec"``, from the
+            header.
+        columns: the pose's column names in the order of ``poses``.
+    """
+
+    times: np.ndarray
+    poses: np.ndarray
+    velocities: np.ndarray | None
+    accelerations: np.ndarray | None
+    parametrisation: str
+    columns: tuple[str, ...]
+
+
+def _read_table(path, *, degrees: bool, rates: bool) -> TrajectoryLog:
+    """The one reader behind the trajectory readers. Rows are numbered as lines of the file
+    (the header is row 1)."""
     path = Path(path)
     try:
         # utf-8-sig: Excel's "CSV UTF-8" export starts with a byte-order mark, which would
@@ -191,7 +234,9 @@ def _read_table(path, *, degrees: bool, rates: bool):
         with path.open(newline="", encoding="utf-8-sig") as f:
             reader = csv.reader(f)
             header = [h.strip() for h in next(reader, [])]
-            names, groups = _columns(path, header, rates)
+            parametrisation, names, groups = _columns(path, header, rates)
+            if degrees and parametrisation == "quaternion":
+                raise ValueError(f"{path}: degrees: a quaternion log has no angles to convert")
             data, lines = _read_rows(path, reader, header, names)
     except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise ValueError(f"{path}: cannot read ({err})") from None
@@ -208,43 +253,80 @@ def _read_table(path, *, degrees: bool, rates: bool):
         raise ValueError(
             f"{path}: row {lines[r]}: time {data[r, 0]} is {kind} (times must increase strictly)"
         )
-    poses = data[:, 1:7]
-    if not degrees:
-        _suspect_degrees(path, poses[:, 3:])
+    size = 3 + len(ORIENTATION_COLUMNS[parametrisation])
+    poses = data[:, 1 : 1 + size]
+    if parametrisation == "quaternion":
+        _check_unit(path, poses[:, 3:], lines)
+    elif not degrees:
+        _suspect_degrees(path, poses[:, 3:], names[4 : 1 + size])
     blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_COLUMNS]
     if degrees:  # angles, angular rates and accelerations: degrees to radians
         blocks = [
             b if b is None else np.column_stack([b[:, :3], np.deg2rad(b[:, 3:])]) for b in blocks
         ]
-    return (data[:, 0], *blocks)
+    return TrajectoryLog(data[:, 0], *blocks, parametrisation, tuple(names[1 : 1 + size]))
 
 
-def _columns(path: Path, header: list[str], rates: bool) -> tuple[list[str], dict]:
-    """The columns to read, in order (the pose's, then the rate groups present), and the slice
-    of each rate group among them; ``ValueError`` for a repeated, missing or partial column."""
+def _columns(path: Path, header: list[str], rates: bool) -> tuple[str, list[str], dict]:
+    """The file's parametrisation, the columns to read in order (the pose's, then the rate
+    groups present), and the slice of each rate group among them; ``ValueError`` for a
+    repeated, missing or partial column, or orientation columns of two parametrisations."""
     repeated = sorted({h for h in header if h and header.count(h) > 1})
     if repeated:
         raise ValueError(
             f"{path}: column(s) {', '.join(repeated)} appear more than once in the header; "
             "which one holds the data is ambiguous"
         )
-    missing = [c for c in COLUMNS if c not in header]
+    named = [k for k, cols in ORIENTATION_COLUMNS.items() if any(c in header for c in cols)]
+    if len(named) > 1:
+        found = [c for k in named for c in ORIENTATION_COLUMNS[k] if c in header]
+        raise ValueError(
+            f"{path}: orientation columns of {len(named)} parametrisations ({', '.join(found)}): "
+            "a mixture is ambiguous; keep one set of "
+            + " | ".join(", ".join(c) for c in ORIENTATION_COLUMNS.values())
+        )
+    parametrisation = named[0] if named else "zxz"
+    pose = ("t", "x", "y", "z", *ORIENTATION_COLUMNS[parametrisation])
+    missing = [c for c in pose if c not in header]
     if missing:
-        raise ValueError(f"{path}: missing column(s) {', '.join(missing)}; header is {header}")
-    names = list(COLUMNS)
+        options = (
+            ""
+            if named
+            else (
+                "; the orientation is one of "
+                + " | ".join(", ".join(c) for c in ORIENTATION_COLUMNS.values())
+            )
+        )
+        raise ValueError(
+            f"{path}: missing column(s) {', '.join(missing)}; header is {header}{options}"
+        )
+    names = list(pose)
     groups = {}
-    for group, columns in RATE_COLUMNS.items() if rates else ():
+    for group, suffix in (("velocities", "_dot"), ("accelerations", "_ddot")) if rates else ():
+        columns = [f"{c}{suffix}" for c in pose[1:]]
         present = [c for c in columns if c in header]
         if present and len(present) < len(columns):
             absent = [c for c in columns if c not in header]
             raise ValueError(
-                f"{path}: the {group} columns come all six or none: {', '.join(present)} "
-                f"given, missing column(s) {', '.join(absent)}"
+                f"{path}: the {group} columns come all {len(columns)} or none: "
+                f"{', '.join(present)} given, missing column(s) {', '.join(absent)}"
             )
         if present:
             groups[group] = slice(len(names), len(names) + len(columns))
             names += columns
-    return names, groups
+    return parametrisation, names, groups
+
+
+def _check_unit(path: Path, quaternions: np.ndarray, lines: np.ndarray) -> None:
+    """``ValueError`` naming the first row whose quaternion is not of unit norm."""
+    error = np.abs(np.linalg.norm(quaternions, axis=1) - 1)
+    if np.any(error > QUATERNION_NORM_TOLERANCE):
+        r = int(np.argmax(error > QUATERNION_NORM_TOLERANCE))
+        raise ValueError(
+            f"{path}: row {lines[r]}: quaternion (qw, qx, qy, qz) of norm "
+            f"{np.linalg.norm(quaternions[r]):.4g}, not a unit quaternion (tolerance "
+            f"{QUATERNION_NORM_TOLERANCE:g})"
+        )
 
 
 #: Rows converted per block while reading: the cells of a block are the only strings held.
@@ -289,16 +371,18 @@ def _read_rows(path: Path, reader, header, names) -> tuple[np.ndarray, np.ndarra
     return np.concatenate(blocks), np.concatenate(line_blocks)
 
 
-def _suspect_degrees(path: Path, angles: np.ndarray) -> None:
-    """Warn when angles declared radians look like degrees: theta beyond any real tilt
-    (:data:`MAX_PLAUSIBLE_TILT`) or psi/phi beyond a full turn."""
+def _suspect_degrees(path: Path, angles: np.ndarray, names) -> None:
+    """Warn when angles declared radians look like degrees: a tilt (theta, roll, pitch, rx,
+    ry) beyond any real tilt (:data:`MAX_PLAUSIBLE_TILT`) or a turn about z beyond a full
+    turn."""
     peaks = np.abs(angles).max(axis=0)
-    limits = np.array([2 * np.pi, MAX_PLAUSIBLE_TILT, 2 * np.pi])
+    tilts = ("theta", "roll", "pitch", "rx", "ry")
+    limits = np.array([MAX_PLAUSIBLE_TILT if n in tilts else 2 * np.pi for n in names])
     if not np.any(peaks > limits):
         return
     j = int(np.argmax(peaks / limits))
-    name, peak = ("psi", "theta", "phi")[j], float(peaks[j])
-    why = "a full turn" if j != 1 else f"any real tilt ({MAX_PLAUSIBLE_TILT:g} rad)"
+    name, peak = names[j], float(peaks[j])
+    why = "a full turn" if names[j] not in tilts else f"any real tilt ({MAX_PLAUSIBLE_TILT:g} rad)"
     if peaks.max() <= 360:
         advice = "were they degrees? use --degrees / degrees=True"
     else:
@@ -309,6 +393,42 @@ def _suspect_degrees(path: Path, angles: np.ndarray) -> None:
         UserWarning,
         stacklevel=4,
     )
+
+
+def read_trajectory(path, *, degrees: bool = False) -> TrajectoryLog:
+    """Read a trajectory CSV with a header row: ``t, x, y, z`` and the orientation in one
+    parametrisation, read from the header: ``psi, theta, phi`` (the paper's Z-X-Z, "zxz"),
+    ``roll, pitch, yaw`` (about the fixed X, Y, Z axes, "xyz"), ``qw, qx, qy, qz`` (a unit
+    quaternion) or ``rx, ry, rz`` (a rotation vector). A header naming two sets is refused.
+
+    Optional rate columns, each group all or none: the velocities ``x_dot, ..., <c>_dot`` and
+    accelerations ``x_ddot, ..., <c>_ddot`` of the same coordinates (their time derivatives,
+    not the angular velocity), logged ones to use instead of a spline's derivatives.
+
+    Angles (and their rates) in radians, or degrees with ``degrees=True`` (converted to
+    radians; refused for quaternions). Columns may come in any order; extra columns are
+    ignored; a UTF-8 byte-order mark (Excel) is accepted. Raises ``ValueError`` naming the
+    file, the row (its line in the file) or the column for a missing or repeated column, a
+    non-number, NaN, a row with more cells than the header names, times that do not increase
+    strictly or a quaternion whose norm is not 1 (within
+    :data:`QUATERNION_NORM_TOLERANCE`). Warns when radians were declared but the angles look
+    like degrees (a tilt beyond :data:`MAX_PLAUSIBLE_TILT` or a turn beyond 2π).
+
+    Returns:
+        a :class:`TrajectoryLog`; pass its ``parametrisation`` on to
+        :func:`gsp_jax.trajectory_forces` or :func:`gsp_jax.force_analysis`.
+    """
+    return _read_table(path, degrees=degrees, rates=True)
+
+
+def _zxz_only(log: TrajectoryLog, path, reader: str) -> TrajectoryLog:
+    if log.parametrisation != "zxz":
+        raise ValueError(
+            f"{path}: its orientation columns ({', '.join(log.columns[3:])}) are not the "
+            f"paper's psi, theta, phi, which {reader} returns; read it with "
+            "gsp_jax.read_trajectory, whose result names its parametrisation"
+        )
+    return log
 
 
 def read_trajectory_csv(path, *, degrees: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -323,10 +443,14 @@ def read_trajectory_csv(path, *, degrees: bool = False) -> tuple[np.ndarray, np.
     like degrees: theta beyond 1.6 rad (no platform tilts that far; see
     :data:`MAX_PLAUSIBLE_TILT`) or psi/phi beyond 2π.
 
+    Files in another parametrisation (``roll, pitch, yaw``, ...) raise ``ValueError``: read
+    them with :func:`read_trajectory`.
+
     Returns:
         ``(t, poses)``: shapes ``(n,)`` and ``(n, 6)``, seconds, metres and radians.
     """
-    return _read_table(path, degrees=degrees, rates=False)[:2]
+    log = _read_table(path, degrees=degrees, rates=False)
+    return _zxz_only(log, path, "read_trajectory_csv")[:2]
 
 
 def read_trajectory_rates(path, *, degrees: bool = False):
@@ -341,15 +465,19 @@ def read_trajectory_rates(path, *, degrees: bool = False):
 
     Returns:
         ``(t, poses, velocities, accelerations)``: ``(n,)``, ``(n, 6)`` and ``(n, 6)`` or None
-        where the file has no such columns; seconds, metres and radians.
+        where the file has no such columns; seconds, metres and radians. Z-X-Z files only,
+        like :func:`read_trajectory_csv`.
     """
-    return _read_table(path, degrees=degrees, rates=True)
+    return _zxz_only(_read_table(path, degrees=degrees, rates=True), path, "read_trajectory_rates")[
+        :4
+    ]
 
 
 def trajectory_from_csv(path, *, degrees: bool = False) -> Spline:
     """A natural C² spline through the samples of a trajectory CSV.
 
-    See :func:`read_trajectory_csv` for the format and the checks.
+    See :func:`read_trajectory_csv` for the format and the checks (Z-X-Z files; another
+    parametrisation: ``fit_spline`` of :func:`read_trajectory`'s poses, in its coordinates).
     """
     t, poses = read_trajectory_csv(path, degrees=degrees)
     return fit_spline(t, poses, boundary="natural")

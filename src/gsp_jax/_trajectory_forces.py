@@ -10,10 +10,11 @@ from ._derivative_noise import derivative_noise
 from ._friction import JointFriction
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY
+from ._parametrisations import Parametrisation
 from ._platform import Platform
 from ._smoothing import printed_resolution, rates_from_samples
 from ._sweeps import TrajectoryCheck, check_trajectory, sweep
-from ._trajectory import Spline, fit_spline
+from ._trajectory import Spline, fit_spline, pose_columns
 
 #: Rows above which the solve at the rows shows a progress bar when asked for one.
 PROGRESS_ROWS = 20_000
@@ -83,9 +84,11 @@ def trajectory_forces(
     accelerations=None,
     printed_degrees: bool = False,
     keep_dense_analysis: bool = False,
+    parametrisation: Parametrisation = "zxz",
 ) -> TrajectoryForces:
-    """Forces at each row of a pose log (``times`` ``(T,)`` s, ``poses`` ``(T, 6)`` m and rad)
-    and the dense check between rows.
+    """Forces at each row of a pose log (``times`` ``(T,)`` s, ``poses`` ``(T, 6)`` m and rad,
+    or ``(T, m)`` in another ``parametrisation``, e.g. a CSV's, see
+    :func:`gsp_jax.read_trajectory`) and the dense check between rows.
 
     The rates come from a natural cubic spline through the rows, after a zero-phase low-pass
     at ``cutoff_hz`` if given (:func:`gsp_jax.smooth_samples`), or are the logged
@@ -94,14 +97,20 @@ def trajectory_forces(
     precision does to the ones the spline gives, and :attr:`TrajectoryForces.warnings` says
     so when it is a large fraction of the signal; ``printed_degrees`` says the log printed its
     angles in degrees (converted since), so that their printed step is read in degrees rather
-    than judged absent. ``progress`` (default: for more than
+    than judged absent. The spline and the rates are in the log's own coordinates.
+    ``progress`` (default: for more than
     :data:`PROGRESS_ROWS` rows) shows a bar. The dense check keeps its condition numbers and
     flags, and its whole analysis only if ``keep_dense_analysis`` (memory: about 260 bytes per
     dense state, against 10).
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
     rho, rho_dot, rho_ddot = rates_from_samples(
-        times, poses, cutoff_hz=cutoff_hz, velocities=velocities, accelerations=accelerations
+        times,
+        poses,
+        cutoff_hz=cutoff_hz,
+        velocities=velocities,
+        accelerations=accelerations,
+        parametrisation=parametrisation,
     )
     # The noise is judged where it enters: the accelerations (the inertial forces), unless
     # they were logged.
@@ -110,10 +119,17 @@ def trajectory_forces(
         resolution = printed_resolution(poses)
         if printed_degrees:
             resolution[3:] = np.deg2rad(printed_resolution(np.rad2deg(poses[:, 3:])))
-        noise = derivative_noise(times, poses, resolution, cutoff_hz=cutoff_hz)
+        columns = pose_columns(parametrisation)
+        noise = derivative_noise(times, poses, resolution, cutoff_hz=cutoff_hz, columns=columns)
     # rho is the poses as the rates were taken from them (smoothed, angles unwrapped).
     spline = fit_spline(times, rho, boundary="natural")
-    options = dict(external_wrench=external_wrench, gravity=gravity, friction=friction, legs=legs)
+    options = dict(
+        external_wrench=external_wrench,
+        gravity=gravity,
+        friction=friction,
+        legs=legs,
+        parametrisation=parametrisation,
+    )
     progress = len(times) > PROGRESS_ROWS if progress is None else progress
     analysis = sweep(platform, rho, rho_dot, rho_ddot, progress=progress, **options)
     del rho, rho_dot, rho_ddot  # the rows' rates: not needed by the dense check, and large

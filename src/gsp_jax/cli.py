@@ -49,7 +49,7 @@ def _paper_command(args) -> int:
 def _forces_command(args) -> int:
     from . import (
         plotting,
-        read_trajectory_rates,
+        read_trajectory,
         sizing_report,
         trajectory_forces,
         write_forces_csv,
@@ -64,9 +64,14 @@ def _forces_command(args) -> int:
         check_output(
             "--plot", args.plot, [*inputs, ("the -o/--output file", args.output)], plot=True
         )
-    times, poses, velocities, accelerations = read_inputs(
-        read_trajectory_rates, args.trajectory, degrees=args.degrees
-    )
+    log = read_inputs(read_trajectory, args.trajectory, degrees=args.degrees)
+    times, poses, velocities, accelerations = log[:4]
+    if log.parametrisation != "zxz":
+        print(
+            f"gsp-jax: {args.trajectory}: orientation read as {', '.join(log.columns[3:])} "
+            f"({log.parametrisation!r})",
+            file=sys.stderr,
+        )
     machine, model = load_command_machine(args)
     platform = machine.platform
     try:
@@ -83,6 +88,7 @@ def _forces_command(args) -> int:
             gravity=args.gravity,
             friction=machine.friction,
             legs=machine.legs,
+            parametrisation=log.parametrisation,
         )
     except ValueError as err:  # the filter's own checks: cutoff below Nyquist, uniform rows
         if args.smooth is None or not str(err).startswith(("cutoff_hz", "times")):
@@ -315,8 +321,9 @@ def main(argv=None) -> int:
     forces = commands.add_parser("forces", help="actuator forces along a trajectory CSV")
     forces.add_argument(
         "trajectory",
-        help="CSV with header t,x,y,z,psi,theta,phi (optional rates: x_dot..phi_dot, "
-        "x_ddot..phi_ddot, each group all six or none)",
+        help="CSV with header t,x,y,z and the orientation as psi,theta,phi (Z-X-Z), "
+        "roll,pitch,yaw (about fixed X,Y,Z), qw,qx,qy,qz or rx,ry,rz (rotation vector); "
+        "optional rates: x_dot..<c>_dot, x_ddot..<c>_ddot, each group all or none",
     )
     forces.add_argument("--platform", required=True, help="platform file (.json or .toml)")
     forces.add_argument(
