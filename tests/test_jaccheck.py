@@ -219,3 +219,5 @@ def test_platform_form_bad_inputs(platform, poses):
         gsp_jax.check_jacobian(lambda r: np.eye(6), platform, poses, "spatial")
     with pytest.raises(ValueError, match=r"fits no convention"):
         gsp_jax.check_jacobian(lambda r: np.eye(6)[:, :5], platform, poses)
+    with pytest.raises(ValueError, match="only with a platform as the reference"):
+        gsp_jax.check_jacobian(lambda r: np.eye(6), lambda r: np.eye(6), poses, "world")

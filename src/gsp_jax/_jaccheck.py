@@ -186,6 +186,12 @@ def check_jacobian(
         return _check_against_platform(
             hand_fn, reference, samples, convention, parametrisation, point, rtol, atol
         )
+    if convention != "auto" or parametrisation != "zxz" or point is not None:
+        raise ValueError(
+            "convention, parametrisation, point: only with a platform as the reference "
+            "(check_jacobian(hand, platform, poses, ...)); an explicit reference function is "
+            "compared as it is"
+        )
     samples = np.asarray(samples)
     if samples.ndim < 1 or samples.shape[0] == 0:
         raise ValueError(f"samples: expected a non-empty batch (N, ...), got shape {samples.shape}")
