@@ -166,10 +166,9 @@ def _quaternion(R: Array, reference: Array) -> Array:
     return jnp.where(q @ reference < 0, -q, q)
 
 
-def _rotation_vector(R: Array, reference: Array) -> Array:
-    """``angle · axis`` with angle in [0, π] (the reference picks the quaternion's sign only
-    through its own rotation, so the principal vector is returned)."""
-    del reference
+def _rotation_vector(R: Array) -> Array:
+    """``angle · axis`` with angle in [0, π]: the principal rotation vector, from the
+    quaternion with qw >= 0."""
     w, *v = _quaternion(R, jnp.array([1.0, 0.0, 0.0, 0.0], R.dtype))
     v = jnp.stack(v)
     sin_half_sq = v @ v
@@ -227,7 +226,7 @@ def coordinates_from_rotation(
         return _roll_pitch_yaw(R, ref[::-1], principal)[::-1]
     if parametrisation == "quaternion":
         return _quaternion(R, ref)
-    return _rotation_vector(R, ref)
+    return _rotation_vector(R)
 
 
 def convert_pose(
