@@ -118,7 +118,7 @@ def test_only_programs_a_name_can_vouch_for_are_kept():
 
     row = _analysis._row_program("paper")  # what force_analysis maps
     assert _compile_cache.stable_name(row) == (
-        "gsp_jax._analysis._analysis_of_row([('method', 'paper')])"
+        "gsp_jax._analysis._analysis_of_row([('method', 'paper'), ('parametrisation', 'zxz')])"
     )
     assert (
         _compile_cache.stable_name(_analysis.force_analysis) == "gsp_jax._analysis.force_analysis"

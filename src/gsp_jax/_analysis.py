@@ -96,7 +96,7 @@ def analyse_state(
     )
 
 
-def _analysis_of_row(platform, states, shared, *, method, parametrisation="zxz"):
+def _analysis_of_row(platform, states, shared, *, method, parametrisation):
     loads, threshold = shared
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
     options = dict(method=method, parametrisation=parametrisation)
@@ -105,8 +105,6 @@ def _analysis_of_row(platform, states, shared, *, method, parametrisation="zxz")
 
 @cache
 def _row_program(method: str, parametrisation: str = "zxz"):
-    if parametrisation == "zxz":  # the name the compile cache has kept it under
-        return partial(_analysis_of_row, method=method)
     return partial(_analysis_of_row, method=method, parametrisation=parametrisation)
 
 

@@ -187,13 +187,13 @@ def actuator_forces_twist(
     return forces
 
 
-def _forces_of_row(platform, states, loads, *, method, parametrisation="zxz"):
+def _forces_of_row(platform, states, loads, *, method, parametrisation):
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
     options = dict(method=method, parametrisation=parametrisation)
     return state_forces(platform, rho, rho_dot, rho_ddot, loads, **options)
 
 
-def _checked_forces_of_row(platform, states, loads, *, method, parametrisation="zxz"):
+def _checked_forces_of_row(platform, states, loads, *, method, parametrisation):
     """The forces and what :func:`check_batch` needs, from one solve."""
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
     options = dict(method=method, parametrisation=parametrisation)
@@ -204,8 +204,6 @@ def _checked_forces_of_row(platform, states, loads, *, method, parametrisation="
 @cache
 def _row_program(method: str, checked: bool = False, parametrisation: str = "zxz"):
     row = _checked_forces_of_row if checked else _forces_of_row
-    if parametrisation == "zxz":  # the name the compile cache has kept it under
-        return partial(row, method=method)
     return partial(row, method=method, parametrisation=parametrisation)
 
 
