@@ -22,7 +22,6 @@ from jax import Array
 from ._checks import check_count
 from ._platform import paper_poses
 
-COLUMNS = ("t", "x", "y", "z", "psi", "theta", "phi")
 #: The orientation columns of a trajectory CSV, by parametrisation (see
 #: :mod:`gsp_jax._parametrisations`); a file names exactly one set.
 ORIENTATION_COLUMNS = {
@@ -41,11 +40,9 @@ def pose_columns(parametrisation: str) -> tuple[str, ...] | None:
     return ("x", "y", "z", *ORIENTATION_COLUMNS[parametrisation])
 
 
-#: The optional rate columns of a trajectory CSV: pose velocities and accelerations.
-RATE_COLUMNS = {
-    "velocities": tuple(f"{c}_dot" for c in COLUMNS[1:]),
-    "accelerations": tuple(f"{c}_ddot" for c in COLUMNS[1:]),
-}
+#: The optional rate columns of a trajectory CSV: each pose column's name with this suffix,
+#: for its velocity and its acceleration.
+RATE_SUFFIXES = {"velocities": "_dot", "accelerations": "_ddot"}
 #: Largest ``|‖q‖ - 1|`` of a logged quaternion: a unit quaternion printed to 3 decimals is
 #: within 2e-3; a column that is not a quaternion at all is far outside.
 QUATERNION_NORM_TOLERANCE = 0.02
@@ -259,7 +256,7 @@ def _read_table(path, *, degrees: bool, rates: bool) -> TrajectoryLog:
         _check_unit(path, poses[:, 3:], lines)
     elif not degrees:
         _suspect_degrees(path, poses[:, 3:], names[4 : 1 + size])
-    blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_COLUMNS]
+    blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_SUFFIXES]
     if degrees:  # angles, angular rates and accelerations: degrees to radians
         blocks = [
             b if b is None else np.column_stack([b[:, :3], np.deg2rad(b[:, 3:])]) for b in blocks
@@ -302,7 +299,7 @@ def _columns(path: Path, header: list[str], rates: bool) -> tuple[str, list[str]
         )
     names = list(pose)
     groups = {}
-    for group, suffix in (("velocities", "_dot"), ("accelerations", "_ddot")) if rates else ():
+    for group, suffix in RATE_SUFFIXES.items() if rates else ():
         columns = [f"{c}{suffix}" for c in pose[1:]]
         present = [c for c in columns if c in header]
         if present and len(present) < len(columns):
