@@ -43,6 +43,12 @@ def solve(A: Array, b: Array) -> Array:
     return jnp.stack(x)
 
 
+def solve_columns(A: Array, B: Array) -> Array:
+    """``X`` with ``A @ X = B``, ``B`` ``(n, k)``: :func:`solve` for each column (the inverse
+    for ``B = I``)."""
+    return jax.vmap(solve, (None, 1), 1)(A, B)
+
+
 def _triangularise(A: Array, b: Array | None):
     """Householder reflections applied to ``A`` (and ``b``, if given) until ``A`` is upper
     triangular: ``(R, Qᵀ b)``."""

@@ -32,7 +32,7 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 from ._kinematics import leg_vectors_pose, split_pose
-from ._linalg import solve
+from ._linalg import solve_columns
 from ._parametrisations import Parametrisation, rotation_from_coordinates
 from ._platform import Platform
 from ._rotations import so3_exp
@@ -125,7 +125,7 @@ def reference_jacobian(
     frame = "body" if "body" in convention else "world"
     J = _twist_jacobian(platform, p_world, R, point, frame, convention.endswith("-psi"))
     if convention.startswith("forward"):
-        return jax.vmap(solve, (None, 1), 1)(J, jnp.eye(6, dtype=J.dtype))
+        return solve_columns(J, jnp.eye(6, dtype=J.dtype))
     return J
 
 

@@ -20,14 +20,13 @@ includes what the prismatic joints' friction takes.
 
 from typing import Literal, NamedTuple
 
-import jax
 import jax.numpy as jnp
 from jax import Array
 
 from ._friction import friction_terms
 from ._kinematics import jacobians, leg_vectors_pose, twist_jacobian_pose
 from ._legs import legs_wrench
-from ._linalg import solve
+from ._linalg import solve, solve_columns
 from ._loads import Loads
 from ._motion import RigidMotion, k1_matrix
 from ._parametrisations import Parametrisation, body_rate_matrix, motion_from_pose
@@ -71,7 +70,7 @@ def forces_for_motion(
         return -2 * q * solve(J.T, F1) + prismatic
     # eq. (15) literally: Q = [(∂Ψ/∂ρ)⁻¹ (∂Ψ/∂q)]ᵀ K1ᵀ F1.
     dpsi_dq, dpsi_drho = jacobians(platform, q, rho, parametrisation=parametrisation)
-    Q = jax.vmap(solve, (None, 1), 1)(dpsi_drho, dpsi_dq).T @ rate_map(rho, parametrisation).T @ F1
+    Q = solve_columns(dpsi_drho, dpsi_dq).T @ rate_map(rho, parametrisation).T @ F1
     return Q + prismatic
 
 

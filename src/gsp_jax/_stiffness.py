@@ -19,7 +19,7 @@ from jaxtyping import ArrayLike, Float
 
 from ._checks import check_array
 from ._kinematics import leg_vectors_pose, twist_jacobian_pose
-from ._linalg import solve
+from ._linalg import solve_columns
 from ._platform import Platform
 from ._rotations import rotation_matrix
 
@@ -81,4 +81,4 @@ def cartesian_compliance(
     and units as :func:`cartesian_stiffness`, inverted). Grows without bound towards a
     singularity; check :func:`gsp_jax.singularity_measures` there."""
     K = cartesian_stiffness(platform, rho, leg_stiffness, frame=frame)
-    return jax.vmap(solve, (None, 1), 1)(K, jnp.eye(6, dtype=K.dtype))
+    return solve_columns(K, jnp.eye(6, dtype=K.dtype))
