@@ -15,6 +15,7 @@ import numpy as np
 
 from ._smoothing import (
     COORDINATES,
+    SMOOTHING_ORDER,
     check_samples,
     lowpass,
     printed_resolution,
@@ -132,7 +133,7 @@ def _format_step(step: float) -> str:
 
 
 def derivative_noise(
-    times, poses, resolution=None, *, cutoff_hz=None, order: int = 4, columns=None
+    times, poses, resolution=None, *, cutoff_hz=None, order: int = SMOOTHING_ORDER, columns=None
 ) -> DerivativeNoise:
     """What the printed precision of logged poses implies for the natural spline's derivatives.
 

@@ -20,6 +20,9 @@ COORDINATES = ("x", "y", "z", "psi", "theta", "phi")
 
 ANGLES = slice(3, 6)
 
+#: Butterworth order of one pass of the zero-phase filter (twice that in effect).
+SMOOTHING_ORDER = 4
+
 
 #: Relative spread of the time steps (about their median) still called uniform.
 _UNIFORM_SPREAD = 1e-3
@@ -29,7 +32,7 @@ _UNIFORM_SPREAD = 1e-3
 _PAD_PERIODS = 6
 
 
-def smooth_samples(times, poses, cutoff_hz, *, order: int = 4) -> np.ndarray:
+def smooth_samples(times, poses, cutoff_hz, *, order: int = SMOOTHING_ORDER) -> np.ndarray:
     """Zero-phase low-pass filter of logged poses at ``cutoff_hz``, before any derivative.
 
     A Butterworth filter (:func:`scipy.signal.butter`, second-order sections) run forward and
@@ -107,7 +110,7 @@ def rates_from_samples(
     not smoothed, and not checked against the poses. In another ``parametrisation`` the
     orientation coordinates are smoothed and splined as they are, angles unwrapped where
     they are angles (``"xyz"``, ``"zyx"``); a quaternion log's signs are made continuous
-    (``q`` and ``-q`` are one rotation) before, by :func:`continuous_quaternions`.
+    (``q`` and ``-q`` are one rotation) before (:func:`continuous_orientation`).
 
     Args:
         times: ``(n,)`` strictly increasing, s (uniformly sampled when smoothing).
@@ -125,14 +128,9 @@ def rates_from_samples(
         name: _check_rates(name, value, (n, m))
         for name, value in [("velocities", velocities), ("accelerations", accelerations)]
     }
-    if parametrisation in ("zxz", "xyz", "zyx"):
-        rho = unwrap_angles(poses)
-    elif parametrisation == "quaternion":
-        rho = continuous_quaternions(poses)
-    else:
-        rho = poses
+    rho = continuous_orientation(poses, parametrisation)
     if cutoff_hz is not None:
-        rho = lowpass(times, rho, cutoff_hz, 4)
+        rho = lowpass(times, rho, cutoff_hz, SMOOTHING_ORDER)
     _, rho_dot, rho_ddot = spline_rates(times, rho)
     if given["velocities"] is not None:
         rho_dot = given["velocities"]
@@ -156,6 +154,17 @@ def spline_rates(times, values):
     with jax.enable_x64(True):
         spline = fit_spline(times, values, boundary="natural")
         return tuple(np.asarray(a, dtype=np.float64) for a in sample_spline(spline, times))
+
+
+def continuous_orientation(poses: np.ndarray, parametrisation: str) -> np.ndarray:
+    """A pose log ``(n, m)`` whose orientation coordinates change only with the motion:
+    Euler-type angles unwrapped (a 2π jump is no turn), a quaternion's sign flips joined
+    (:func:`continuous_quaternions`); other coordinates as they are."""
+    if parametrisation in ("zxz", "xyz", "zyx"):
+        return unwrap_angles(poses)
+    if parametrisation == "quaternion":
+        return continuous_quaternions(poses)
+    return poses
 
 
 def continuous_quaternions(poses: np.ndarray) -> np.ndarray:
