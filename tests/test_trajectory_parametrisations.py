@@ -184,3 +184,21 @@ def test_quaternion_sign_flips_in_a_log_are_not_motion():
     for a, b in zip(got, expected, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-12)
     assert jnp.all(jnp.isfinite(jnp.asarray(got[2])))
+
+
+def test_noise_is_judged_on_the_joined_quaternions(paper):
+    """A log printed to 4 decimals whose quaternions flip sign every third row: the flips are
+    not motion, so the noise warning must be the unflipped log's (the flips' jumps would
+    otherwise count as a huge signal and hide the noise)."""
+    t, position, rotation = _motion(rate_hz=500)
+    x, y, z, w = rotation.as_quat().T
+    poses = np.round(np.column_stack([position, w, x, y, z]), 4)
+    flipped = poses.copy()
+    flipped[1::3, 3:] *= -1
+    position[:, 2] += 2.1  # the paper's machine: the forces themselves are not under test
+    poses[:, :3] = flipped[:, :3] = np.round(position, 4)
+    options = dict(samples_per_interval=2, parametrisation="quaternion")
+    expected = gsp_jax.trajectory_forces(paper, t, poses, **options).noise
+    got = gsp_jax.trajectory_forces(paper, t, flipped, **options).noise
+    assert expected.noisy and got.noisy
+    np.testing.assert_allclose(got.fraction, expected.fraction, rtol=1e-12)

@@ -12,7 +12,7 @@ from ._legs import Legs
 from ._loads import STANDARD_GRAVITY
 from ._parametrisations import Parametrisation
 from ._platform import Platform
-from ._smoothing import printed_resolution, rates_from_samples
+from ._smoothing import continuous_orientation, printed_resolution, rates_from_samples
 from ._sweeps import TrajectoryCheck, check_trajectory, sweep
 from ._trajectory import Spline, fit_spline, pose_columns
 
@@ -119,8 +119,13 @@ def trajectory_forces(
         resolution = printed_resolution(poses)
         if printed_degrees:
             resolution[3:] = np.deg2rad(printed_resolution(np.rad2deg(poses[:, 3:])))
+        # Judged on the orientation the spline is fitted to: a quaternion's sign flips,
+        # joined there, would otherwise count as signal and hide the noise.
+        continuous = continuous_orientation(poses, parametrisation)
         columns = pose_columns(parametrisation)
-        noise = derivative_noise(times, poses, resolution, cutoff_hz=cutoff_hz, columns=columns)
+        noise = derivative_noise(
+            times, continuous, resolution, cutoff_hz=cutoff_hz, columns=columns
+        )
     # rho is the poses as the rates were taken from them (smoothed, angles unwrapped).
     spline = fit_spline(times, rho, boundary="natural")
     options = dict(
