@@ -218,8 +218,10 @@ def coordinates_from_rotation(
     principal = reference is None
     if parametrisation == "zxz":
         angles = euler_angles(R, ref)
+        if not principal:
+            return angles
         flipped = _wrap(jnp.stack([angles[0] + jnp.pi, -angles[1], angles[2] + jnp.pi]))
-        return jnp.where(principal & (angles[1] < 0), flipped, angles)
+        return jnp.where(angles[1] < 0, flipped, angles)
     if parametrisation == "xyz":
         return _roll_pitch_yaw(R, ref, principal)
     if parametrisation == "zyx":

@@ -14,7 +14,7 @@ from ._kinematics import (
     characteristic_length,
     measures_from_twist_jacobian,
 )
-from ._parametrisations import COORDINATE_COUNTS, check_parametrisation, pose_size
+from ._parametrisations import check_parametrisation, pose_size
 from ._solve import METHODS
 
 
@@ -25,10 +25,11 @@ class NearSingularWarning(UserWarning):
 def check_options(method, gravity, parametrisation="zxz") -> None:
     if method not in METHODS:
         raise ValueError(f"method: expected 'twist' or 'paper', got {method!r}")
-    if check_parametrisation(parametrisation) != 3 and method == "paper":
+    count = check_parametrisation(parametrisation)
+    if count != 3 and method == "paper":
         raise ValueError(
             f"method='paper' needs three orientation coordinates (eq. (15) inverts ∂Ψ/∂ρ); "
-            f"{parametrisation!r} has {COORDINATE_COUNTS[parametrisation]}: use method='twist'"
+            f"{parametrisation!r} has {count}: use method='twist'"
         )
     check_array("gravity", gravity, ())
 
