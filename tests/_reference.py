@@ -40,3 +40,15 @@ def random_platform(seed: int) -> gsp_jax.Platform:
         leg_min=0.5,
         leg_max=6.0,
     )
+
+
+def world_rates(R, t, h=1e-4):
+    """ω and ε in the world frame of the rotation ``R(t)`` (a NumPy ``(3, 3)`` function of
+    time) at ``t``, by central differences: ``hat(ω) = Ṙ Rᵀ``. Error ~h² (ω) and ~h² + eps/h²
+    (ε): about 1e-7 relative with h = 1e-4."""
+
+    def omega(s):
+        W = (R(s + h) - R(s - h)) @ R(s).T / (2 * h)
+        return 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
+
+    return omega(t), (omega(t + h) - omega(t - h)) / (2 * h)

@@ -6,6 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _reference import world_rates
 from scipy.spatial.transform import Rotation
 
 import gsp_jax
@@ -190,7 +191,7 @@ def test_level_motion_in_roll_pitch_yaw_matches_the_twist_form(paper):
     def pose(t):
         return jnp.stack([0.0, 0.0, 2.3, 0.1 * jnp.sin(t), 0.05 * t, 0.0])
 
-    t, h = 0.0, 1e-4
+    t = 0.0
     rho, rho_dot = pose(t), jax.jacfwd(pose)(t)
     rho_ddot = jax.jacfwd(jax.jacfwd(pose))(t)
     Q = gsp_jax.actuator_forces(paper, rho, rho_dot, rho_ddot, parametrisation="xyz")
@@ -198,13 +199,9 @@ def test_level_motion_in_roll_pitch_yaw_matches_the_twist_form(paper):
     def R(s):
         return np.asarray(rotation_from_coordinates(pose(s)[3:], "xyz"))
 
-    def omega_world(s):
-        W = (R(s + h) - R(s - h)) @ R(s).T / (2 * h)
-        return 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
-
-    epsilon_world = (omega_world(t + h) - omega_world(t - h)) / (2 * h)
+    omega_world, epsilon_world = world_rates(R, t)
     twist = gsp_jax.actuator_forces_twist(
-        paper, rho[:3], R(t), rho_ddot[:3], omega_world(t), epsilon_world, frame="world"
+        paper, rho[:3], R(t), rho_ddot[:3], omega_world, epsilon_world, frame="world"
     )
     # Nested central differences with h = 1e-4: ~1e-7 relative in ε; Q is dominated by gravity.
     np.testing.assert_allclose(Q, twist, rtol=1e-6)

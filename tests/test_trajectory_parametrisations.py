@@ -7,6 +7,7 @@ import json
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _reference import world_rates
 from scipy.spatial.transform import Rotation
 
 import gsp_jax
@@ -20,12 +21,17 @@ def _write(path, header, rows):
     return path
 
 
+def _roll_pitch_yaw(t):
+    """The orientation of :func:`_motion` at times ``t``, rad, ``(..., 3)``."""
+    return np.stack(
+        [0.08 * np.sin(2 * np.pi * t), 0.05 * np.sin(np.pi * t), 0.02 * np.sin(3 * t)], -1
+    )
+
+
 def _motion(rate_hz=200, seconds=0.5):
     """A desktop heave-and-tilt log through the level pose (where Z-X-Z rates do not exist)."""
     t = np.arange(0, seconds, 1 / rate_hz)
-    rpy = np.column_stack(
-        [0.08 * np.sin(2 * np.pi * t), 0.05 * np.sin(np.pi * t), 0.02 * np.sin(3 * t)]
-    )
+    rpy = _roll_pitch_yaw(t)
     position = np.column_stack([0 * t, 0.002 * np.sin(t), 0.2 + 0.01 * np.sin(3 * np.pi * t)])
     return t, position, Rotation.from_euler("xyz", rpy)
 
@@ -144,7 +150,7 @@ def test_forces_agree_whichever_the_log_writes(tmp_path):
     # And against the exact motion, solved as a twist (no parametrisation at all).
     t, position, rotation = _motion()
     k = 50
-    omega_world, epsilon_world = _exact_rates(t[k])
+    omega_world, epsilon_world = world_rates(_rotation, t[k])
     exact = gsp_jax.actuator_forces_twist(
         platform,
         position[k],
@@ -157,18 +163,9 @@ def test_forces_agree_whichever_the_log_writes(tmp_path):
     np.testing.assert_allclose(forces["xyz"][k], exact, atol=1e-4 * scale)
 
 
-def _exact_rates(t, h=1e-4):
-    """ω and ε of :func:`_motion` in the world frame, by central differences of R(t)."""
-
-    def R(s):
-        rpy = [0.08 * np.sin(2 * np.pi * s), 0.05 * np.sin(np.pi * s), 0.02 * np.sin(3 * s)]
-        return Rotation.from_euler("xyz", rpy).as_matrix()
-
-    def omega(s):
-        W = (R(s + h) - R(s - h)) @ R(s).T / (2 * h)
-        return 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
-
-    return omega(t), (omega(t + h) - omega(t - h)) / (2 * h)
+def _rotation(s):
+    """R(t) of :func:`_motion`."""
+    return Rotation.from_euler("xyz", _roll_pitch_yaw(s)).as_matrix()
 
 
 def test_quaternion_sign_flips_in_a_log_are_not_motion():
