@@ -90,6 +90,7 @@ from ._parametrisations import body_rate_matrix as body_rate_matrix
 from ._parametrisations import convert_pose as convert_pose
 from ._parametrisations import coordinates_from_rotation as coordinates_from_rotation
 from ._parametrisations import motion_from_pose as motion_from_pose
+from ._parametrisations import pose_size as pose_size
 from ._parametrisations import rotation_from_coordinates as rotation_from_coordinates
 from ._platform import Platform as Platform
 from ._platform import paper_platform as paper_platform
@@ -127,6 +128,7 @@ from ._trajectory import dense_times as dense_times
 from ._trajectory import evaluate_spline as evaluate_spline
 from ._trajectory import fit_spline as fit_spline
 from ._trajectory import paper_track as paper_track
+from ._trajectory import pose_columns as pose_columns
 from ._trajectory import read_trajectory as read_trajectory
 from ._trajectory import read_trajectory_csv as read_trajectory_csv
 from ._trajectory import read_trajectory_rates as read_trajectory_rates

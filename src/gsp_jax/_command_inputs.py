@@ -200,11 +200,24 @@ def add_section_options(parser, names=tuple(SECTION_LABELS)) -> None:
         )
 
 
-def check_workspace_options(args) -> None:
-    """The grid options: one kind of map, finite values, ranges that are ranges, and radians
-    that do not look like degrees."""
-    from . import MAX_PLAUSIBLE_TILT
+#: What ``gsp-jax workspace --parametrisation`` takes: every parametrisation but the matrix's
+#: nine entries.
+WORKSPACE_PARAMETRISATIONS = ("zxz", "xyz", "zyx", "quaternion", "rotvec")
 
+
+def check_workspace_options(args) -> None:
+    """The grid options: one kind of map, finite values, ranges that are ranges, an
+    orientation with as many coordinates as its parametrisation has, and radians that do not
+    look like degrees."""
+    from . import MAX_PLAUSIBLE_TILT, pose_columns
+    from ._parametrisations import COORDINATE_COUNTS
+    from ._trajectory import TILT_COORDINATES
+
+    if args.parametrisation not in WORKSPACE_PARAMETRISATIONS:
+        raise InputError(
+            f"--parametrisation: expected one of {', '.join(WORKSPACE_PARAMETRISATIONS)}, "
+            f"got {args.parametrisation!r}"
+        )
     check_option(args, "grid", "n")
     check_option(args, "finite", "z", "orientation", "position")
     check_option(args, "positive", "tilt")
@@ -222,6 +235,15 @@ def check_workspace_options(args) -> None:
             raise InputError("give --x MIN MAX --y MIN MAX --z Z (or --position X Y Z --tilt MAX)")
         if args.position is not None:
             raise InputError("--position is the centre of a --tilt map; give --tilt MAX too")
+    names = pose_columns(args.parametrisation)[3:]
+    if args.orientation is not None and len(args.orientation) != len(names):
+        raise InputError(
+            f"--orientation: {args.parametrisation!r} orientations have "
+            f"{COORDINATE_COUNTS[args.parametrisation]} coordinates ({', '.join(names)}), "
+            f"got {len(args.orientation)}"
+        )
+    if args.degrees and args.parametrisation == "quaternion" and args.orientation is not None:
+        raise InputError("--degrees: a quaternion --orientation has no angles to convert")
     if args.degrees:
         return
     # Radians declared: a tilt beyond a half turn is none, one beyond any real tilt is suspect.
@@ -230,14 +252,21 @@ def check_workspace_options(args) -> None:
             f"--tilt: {args.tilt:g} rad is more than a half turn (pi): were they degrees? "
             "use --degrees"
         )
-    theta = args.tilt if args.tilt is not None else (args.orientation or [0.0] * 3)[1]
-    if abs(theta) > MAX_PLAUSIBLE_TILT:
-        name = "--tilt" if args.tilt is not None else "--orientation THETA"
-        print(
-            f"gsp-jax: warning: {name} {theta:g} rad ({math.degrees(theta):.0f} deg) is beyond "
-            f"any real tilt ({MAX_PLAUSIBLE_TILT:g} rad): were they degrees? use --degrees",
-            file=sys.stderr,
-        )
+    if args.tilt is not None:
+        tilts = {"--tilt": args.tilt}
+    elif args.parametrisation == "quaternion":
+        tilts = {}
+    else:
+        given = dict(zip(names, args.orientation or [0.0] * len(names), strict=True))
+        tilts = {f"--orientation {n.upper()}": given[n] for n in TILT_COORDINATES if n in given}
+    for name, tilt in tilts.items():
+        if abs(tilt) > MAX_PLAUSIBLE_TILT:
+            print(
+                f"gsp-jax: warning: {name} {tilt:g} rad ({math.degrees(tilt):.0f} deg) is "
+                f"beyond any real tilt ({MAX_PLAUSIBLE_TILT:g} rad): were they degrees? use "
+                "--degrees",
+                file=sys.stderr,
+            )
 
 
 def terminate(signum, frame):

@@ -17,6 +17,7 @@ spacing between anchors on each body and of bounds on the anchors' radii and hei
 """
 
 from dataclasses import dataclass
+from functools import partial
 from typing import Literal, NamedTuple
 
 import jax
@@ -30,6 +31,7 @@ from ._kinematics import characteristic_length, homogenised_jacobian
 from ._layouts import Layout, layout_platform
 from ._linalg import singular_values
 from ._loads import STANDARD_GRAVITY, Loads
+from ._parametrisations import Parametrisation, pose_size
 from ._platform import Platform
 from ._solve import solve_state
 from ._trajectory import Spline, dense_times, sample_spline
@@ -90,16 +92,24 @@ class DesignObjective:
                 raise ValueError(f"{name}: expected (low, high) with low < high, got {bounds}")
 
 
-class DesignProblem(NamedTuple):
+@partial(
+    jax.tree_util.register_dataclass,
+    data_fields=["template", "rho", "rho_dot", "rho_ddot", "external_wrench", "gravity", "home_z"],
+    meta_fields=["parametrisation"],
+)
+@dataclass(frozen=True)
+class DesignProblem:
     """What a layout is judged on (a pytree; build it with :func:`design_problem`).
 
     Attributes:
         template: platform whose mass, inertia, centre of mass and stroke limits are kept.
-        rho, rho_dot, rho_ddot: the states, ``(N, 6)``, m and rad (and rates).
+        rho, rho_dot, rho_ddot: the states, ``(N, m)``: poses in ``parametrisation`` (m and
+            rad) and their two time derivatives.
         external_wrench: working wrench ``(f_world, m_world)`` at P, N and N m, ``(6,)``.
         gravity: m/s² along -z of the world.
         home_z: height of the platform origin at the home pose, m (used by layouts with a
             ``height``).
+        parametrisation: that of the states (static: part of the pytree's structure).
     """
 
     template: Platform
@@ -109,6 +119,7 @@ class DesignProblem(NamedTuple):
     external_wrench: Array
     gravity: Array
     home_z: Array
+    parametrisation: Parametrisation = "zxz"
 
 
 def design_problem(
@@ -120,24 +131,33 @@ def design_problem(
     external_wrench=None,
     gravity: float = STANDARD_GRAVITY,
     home_z: float | None = None,
+    parametrisation: Parametrisation = "zxz",
 ) -> DesignProblem:
     """A design problem from a trajectory (sampled densely between its knots), static poses
     (a workspace sample, at rest), or both.
 
     Args:
         template: keeps its mass, inertia, centre of mass and stroke limits.
-        trajectory: a :class:`gsp_jax.Spline`, sampled ``samples_per_interval`` times per knot
-            interval.
-        poses: ``(M, 6)`` poses held at rest, m and rad.
+        trajectory: a :class:`gsp_jax.Spline` of poses in ``parametrisation``, sampled
+            ``samples_per_interval`` times per knot interval.
+        poses: ``(M, m)`` poses in ``parametrisation`` held at rest, m and rad.
         external_wrench: ``(6,)``, N and N m (default 0).
         gravity: m/s².
         home_z: default: the mean height of P over the states.
+        parametrisation: of the trajectory's and the poses' coordinates
+            (:data:`gsp_jax.PARAMETRISATIONS`; default the paper's Z-X-Z).
     """
+    size = pose_size(parametrisation)
     parts = []
     if trajectory is not None:
+        if trajectory.values.shape[-1] != size:
+            raise ValueError(
+                f"trajectory: its values have {trajectory.values.shape[-1]} columns, a "
+                f"{parametrisation!r} pose has {size}"
+            )
         parts.append(sample_spline(trajectory, dense_times(trajectory, samples_per_interval)))
     if poses is not None:
-        check_array("poses", poses, (-1, 6))
+        check_array("poses", poses, (-1, size))
         poses = jnp.asarray(poses)
         parts.append((poses, jnp.zeros_like(poses), jnp.zeros_like(poses)))
     if not parts:
@@ -158,6 +178,7 @@ def design_problem(
         jnp.asarray(external_wrench, dtype),
         jnp.asarray(gravity, dtype),
         jnp.asarray(home_z, dtype),
+        parametrisation,
     )
 
 
@@ -196,7 +217,9 @@ def _condition_and_forces(platform, problem, kind):
     the states by :func:`gsp_jax._batching.map_states`."""
 
     def one(platform, rho, rho_dot, rho_ddot, loads):
-        _, q, J, Q = solve_state(platform, rho, rho_dot, rho_ddot, loads)
+        _, q, J, Q = solve_state(
+            platform, rho, rho_dot, rho_ddot, loads, parametrisation=problem.parametrisation
+        )
         if kind == "homogenised":
             J = homogenised_jacobian(J, q, characteristic_length(platform))
         s = singular_values(J)

@@ -5,6 +5,7 @@ import numpy as np
 
 from ._io import platform_to_dict
 from ._loads import STANDARD_GRAVITY
+from ._parametrisations import Parametrisation
 from ._sizing import SizingReport, sizing_report
 from ._sweeps import TrajectoryCheck, check_trajectory
 
@@ -34,10 +35,11 @@ def check_designs(
     samples_per_interval: int,
     external_wrench=None,
     gravity: float = STANDARD_GRAVITY,
+    parametrisation: Parametrisation = "zxz",
 ) -> tuple[dict, dict]:
     """Each named platform of ``designs`` checked along ``trajectory`` (a
-    :class:`gsp_jax.Spline`): ``(summaries, checks)``, dicts by the same names, of
-    :func:`design_summary` and :class:`gsp_jax.TrajectoryCheck`."""
+    :class:`gsp_jax.Spline` of poses in ``parametrisation``): ``(summaries, checks)``, dicts
+    by the same names, of :func:`design_summary` and :class:`gsp_jax.TrajectoryCheck`."""
     summaries, checks = {}, {}
     for key, design in designs.items():
         check = check_trajectory(
@@ -46,6 +48,7 @@ def check_designs(
             samples_per_interval=samples_per_interval,
             external_wrench=external_wrench,
             gravity=gravity,
+            parametrisation=parametrisation,
         )
         checks[key] = check
         summaries[key] = design_summary(

@@ -1,35 +1,51 @@
 """Square pose grids for workspace maps: tilt maps at one position, position maps in one
-horizontal plane. Poses ``(x, y, z, psi, theta, phi)`` in m and radians, world frame."""
+horizontal plane. Positions in m (world frame), orientations in any parametrisation
+(:mod:`gsp_jax._parametrisations`), radians."""
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
+from ._parametrisations import Parametrisation, check_parametrisation, coordinates_from_rotation
+from ._rotations import rotation_matrix
 from ._sweeps import orientation_grid, position_grid
 
 
-def tilt_grid(position, max_tilt: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def tilt_grid(
+    position, max_tilt: float, n: int, *, parametrisation: Parametrisation = "zxz"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Orientations at one ``position`` (m) that tilt the platform by θ in ``[0, max_tilt]``
-    (radians) towards an azimuth ψ in ``[-π, π]``, with φ = -ψ so that no tilt carries a net
-    twist about z (Rz(ψ) Rx(θ) Rz(-ψ) at θ = 0 is the identity).
+    (radians) towards an azimuth ψ in ``[-π, π]``: ``Rz(ψ) Rx(θ) Rz(-ψ)``, so that no tilt
+    carries a net twist about z (at θ = 0 it is the identity).
 
-    Returns ``(poses, psi, theta)``: poses ``(n, n, 6)`` indexed ``[i, j]`` as ``psi[i],
+    In Z-X-Z these are the angles ``(ψ, θ, -ψ)``; in another ``parametrisation`` the same
+    rotations' coordinates (principal branch, :func:`gsp_jax.coordinates_from_rotation`).
+
+    Returns ``(poses, psi, theta)``: poses ``(n, n, m)`` indexed ``[i, j]`` as ``psi[i],
     theta[j]``, and the two axes, radians.
     """
+    check_parametrisation(parametrisation)
     psi = np.linspace(-np.pi, np.pi, n)
     theta = np.linspace(0.0, float(max_tilt), n)
     poses = np.array(orientation_grid(position, psi, theta, [0.0]))[:, :, 0]
     poses[..., 5] = -poses[..., 3]
-    return poses, psi, theta
+    if parametrisation == "zxz":
+        return poses, psi, theta
+    to_coordinates = jax.vmap(lambda R: coordinates_from_rotation(R, parametrisation))
+    R = jax.vmap(rotation_matrix)(jnp.asarray(poses[..., 3:].reshape(-1, 3)))
+    coordinates = np.asarray(to_coordinates(R)).reshape(n, n, -1)
+    return np.concatenate([poses[..., :3], coordinates], axis=-1), psi, theta
 
 
 def plane_grid(
     orientation, x_range, y_range, z: float, n: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions on an ``n`` x ``n`` grid over ``x_range`` x ``y_range`` (each ``(min, max)``,
-    m, ends included) at height ``z`` (m), all at one ``orientation`` ``(psi, theta, phi)``
-    (radians).
+    m, ends included) at height ``z`` (m), all at one ``orientation``: its coordinates in any
+    parametrisation (``(psi, theta, phi)`` for Z-X-Z, radians; four for a quaternion, ...).
 
-    Returns ``(poses, x, y)``: poses ``(n, n, 6)`` indexed ``[i, j]`` as ``x[i], y[j]``, and
-    the two axes, m.
+    Returns ``(poses, x, y)``: poses ``(n, n, 3 + len(orientation))`` indexed ``[i, j]`` as
+    ``x[i], y[j]``, and the two axes, m.
     """
     x, y = np.linspace(*x_range, n), np.linspace(*y_range, n)
     poses = np.asarray(position_grid(orientation, x, y, [z]))[:, :, 0]

@@ -27,6 +27,7 @@ from ._actuators import BallScrewDrive, check_drive, drive_requirements
 from ._friction import JointFriction
 from ._legs import Legs
 from ._platform import FIELDS, Platform
+from ._trajectory import pose_columns
 
 REQUIRED = ("base_anchors", "platform_anchors")
 SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive}
@@ -279,31 +280,30 @@ def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None)
     return path
 
 
-WORKSPACE_COLUMNS = (
-    "x",
-    "y",
-    "z",
-    "psi",
-    "theta",
-    "phi",
-    "condition_number",
-    "max_abs_force",
-    "within_stroke",
-    "near_singular",
-)
+#: The columns of a workspace CSV after the pose's (:func:`gsp_jax.pose_columns`).
+WORKSPACE_COLUMNS = ("condition_number", "max_abs_force", "within_stroke", "near_singular")
 
 
 def write_workspace_csv(path, poses, result) -> Path:
-    """Write a workspace map (:func:`gsp_jax.workspace_map` at ``poses``, ``(..., 6)``) as
-    ``x, y, z`` (m), ``psi, theta, phi`` (rad), ``condition_number``, ``max_abs_force`` (N),
-    ``within_stroke`` and ``near_singular`` (0/1), one row per pose in C order. Atomic: an
-    existing file is replaced only by a complete one."""
+    """Write a workspace map (:func:`gsp_jax.workspace_map` at ``poses``, ``(..., m)``) as the
+    pose columns of its parametrisation (``x, y, z`` in m, then ``psi, theta, phi`` in rad for
+    Z-X-Z, ``qw, qx, qy, qz`` for a quaternion, ...: :func:`gsp_jax.pose_columns`), then
+    ``condition_number``, ``max_abs_force`` (N), ``within_stroke`` and ``near_singular``
+    (0/1), one row per pose in C order. Atomic: an existing file is replaced only by a
+    complete one."""
     path = Path(path)
+    names = pose_columns(result.parametrisation)
+    poses = np.asarray(poses)
+    if poses.shape[-1] != len(names):
+        raise ValueError(
+            f"poses: expected (..., {len(names)}) for {result.parametrisation!r} poses, "
+            f"got {poses.shape}"
+        )
     with replacing(path, newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(WORKSPACE_COLUMNS)
+        writer.writerow([*names, *WORKSPACE_COLUMNS])
         for pose, c, q, w, s in zip(
-            np.asarray(poses).reshape(-1, 6),
+            poses.reshape(-1, len(names)),
             np.asarray(result.condition_number).ravel(),
             np.asarray(result.max_abs_force).ravel(),
             np.asarray(result.within_stroke).ravel(),

@@ -19,6 +19,7 @@ from jaxtyping import ArrayLike, Float
 from ._checks import check_array
 from ._linalg import singular_values, solve
 from ._parametrisations import (
+    COORDINATE_COUNTS,
     Parametrisation,
     coordinates_from_rotation,
     pose_size,
@@ -335,28 +336,43 @@ def _forward_kinematics(
 def sample_poses(
     key: Array,
     num: int,
-    center: Float[ArrayLike, "6"],
+    center: Float[ArrayLike, " m"],
     *,
     translation: float = 0.2,
     rotation: float = 0.3,
-) -> Float[Array, "num 6"]:
+    parametrisation: Parametrisation = "zxz",
+) -> Float[Array, "num m"]:
     """Poses drawn uniformly in a box around ``center``.
 
     Args:
         key: a ``jax.random`` key.
         num: how many poses.
-        center: pose ``(x, y, z, psi, theta, phi)``, metres and radians.
+        center: pose ``(x, y, z, psi, theta, phi)``, metres and radians; or in another
+            ``parametrisation``.
         translation: half-width of the box in x, y, z, metres.
-        rotation: half-width in each Euler angle, radians.
+        rotation: half-width of the box in each orientation coordinate, radians, for the
+            three-angle parametrisations and the rotation vector; for a quaternion or a
+            matrix, in each component of a rotation vector ``δ`` (platform frame) turning
+            the centre's orientation: ``R = R_center · exp(δ)``.
 
     Returns:
-        shape ``(num, 6)``, dtype of ``center``. Not checked against stroke limits: see
+        shape ``(num, m)``, dtype of ``center``. Not checked against stroke limits: see
         :func:`leg_lengths`.
     """
-    check_array("center", center, (6,))
+    check_array("center", center, (pose_size(parametrisation),))
     center = jnp.asarray(center)
     half = jnp.asarray([translation] * 3 + [rotation] * 3, center.dtype)
-    return center[None, :] + half[None, :] * jax.random.uniform(key, (num, 6), center.dtype, -1, 1)
+    box = half[None, :] * jax.random.uniform(key, (num, 6), center.dtype, -1, 1)
+    if COORDINATE_COUNTS[parametrisation] == 3:
+        return center[None, :] + box
+    R_center = rotation_from_coordinates(center[3:], parametrisation)
+
+    def turned(delta):
+        R = R_center @ so3_exp(delta)
+        return coordinates_from_rotation(R, parametrisation, reference=center[3:])
+
+    coordinates = jax.vmap(turned)(box[:, 3:])
+    return jnp.concatenate([center[None, :3] + box[:, :3], coordinates], axis=1)
 
 
 def leg_accelerations(

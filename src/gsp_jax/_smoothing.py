@@ -32,7 +32,9 @@ _UNIFORM_SPREAD = 1e-3
 _PAD_PERIODS = 6
 
 
-def smooth_samples(times, poses, cutoff_hz, *, order: int = SMOOTHING_ORDER) -> np.ndarray:
+def smooth_samples(
+    times, poses, cutoff_hz, *, order: int = SMOOTHING_ORDER, parametrisation: str = "zxz"
+) -> np.ndarray:
     """Zero-phase low-pass filter of logged poses at ``cutoff_hz``, before any derivative.
 
     A Butterworth filter (:func:`scipy.signal.butter`, second-order sections) run forward and
@@ -48,23 +50,25 @@ def smooth_samples(times, poses, cutoff_hz, *, order: int = SMOOTHING_ORDER) -> 
     the first and last ~1/cutoff_hz seconds. The reflection keeps value and slope at the ends,
     not curvature, so accelerations that do not vanish at the ends still blur there.
 
-    The Euler angles (columns 3:6) are unwrapped (:func:`numpy.unwrap`) first, because a jump
-    of 2π is not motion, and are returned unwrapped.
+    The orientation is made continuous first (:func:`continuous_orientation`: Euler-type
+    angles unwrapped, because a jump of 2π is not motion; a quaternion's sign flips joined) and
+    is returned so. A filtered quaternion is not exactly unit: the library normalises it.
 
     Args:
         times: ``(n,)`` strictly increasing and uniformly sampled, s (steps within 1e-3 of
             their median, or times that are a uniform grid printed to fewer decimals).
             Non-uniform logs must be resampled onto a uniform grid first.
-        poses: ``(n, 6)`` m and rad; n must exceed SciPy's default padding (15 samples for
-            order 4), which a shorter record cannot reflect.
+        poses: ``(n, 6)`` m and rad, or ``(n, m)`` in ``parametrisation``; n must exceed
+            SciPy's default padding (15 samples for order 4), which a shorter record cannot
+            reflect.
         cutoff_hz: cut-off frequency, Hz, in (0, rate/2).
         order: Butterworth order of one pass (>= 1).
 
     Returns:
-        float64 ``(n, 6)``: the smoothed poses, angles unwrapped.
+        float64 ``(n, m)``: the smoothed poses, orientation continuous.
     """
-    times, poses = check_samples(times, poses, size=6)
-    return lowpass(times, unwrap_angles(poses), cutoff_hz, order)
+    times, poses = check_samples(times, poses, size=pose_size(parametrisation))
+    return lowpass(times, continuous_orientation(poses, parametrisation), cutoff_hz, order)
 
 
 def lowpass(times: np.ndarray, values: np.ndarray, cutoff_hz, order) -> np.ndarray:

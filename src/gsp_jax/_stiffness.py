@@ -18,26 +18,29 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 from ._checks import check_array
-from ._kinematics import leg_vectors_pose, twist_jacobian_pose
+from ._kinematics import leg_vectors_pose, split_pose, twist_jacobian_pose
 from ._linalg import solve_columns
+from ._parametrisations import Parametrisation
 from ._platform import Platform
-from ._rotations import rotation_matrix
 
 Frame = Literal["body", "world"]
 
 
 def cartesian_stiffness(
     platform: Platform,
-    rho: Float[ArrayLike, "6"],
+    rho: Float[ArrayLike, " m"],
     leg_stiffness: Float[ArrayLike, "*legs"],
     *,
     frame: Frame = "body",
+    parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "6 6"]:
     """The platform's 6x6 stiffness matrix ``K = J_uᵀ diag(k) J_u`` at a pose.
 
     Args:
         platform: the manipulator.
-        rho: pose ``(x, y, z, psi, theta, phi)``, m and rad, shape ``(6,)``.
+        rho: pose ``(x, y, z, psi, theta, phi)``, m and rad, shape ``(6,)``; or in another
+            ``parametrisation`` (:data:`gsp_jax.PARAMETRISATIONS`). K does not depend on it:
+            ``δx`` is a twist-like displacement, not a change of the pose coordinates.
         leg_stiffness: ``k_i`` along each leg, N/m: a scalar or shape ``(6,)``, all > 0.
         frame: frame of the rotational part. ``"body"``: ``δθ`` and the moment about P in the
             platform frame; ``"world"``: both in the world frame.
@@ -47,7 +50,7 @@ def cartesian_stiffness(
         is): blocks N/m, N/rad and N m/rad; the wrench ``(f_world, m)`` resisting ``δx``
         is ``-K @ δx``.
     """
-    check_array("rho", rho, (6,))
+    p_world, R_world_platform = split_pose(rho, parametrisation)
     if jnp.shape(leg_stiffness) not in ((), (6,)):
         raise ValueError(
             f"leg_stiffness: expected a scalar or shape (6,), got {jnp.shape(leg_stiffness)}"
@@ -55,14 +58,12 @@ def cartesian_stiffness(
     check_array("leg_stiffness", leg_stiffness, jnp.shape(leg_stiffness), positive=True)
     if frame not in ("body", "world"):
         raise ValueError(f"frame: expected 'body' or 'world', got {frame!r}")
-    rho = jnp.asarray(rho)
-    k = jnp.broadcast_to(jnp.asarray(leg_stiffness, rho.dtype), (6,))
-    return _stiffness(platform, rho, k, frame)
+    k = jnp.broadcast_to(jnp.asarray(leg_stiffness, p_world.dtype), (6,))
+    return _stiffness(platform, p_world, R_world_platform, k, frame)
 
 
 @partial(jax.jit, static_argnames=("frame",))
-def _stiffness(platform, rho, k, frame):
-    p, R = rho[:3], rotation_matrix(rho[3:])
+def _stiffness(platform, p, R, k, frame):
     q = jnp.linalg.norm(leg_vectors_pose(platform, p, R), axis=-1)
     J_u = twist_jacobian_pose(platform, p, R) / (2 * q)[:, None]
     if frame == "world":  # δθ_body = Rᵀ δθ_world
@@ -72,13 +73,16 @@ def _stiffness(platform, rho, k, frame):
 
 def cartesian_compliance(
     platform: Platform,
-    rho: Float[ArrayLike, "6"],
+    rho: Float[ArrayLike, " m"],
     leg_stiffness: Float[ArrayLike, "*legs"],
     *,
     frame: Frame = "body",
+    parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "6 6"]:
     """``K⁻¹``: the displacement ``δx`` under a small wrench ``w`` is ``C @ w`` (same frames
     and units as :func:`cartesian_stiffness`, inverted). Grows without bound towards a
     singularity; check :func:`gsp_jax.singularity_measures` there."""
-    K = cartesian_stiffness(platform, rho, leg_stiffness, frame=frame)
+    K = cartesian_stiffness(
+        platform, rho, leg_stiffness, frame=frame, parametrisation=parametrisation
+    )
     return solve_columns(K, jnp.eye(6, dtype=K.dtype))

@@ -45,22 +45,40 @@ def platform_sweep(
     friction: JointFriction | None = None,
     legs: Legs | None = None,
     backend: Backend = "auto",
+    parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
     """:func:`gsp_jax.force_analysis` for each platform of a batch (leading axis P, e.g. from
-    :func:`stack_platforms`) on the same states ``(..., 6)``: results ``(P, ...)``."""
+    :func:`stack_platforms`) on the same states ``(..., m)`` (poses in ``parametrisation``):
+    results ``(P, ...)``."""
     if platforms.base_anchors.ndim != 3:
         raise ValueError(
             "platforms: expected fields with a leading platform axis (base_anchors (P, 6, 3)), "
             f"got base_anchors {platforms.base_anchors.shape}; see stack_platforms"
         )
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
-        platforms, rho, rho_dot, rho_ddot, external_wrench, gravity, "twist", finite=False
+        platforms,
+        rho,
+        rho_dot,
+        rho_ddot,
+        external_wrench,
+        gravity,
+        "twist",
+        finite=False,
+        parametrisation=parametrisation,
     )
     loads = Loads(wrench, gravity, friction, legs)
     check_threshold(threshold)
     threshold = as_array(threshold, rho.dtype)
     return analyse_batch(
-        platforms, rho, rho_dot, rho_ddot, loads, threshold, platform_axis=True, backend=backend
+        platforms,
+        rho,
+        rho_dot,
+        rho_ddot,
+        loads,
+        threshold,
+        platform_axis=True,
+        backend=backend,
+        parametrisation=parametrisation,
     )
 
 
@@ -111,16 +129,22 @@ def sweep(
 
 
 def position_grid(orientation, x, y, z) -> jnp.ndarray:
-    """Poses on a grid of positions at one orientation ``(psi, theta, phi)`` (radians):
-    shape ``(len(x), len(y), len(z), 6)``, indexed ``[i, j, k]`` as ``x[i], y[j], z[k]``."""
+    """Poses on a grid of positions (m, world frame) at one orientation, given by its
+    coordinates in any parametrisation (``(psi, theta, phi)`` in radians for Z-X-Z, four for a
+    quaternion, ...): shape ``(len(x), len(y), len(z), 3 + len(orientation))``, indexed
+    ``[i, j, k]`` as ``x[i], y[j], z[k]``."""
     X, Y, Z = jnp.meshgrid(jnp.asarray(x), jnp.asarray(y), jnp.asarray(z), indexing="ij")
-    angles = jnp.broadcast_to(jnp.asarray(orientation, X.dtype), (*X.shape, 3))
+    orientation = jnp.asarray(orientation, X.dtype)
+    if orientation.ndim != 1:
+        raise ValueError(f"orientation: expected one coordinate vector, got {orientation.shape}")
+    angles = jnp.broadcast_to(orientation, (*X.shape, orientation.shape[0]))
     return jnp.concatenate([jnp.stack([X, Y, Z], -1), angles], -1)
 
 
 def orientation_grid(position, psi, theta, phi) -> jnp.ndarray:
-    """Poses on a grid of Euler angles (radians) at one position: ``(len(psi), len(theta),
-    len(phi), 6)``."""
+    """Poses on a grid of three orientation coordinates at one position (m): ``(len(psi),
+    len(theta), len(phi), 6)``. The names are the Z-X-Z angles' (radians); the grid is the
+    same for any three-coordinate parametrisation (roll, pitch, yaw; a rotation vector)."""
     A, B, C = jnp.meshgrid(jnp.asarray(psi), jnp.asarray(theta), jnp.asarray(phi), indexing="ij")
     p = jnp.broadcast_to(jnp.asarray(position, A.dtype), (*A.shape, 3))
     return jnp.concatenate([p, jnp.stack([A, B, C], -1)], -1)
@@ -131,10 +155,11 @@ class WorkspaceMap:
     """Static singularity and force map over a grid of poses ``(...)``.
 
     Attributes:
-        poses: ``(..., 6)``.
+        poses: ``(..., m)``, in ``parametrisation``.
         condition_number: homogenised, ``(...)``.
         max_abs_force: largest |Q_i| holding the platform still under gravity and the wrench, N.
         within_stroke, near_singular: flags, ``(...)``.
+        parametrisation: that of the poses (:data:`gsp_jax.PARAMETRISATIONS`).
     """
 
     poses: np.ndarray
@@ -142,6 +167,7 @@ class WorkspaceMap:
     max_abs_force: np.ndarray
     within_stroke: np.ndarray
     near_singular: np.ndarray
+    parametrisation: Parametrisation = "zxz"
 
     @property
     def summary(self) -> str:
@@ -169,9 +195,11 @@ def workspace_map(
     threshold: float = NEAR_SINGULAR_CONDITION,
     progress: bool = False,
     legs: Legs | None = None,
+    parametrisation: Parametrisation = "zxz",
 ) -> WorkspaceMap:
-    """Condition number and max |Q| of the platform held at rest at each pose of a grid (with
-    ``legs``, their weight too; friction does not act at rest)."""
+    """Condition number and max |Q| of the platform held at rest at each pose of a grid
+    ``(..., m)`` in ``parametrisation`` (with ``legs``, their weight too; friction does not act
+    at rest)."""
     poses = np.asarray(poses)
     zeros = np.zeros_like(poses)
     result = sweep(
@@ -184,6 +212,7 @@ def workspace_map(
         threshold=threshold,
         progress=progress,
         legs=legs,
+        parametrisation=parametrisation,
     )
     return WorkspaceMap(
         poses=poses,
@@ -191,6 +220,7 @@ def workspace_map(
         max_abs_force=np.max(np.abs(result.forces), axis=-1),
         within_stroke=result.within_stroke,
         near_singular=result.near_singular,
+        parametrisation=parametrisation,
     )
 
 

@@ -20,6 +20,7 @@ import numpy as np
 from jax import Array
 
 from ._checks import check_count
+from ._parametrisations import check_parametrisation
 from ._platform import paper_poses
 
 #: The orientation columns of a trajectory CSV, by parametrisation (see
@@ -32,12 +33,22 @@ ORIENTATION_COLUMNS = {
 }
 
 
-def pose_columns(parametrisation: str) -> tuple[str, ...] | None:
-    """``x, y, z`` and the orientation columns of a CSV in ``parametrisation`` (None for a
-    parametrisation that CSV files do not carry)."""
-    if parametrisation not in ORIENTATION_COLUMNS:
-        return None
-    return ("x", "y", "z", *ORIENTATION_COLUMNS[parametrisation])
+#: Column names for the parametrisations a CSV file is not read in: Z-Y-X as yaw, pitch, roll
+#: (read back as roll-pitch-yaw, the same rotation), a matrix's entries row by row.
+_WRITTEN_COLUMNS = {
+    "zyx": ("yaw", "pitch", "roll"),
+    "matrix": tuple(f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)),
+}
+
+
+def pose_columns(parametrisation: str) -> tuple[str, ...]:
+    """``x, y, z`` and the orientation columns of a CSV in ``parametrisation``: the ones
+    :func:`read_trajectory` reads (:data:`ORIENTATION_COLUMNS`), or for Z-Y-X ``yaw, pitch,
+    roll`` (which it reads back as roll-pitch-yaw: the same rotation) and for a matrix
+    ``r11, r12, ..., r33`` (row by row; written, not read)."""
+    check_parametrisation(parametrisation)
+    names = ORIENTATION_COLUMNS.get(parametrisation) or _WRITTEN_COLUMNS[parametrisation]
+    return ("x", "y", "z", *names)
 
 
 #: The optional rate columns of a trajectory CSV: each pose column's name with this suffix,
@@ -46,6 +57,8 @@ RATE_SUFFIXES = {"velocities": "_dot", "accelerations": "_ddot"}
 #: Largest ``|‖q‖ - 1|`` of a logged quaternion: a unit quaternion printed to 3 decimals is
 #: within 2e-3; a column that is not a quaternion at all is far outside.
 QUATERNION_NORM_TOLERANCE = 0.02
+#: Orientation coordinates that tilt the plate (the others turn it about z).
+TILT_COORDINATES = ("theta", "roll", "pitch", "rx", "ry")
 #: Largest |theta| (rad) not suspected of being degrees read as radians. A Gough–Stewart
 #: platform tilts its plate by at most ~60° (1.05 rad) before legs hit their stroke or
 #: joint limits or the platform nears singularity; past 90° the plate would face sideways.
@@ -373,7 +386,7 @@ def _suspect_degrees(path: Path, angles: np.ndarray, names) -> None:
     ry) beyond any real tilt (:data:`MAX_PLAUSIBLE_TILT`) or a turn about z beyond a full
     turn."""
     peaks = np.abs(angles).max(axis=0)
-    tilts = ("theta", "roll", "pitch", "rx", "ry")
+    tilts = TILT_COORDINATES
     limits = np.array([MAX_PLAUSIBLE_TILT if n in tilts else 2 * np.pi for n in names])
     if not np.any(peaks > limits):
         return

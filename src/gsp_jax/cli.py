@@ -115,7 +115,14 @@ def _forces_command(args) -> int:
 
 
 def _workspace_command(args) -> int:
-    from . import plane_grid, plotting, tilt_grid, workspace_map, write_workspace_csv
+    from . import (
+        coordinates_from_rotation,
+        plane_grid,
+        plotting,
+        tilt_grid,
+        workspace_map,
+        write_workspace_csv,
+    )
 
     check_workspace_options(args)
     inputs = input_files(args)
@@ -126,15 +133,29 @@ def _workspace_command(args) -> int:
         )
     machine, model = load_command_machine(args, uses=("legs",))  # at rest: no friction, no drive
     to_rad = np.deg2rad if args.degrees else np.asarray
+    parametrisation = args.parametrisation
     if args.tilt is not None:
-        grid, psi, theta = tilt_grid(args.position, float(to_rad(args.tilt)), args.n)
+        grid, psi, theta = tilt_grid(
+            args.position, float(to_rad(args.tilt)), args.n, parametrisation=parametrisation
+        )
         axes = (np.rad2deg(psi), np.rad2deg(theta), "tilt azimuth psi [deg]", "tilt theta [deg]")
     else:
-        orientation = to_rad(np.asarray(args.orientation or [0.0, 0.0, 0.0], float))
+        if args.orientation is None:  # level: the identity's coordinates
+            orientation = np.asarray(coordinates_from_rotation(np.eye(3), parametrisation))
+        elif parametrisation == "quaternion":
+            orientation = np.asarray(args.orientation, float)
+        else:
+            orientation = to_rad(np.asarray(args.orientation, float))
         grid, x, y = plane_grid(orientation, args.x, args.y, args.z, args.n)
         axes = (x, y, "x [m]", "y [m]")
     size = grid[..., 0].size
-    result = workspace_map(machine.platform, grid, progress=size > 20_000, legs=machine.legs)
+    result = workspace_map(
+        machine.platform,
+        grid,
+        progress=size > 20_000,
+        legs=machine.legs,
+        parametrisation=parametrisation,
+    )
     out = write_workspace_csv(args.output, grid, result)
     print(model)
     print(result.summary)
@@ -165,6 +186,7 @@ def _optimise_command(args) -> int:
         check_designs,
         default_objective,
         design_problem,
+        fit_spline,
         format_design_comparison,
         initial_layout,
         layout_platform,
@@ -172,9 +194,10 @@ def _optimise_command(args) -> int:
         paper_platform,
         paper_track,
         plotting,
-        trajectory_from_csv,
+        read_trajectory,
         write_platform_json,
     )
+    from ._smoothing import continuous_orientation
 
     check_option(args, "count", "steps", "starts", "samples", "check_samples")
     check_option(args, "positive", "learning_rate")
@@ -201,10 +224,15 @@ def _optimise_command(args) -> int:
     except ValueError as err:
         raise InputError(str(err)) from None
     if args.trajectory is None:
-        track, name = paper_track(), "the paper's track"
+        track, name, parametrisation = paper_track(), "the paper's track", "zxz"
     else:
-        track = read_inputs(trajectory_from_csv, args.trajectory, degrees=args.degrees)
-        name = Path(args.trajectory).name
+        log = read_inputs(read_trajectory, args.trajectory, degrees=args.degrees)
+        parametrisation, name = log.parametrisation, Path(args.trajectory).name
+        # The poses' spline, in the log's own coordinates (angles unwrapped, a quaternion's
+        # sign flips joined); logged rate columns are not used.
+        track = fit_spline(
+            log.times, continuous_orientation(log.poses, parametrisation), boundary="natural"
+        )
     if args.wrench is not None:
         wrench = np.asarray(args.wrench, float)
     else:
@@ -215,12 +243,14 @@ def _optimise_command(args) -> int:
         samples_per_interval=args.samples,
         external_wrench=wrench,
         gravity=args.gravity,
+        parametrisation=parametrisation,
     )
     layout = initial_layout(args.layout, platform, problem.home_z)
     num_params = sum(int(jnp.size(x)) for x in layout)
     print(
         f"gsp-jax optimise: {args.layout} layout ({num_params} parameters) on {name}, "
-        f"{args.steps} steps, {args.starts} start(s), {len(problem.rho)} states",
+        f"{args.steps} steps, {args.starts} start(s), {len(problem.rho)} states"
+        + ("" if args.trajectory is None else f", orientation as {parametrisation!r}"),
         file=sys.stderr,
     )
     result = optimise_design(
@@ -239,6 +269,7 @@ def _optimise_command(args) -> int:
         samples_per_interval=args.check_samples,
         external_wrench=wrench,
         gravity=args.gravity,
+        parametrisation=parametrisation,
     )
     out = Path(args.out)
     platform_file = write_platform_json(out / "optimised_platform.json", result.platform)
@@ -361,7 +392,20 @@ def main(argv=None) -> int:
     workspace.add_argument("--x", type=float, nargs=2, metavar=("MIN", "MAX"))
     workspace.add_argument("--y", type=float, nargs=2, metavar=("MIN", "MAX"))
     workspace.add_argument("--z", type=float, help="height of the position grid, m")
-    workspace.add_argument("--orientation", type=float, nargs=3, metavar=("PSI", "THETA", "PHI"))
+    workspace.add_argument(
+        "--orientation",
+        type=float,
+        nargs="+",
+        metavar="C",
+        help="orientation of a position map in --parametrisation: PSI THETA PHI for zxz, "
+        "ROLL PITCH YAW for xyz, QW QX QY QZ, ... (default: level)",
+    )
+    workspace.add_argument(
+        "--parametrisation",
+        default="zxz",
+        help="of --orientation and of the poses in the output CSV: zxz (the paper's, the "
+        "default), xyz, zyx, quaternion or rotvec",
+    )
     workspace.add_argument("--position", type=float, nargs=3, metavar=("X", "Y", "Z"))
     workspace.add_argument(
         "--tilt", type=float, help="max tilt of an orientation map at --position"
@@ -378,7 +422,10 @@ def main(argv=None) -> int:
         "--layout", default="free", choices=["free", "symmetric", "semi-regular", "cubic"]
     )
     optimise.add_argument("--platform", help="platform file (default: the paper's platform)")
-    optimise.add_argument("--trajectory", help="trajectory CSV (default: the paper's track)")
+    optimise.add_argument(
+        "--trajectory",
+        help="trajectory CSV, any orientation columns 'forces' reads (default: the paper's track)",
+    )
     optimise.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
     optimise.add_argument("--steps", type=int, default=300, help="optimiser steps")
     optimise.add_argument("--starts", type=int, default=1, help="layouts optimised side by side")

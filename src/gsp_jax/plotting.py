@@ -190,15 +190,18 @@ def plot_workspace(
     return fig
 
 
-def plot_platform(platform, rho, *, title: str | None = None) -> Figure:
-    """A 3-D drawing of the platform at pose ``rho``: base, plate and the six legs."""
-    from ._kinematics import leg_vectors
-    from ._rotations import rotation_matrix
+def plot_platform(
+    platform, rho, *, title: str | None = None, parametrisation: str = "zxz"
+) -> Figure:
+    """A 3-D drawing of the platform at pose ``rho`` (m and rad, in ``parametrisation``):
+    base, plate and the six legs, with the platform frame's axes (red x, green y, blue z)
+    drawn at P, as long as half the plate's radius."""
+    from ._kinematics import leg_vectors, split_pose
 
-    rho = np.asarray(rho)
+    p_world, R_world_platform = (np.asarray(x) for x in split_pose(rho, parametrisation))
     base = np.asarray(platform.base_anchors)
-    R = np.asarray(rotation_matrix(rho[3:]))
-    tops = base + np.asarray(leg_vectors(platform, rho))
+    tops = base + np.asarray(leg_vectors(platform, rho, parametrisation=parametrisation))
+    plate_radius = np.max(np.linalg.norm(np.asarray(platform.platform_anchors), axis=-1))
     fig = Figure(figsize=(6, 6), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     for ring, color, name in [(base, "0.3", "base"), (tops, "tab:blue", "platform")]:
@@ -208,8 +211,8 @@ def plot_platform(platform, rho, *, title: str | None = None) -> Figure:
         ax.plot(*np.stack([base[i], tops[i]]).T, color="tab:orange", lw=3)
         ax.text(*tops[i], f" B{i + 1}", fontsize=8)
         ax.text(*base[i], f" A{i + 1}", fontsize=8)
-    for axis, color in zip(R.T, ["r", "g", "b"], strict=True):
-        ax.quiver(*rho[:3], *(0.4 * axis), color=color, lw=1.5)
+    for axis, color in zip(R_world_platform.T, ["r", "g", "b"], strict=True):
+        ax.quiver(*p_world, *(0.5 * plate_radius * axis), color=color, lw=1.5)
     pts = np.vstack([base, tops])
     centre, half = pts.mean(0), (pts.max(0) - pts.min(0)).max() / 2
     ax.set(
@@ -220,6 +223,7 @@ def plot_platform(platform, rho, *, title: str | None = None) -> Figure:
         ylabel="y [m]",
         zlabel="z [m]",
     )
+    ax.set_box_aspect((1, 1, 1), zoom=0.85)  # room for the z label
     ax.legend(loc="upper left")
     if title:
         ax.set_title(title)
