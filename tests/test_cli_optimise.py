@@ -59,10 +59,15 @@ def test_text_output_on_a_user_platform(tmp_path, capsys):
         [*args, "--samples", "5", "--check-samples", "10", "--no-plot", "--out", str(tmp_path)]
     )
     captured = capsys.readouterr()
-    assert code == 0, captured.err
     assert "worst condition number" in captured.out and "peak |Q| [N]" in captured.out
     assert "symmetric layout (12 parameters)" in captured.err
     assert "Plot:" not in captured.out
+    # The exit code and the files follow the verdict the report prints: after 10 steps the
+    # soft height penalty may not yet have brought every anchor back within its bounds.
+    broken = "BROKEN" in captured.out
+    assert code == (1 if broken else 0), captured.err
+    assert ("no better design: the best design breaks" in captured.err) == broken
+    assert (tmp_path / "optimised_platform.json").exists() == (not broken)
 
 
 @pytest.mark.parametrize(

@@ -17,7 +17,7 @@ from ._design_objective import (
     design_terms,
     evaluate_design,
 )
-from ._layouts import Layout, layout_platform
+from ._layouts import Layout, layout_platform, scale_lengths
 from ._platform import Platform
 
 
@@ -72,13 +72,14 @@ class DesignResult(NamedTuple):
 
 
 @partial(jax.jit, static_argnames=("objective", "optimiser", "num_steps"))
-def _run_steps(layouts, opt_state, problem, *, objective, optimiser, num_steps):
-    """``num_steps`` optimiser steps on a batch of layouts (vmapped), under one scan."""
+def _run_steps(layouts, opt_state, problem, length_scale, *, objective, optimiser, num_steps):
+    """``num_steps`` optimiser steps on a batch of layouts (vmapped), under one scan; the
+    layouts' lengths are in units of ``length_scale`` (m)."""
     update = optimiser.transformation().update
 
     def one_step(layout, state):
         def f(lay):
-            terms = design_terms(lay, problem, objective)
+            terms = design_terms(scale_lengths(lay, length_scale), problem, objective)
             return terms.objective, terms
 
         (_, terms), grads = jax.value_and_grad(f, has_aux=True)(layout)
@@ -118,6 +119,7 @@ def optimise_design(
     seed: int = 0,
     chunk: int = 25,
     progress: bool = False,
+    length_scale: float = 1.0,
 ) -> DesignResult:
     """Minimise the design objective over a layout's parameters with optax.
 
@@ -133,6 +135,10 @@ def optimise_design(
         num_starts: layouts optimised side by side: ``layout`` and ``num_starts - 1``
             perturbed copies of it.
         perturbation: std of the perturbation of the extra starts, in the layout's units.
+        length_scale: the unit, m, of the layout's lengths as the optimiser steps them:
+            the learning rate and ``perturbation`` are in it for lengths (rad for angles).
+            1.0 (default): metres. ``gsp-jax optimise`` passes the starting platform's
+            characteristic length, so that its defaults fit a hexapod of any size.
         seed: seeds the perturbations.
         chunk: at most this many steps per compiled call (the largest divisor of the step
             count, so that every call has the same shape); the history has every step.
@@ -140,12 +146,15 @@ def optimise_design(
     """
     if num_starts < 1:
         raise ValueError(f"num_starts: must be >= 1, got {num_starts}")
-    starts = _start_layouts(layout, num_starts, perturbation, seed)
+    if not length_scale > 0:
+        raise ValueError(f"length_scale: must be > 0 m, got {length_scale}")
+    scaled = _start_layouts(scale_lengths(layout, 1 / length_scale), num_starts, perturbation, seed)
+    starts = scale_lengths(scaled, length_scale)
     with jax.numpy_dtype_promotion("standard"):
-        opt_state = jax.vmap(optimiser.transformation().init)(starts)
+        opt_state = jax.vmap(optimiser.transformation().init)(scaled)
     # Equal chunks, so the scanned step compiles once: the largest divisor of steps <= chunk.
     chunk = max(d for d in range(1, min(chunk, optimiser.steps) + 1) if optimiser.steps % d == 0)
-    layouts, history = starts, []
+    layouts, history = scaled, []
     bar = tqdm(total=optimiser.steps, disable=not progress, desc="optimise", unit="step")
     with bar:
         done = 0
@@ -158,6 +167,7 @@ def optimise_design(
                     layouts,
                     opt_state,
                     problem,
+                    length_scale,
                     objective=objective,
                     optimiser=optimiser,
                     num_steps=num,
@@ -170,6 +180,7 @@ def optimise_design(
                 condition=f"{float(jnp.min(terms.worst_condition[-1])):.4g}",
             )
     history = jax.tree_util.tree_map(lambda *x: jnp.concatenate(x), *history)
+    layouts = scale_lengths(layouts, length_scale)
     batched_terms = jax.vmap(lambda lay: evaluate_design(lay, problem, objective))
     initial = batched_terms(starts)
     final_all = batched_terms(layouts)

@@ -1,5 +1,8 @@
 """Default bounds of a design search, taken from the starting platform so that the optimiser
-moves its anchors without folding them onto the axis or out of their mounting planes."""
+moves its anchors without folding them onto the axis or out of their mounting planes. Every
+default is a fraction of the start (its anchors' radii and spacing, its stroke, its
+characteristic length L), never a length in metres: the same defaults fit a 0.1 m desktop
+hexapod and a 2.5 m motion simulator."""
 
 from typing import TYPE_CHECKING
 
@@ -13,6 +16,24 @@ if TYPE_CHECKING:
 #: Default radius bounds, as fractions of the starting anchors' least and greatest radius.
 RADIUS_SHRINK = 0.5
 RADIUS_GROWTH = 1.25
+#: Default least anchor spacing: this fraction of the start's least distance between two
+#: anchors of one body.
+SPACING_FRACTION = 0.5
+#: Default stroke margin: this fraction of the least stroke ``leg_max - leg_min``.
+STROKE_MARGIN_FRACTION = 0.01
+#: Default height tolerance of the anchors' mounting planes: this fraction of L.
+HEIGHT_TOLERANCE_FRACTION = 0.05
+
+
+def least_spacing(platform: Platform) -> float:
+    """The least distance between two anchors of one body, m."""
+
+    def least(points):
+        points = np.asarray(points)
+        i, j = np.triu_indices(len(points), 1)
+        return float(np.min(np.linalg.norm(points[i] - points[j], axis=-1)))
+
+    return min(least(platform.base_anchors), least(platform.platform_anchors))
 
 
 def _radius_bounds(points, given) -> tuple[float, float]:
@@ -31,31 +52,56 @@ def default_objective(
     platform: Platform,
     *,
     peak_force_weight: float,
-    stroke_margin: float,
-    min_spacing: float,
-    height_tolerance: float,
+    stroke_margin: float | None = None,
+    min_spacing: float | None = None,
+    height_tolerance: float | None = None,
     base_radius: tuple[float, float] | None = None,
     platform_radius: tuple[float, float] | None = None,
 ) -> "DesignObjective":
     """The :class:`gsp_jax.DesignObjective` of ``gsp-jax optimise``, bounded around
-    ``platform``, the starting design (lengths in m).
+    ``platform``, the starting design (lengths in m; None: the default, from the start).
 
     Radius bounds (each anchor's distance from its body's z axis), unless given as
     ``(low, high)``: from 0.5 times the least to 1.25 times the greatest radius of that
     body's anchors in ``platform``. Height bounds: the z range of that body's anchors in
     ``platform`` (base: world frame; platform: platform frame), widened by
-    ``height_tolerance`` on both sides. The other fields keep the objective's defaults.
+    ``height_tolerance`` on both sides (default :data:`HEIGHT_TOLERANCE_FRACTION` of the
+    characteristic length). ``min_spacing`` defaults to :data:`SPACING_FRACTION` of the
+    start's least anchor spacing, ``stroke_margin`` to :data:`STROKE_MARGIN_FRACTION` of its
+    least stroke. The other fields keep the objective's defaults.
 
     Raises ``ValueError`` for bounds the objective rejects (e.g. ``low >= high``).
     """
-    from . import DesignObjective  # at call time: its defining module may move
+    from . import DesignObjective, characteristic_length  # at call time: modules may move
 
+    if height_tolerance is None:
+        height_tolerance = HEIGHT_TOLERANCE_FRACTION * float(characteristic_length(platform))
+    if min_spacing is None:
+        min_spacing = SPACING_FRACTION * least_spacing(platform)
+    if stroke_margin is None:
+        stroke = np.asarray(platform.leg_max) - np.asarray(platform.leg_min)
+        stroke_margin = STROKE_MARGIN_FRACTION * float(np.min(stroke))
     return DesignObjective(
         peak_force_weight=peak_force_weight,
-        stroke_margin=stroke_margin,
-        min_spacing=min_spacing,
+        stroke_margin=float(stroke_margin),
+        min_spacing=float(min_spacing),
         base_radius=_radius_bounds(platform.base_anchors, base_radius),
         platform_radius=_radius_bounds(platform.platform_anchors, platform_radius),
         base_height=_height_bounds(platform.base_anchors, height_tolerance),
         platform_height=_height_bounds(platform.platform_anchors, height_tolerance),
     )
+
+
+def describe_bounds(objective: "DesignObjective") -> str:
+    """The bounds and margins of ``objective``, one line each, for the command line."""
+    lines = [
+        f"  least anchor spacing {objective.min_spacing:.4g} m, "
+        f"stroke margin {objective.stroke_margin:.4g} m"
+    ]
+    for name in ("base", "platform"):
+        r = getattr(objective, f"{name}_radius")
+        z = getattr(objective, f"{name}_height")
+        lines.append(
+            f"  {name} anchors: radius {r[0]:.4g} to {r[1]:.4g} m, z {z[0]:.4g} to {z[1]:.4g} m"
+        )
+    return "\n".join(lines)

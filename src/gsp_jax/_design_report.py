@@ -3,6 +3,7 @@ trajectory (densely sampled, its own sizing report), summarised as a dict and as
 
 import numpy as np
 
+from ._design_bounds import least_spacing
 from ._io import platform_to_dict
 from ._loads import STANDARD_GRAVITY
 from ._parametrisations import Parametrisation
@@ -76,4 +77,98 @@ def format_design_comparison(summaries: dict, name: str, samples_per_interval: i
     for key in summaries:
         used = " ".join(f"{u:>5.0%}" for u in summaries[key]["stroke_used"])
         lines.append(f"  stroke used per leg {key:<6} {used}")
+    return "\n".join(lines)
+
+
+#: A bound is active when the design lies within this fraction of the bound's scale (the
+#: spacing itself, the radius or height span) of it, and met when it lies inside it or past
+#: it by at most as much: the objective's penalties are soft, and leave an optimum a little
+#: past the bounds it presses against. The stroke is met only within the limits themselves.
+ACTIVE_FRACTION = 0.01
+
+
+def constraint_report(design, objective, summary: dict) -> dict:
+    """Each constraint of ``objective`` judged on ``design``'s own geometry and on its
+    independent check (``summary``, :func:`design_summary`), not through the optimiser's
+    penalties: ``{name: {"value", "bound", "met", "active"}}``, lengths in m."""
+    base, plat = (np.asarray(x) for x in (design.base_anchors, design.platform_anchors))
+    spacing = least_spacing(design)
+    report = {
+        "anchor_spacing": _judged(spacing, objective.min_spacing, None, objective.min_spacing),
+    }
+    for name, points in [("base", base), ("platform", plat)]:
+        for kind, values in [
+            ("radius", np.hypot(points[:, 0], points[:, 1])),
+            ("height", points[:, 2]),
+        ]:
+            bounds = getattr(objective, f"{name}_{kind}")
+            if bounds is None:
+                continue
+            low, high = bounds
+            report[f"{name}_{kind}"] = _judged(
+                [float(values.min()), float(values.max())], low, high, high - low
+            )
+    low, high = np.asarray(design.leg_min), np.asarray(design.leg_max)
+    used = np.asarray(summary["leg_min_used"]), np.asarray(summary["leg_max_used"])
+    margin = max(objective.stroke_margin, ACTIVE_FRACTION * float(np.min(high - low)))
+    report["stroke"] = {
+        "value": [float(used[0].min()), float(used[1].max())],
+        "bound": [float(low.min()), float(high.max())],
+        "met": bool(summary["within_stroke"]),
+        "active": bool(np.any(used[0] < low + margin) or np.any(used[1] > high - margin)),
+    }
+    return report
+
+
+def _judged(value, low, high, scale) -> dict:
+    """A value (or a ``[least, greatest]`` pair) against ``low`` and ``high`` (None: none)."""
+    least, greatest = (value, value) if np.isscalar(value) else value
+    tol = ACTIVE_FRACTION * scale
+    met = (low is None or least >= low - tol) and (high is None or greatest <= high + tol)
+    active = (low is not None and least < low + tol) or (high is not None and greatest > high - tol)
+    bound = low if high is None else [low, high]
+    return {"value": value, "bound": bound, "met": bool(met), "active": bool(active)}
+
+
+#: The objective's terms compared before and after (the plain figures beside the smooth ones).
+TERMS = (
+    "objective",
+    "smooth_log_condition",
+    "smooth_log_peak_force",
+    "log_rms_force",
+    "penalty",
+    "worst_condition",
+    "peak_force",
+    "rms_force",
+)
+
+
+def term_changes(initial, final) -> dict:
+    """``{term: {"start", "final"}}`` of the optimiser's :class:`gsp_jax.DesignTerms`."""
+    return {
+        t: {"start": float(getattr(initial, t)), "final": float(getattr(final, t))} for t in TERMS
+    }
+
+
+def verdict(terms: dict, constraints: dict) -> tuple[bool, str]:
+    """Whether the optimised design is an answer: a lower objective than the start's with
+    every constraint met; and why not if it is not."""
+    unmet = [name for name, c in constraints.items() if not c["met"]]
+    start, final = terms["objective"]["start"], terms["objective"]["final"]
+    if unmet:
+        return False, f"the best design breaks {', '.join(unmet)}"
+    if not final < start:
+        return False, f"no design beats the start's objective ({final:.6g} >= {start:.6g})"
+    return True, f"objective {start:.6g} -> {final:.6g}, every constraint met"
+
+
+def format_terms(terms: dict, constraints: dict) -> str:
+    """The text of :func:`term_changes` and :func:`constraint_report`."""
+    lines = ["Objective terms (optimiser's states)", f"  {'':<26}{'start':>12}{'final':>12}"]
+    for name, change in terms.items():
+        lines.append(f"  {name:<26}{change['start']:>12.5g}{change['final']:>12.5g}")
+    lines.append("Constraints of the optimised design (from its geometry and its check)")
+    for name, c in constraints.items():
+        state = ("met" if c["met"] else "BROKEN") + (", active" if c["active"] else "")
+        lines.append(f"  {name:<26}{state}")
     return "\n".join(lines)

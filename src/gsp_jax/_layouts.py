@@ -50,6 +50,9 @@ class SemiRegularLayout(NamedTuple):
     platform_half_angle: Array
     height: Array
 
+    #: The fields in metres (the others are angles, rad).
+    LENGTH_FIELDS = ("base_radius", "platform_radius", "height")
+
     def anchors(self, home_z) -> tuple[Array, Array]:
         """``(base_anchors_world, platform_anchors_body)``, each ``(6, 3)``, metres."""
         k = jnp.arange(3, dtype=jnp.result_type(self.base_radius)) * (2 * jnp.pi / 3)
@@ -94,6 +97,8 @@ class CubicLayout(NamedTuple):
     center: Array
     height: Array
 
+    LENGTH_FIELDS = ("edge", "center", "height")
+
     def anchors(self, home_z) -> tuple[Array, Array]:
         """``(base_anchors_world, platform_anchors_body)``, each ``(6, 3)``, metres."""
         frame = jnp.asarray(_cube_frame(), self.center.dtype)
@@ -121,6 +126,8 @@ class FreeLayout(NamedTuple):
     base_anchors: Array
     platform_anchors: Array
 
+    LENGTH_FIELDS = ("base_anchors", "platform_anchors")
+
     @classmethod
     def from_platform(cls, platform: Platform) -> "FreeLayout":
         return cls(platform.base_anchors, platform.platform_anchors)
@@ -142,6 +149,8 @@ class SymmetricLayout(NamedTuple):
     base_pair: Array
     platform_pair: Array
 
+    LENGTH_FIELDS = ("base_pair", "platform_pair")
+
     @classmethod
     def from_platform(cls, platform: Platform) -> "SymmetricLayout":
         """Legs 0 and 1 of ``platform`` (the rest is replaced by their turned copies)."""
@@ -156,6 +165,12 @@ class SymmetricLayout(NamedTuple):
 
 
 Layout = SemiRegularLayout | CubicLayout | FreeLayout | SymmetricLayout
+
+
+def scale_lengths(layout: Layout, factor) -> Layout:
+    """``layout`` with its fields in metres multiplied by ``factor`` (angles unchanged): to
+    and from the dimensionless coordinates the optimiser steps in."""
+    return layout._replace(**{f: getattr(layout, f) * factor for f in layout.LENGTH_FIELDS})
 
 
 def layout_platform(layout: Layout, template: Platform, home_z=0.0) -> Platform:

@@ -68,6 +68,19 @@ class TrajectoryForces:
         return out
 
 
+def printed_noise(times, poses, parametrisation, cutoff_hz, printed_degrees: bool):
+    """:func:`gsp_jax.derivative_noise` of a pose log at the precision it was printed to
+    (angles' step read in degrees if ``printed_degrees``), judged on the orientation the
+    spline is fitted to: a quaternion's sign flips, joined there, would otherwise count as
+    signal and hide the noise."""
+    resolution = printed_resolution(poses)
+    if printed_degrees:
+        resolution[3:] = np.deg2rad(printed_resolution(np.rad2deg(poses[:, 3:])))
+    continuous = continuous_orientation(poses, parametrisation)
+    columns = pose_columns(parametrisation)
+    return derivative_noise(times, continuous, resolution, cutoff_hz=cutoff_hz, columns=columns)
+
+
 def trajectory_forces(
     platform: Platform,
     times,
@@ -116,16 +129,7 @@ def trajectory_forces(
     # they were logged.
     noise = None
     if accelerations is None:
-        resolution = printed_resolution(poses)
-        if printed_degrees:
-            resolution[3:] = np.deg2rad(printed_resolution(np.rad2deg(poses[:, 3:])))
-        # Judged on the orientation the spline is fitted to: a quaternion's sign flips,
-        # joined there, would otherwise count as signal and hide the noise.
-        continuous = continuous_orientation(poses, parametrisation)
-        columns = pose_columns(parametrisation)
-        noise = derivative_noise(
-            times, continuous, resolution, cutoff_hz=cutoff_hz, columns=columns
-        )
+        noise = printed_noise(times, poses, parametrisation, cutoff_hz, printed_degrees)
     # rho is the poses as the rates were taken from them (smoothed, angles unwrapped).
     spline = fit_spline(times, rho, boundary="natural")
     options = dict(

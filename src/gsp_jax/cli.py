@@ -175,14 +175,27 @@ def _workspace_command(args) -> int:
 
 
 OPTIMISE_FILES = ("optimised_platform.json", "optimise.png")
+#: Default state budgets of ``optimise``: the objective's samples and the independent check's,
+#: spread over the trajectory's knot intervals (a 1,000-row log is sampled at its rows).
+OBJECTIVE_STATES, MAX_SAMPLES = 1000, 40
+CHECK_STATES, MAX_CHECK_SAMPLES = 20_000, 200
+
+
+def samples_per_interval(given, intervals: int, budget: int, most: int) -> int:
+    """``given``, or about ``budget`` states over ``intervals``, between 1 and ``most`` each."""
+    if given is not None:
+        return given
+    return max(1, min(most, -(-budget // intervals)))
 
 
 def _optimise_command(args) -> int:
+    import jax
     import jax.numpy as jnp
 
     from . import (
         PAPER_EXTERNAL_WRENCH,
         Optimiser,
+        characteristic_length,
         check_designs,
         default_objective,
         design_problem,
@@ -197,7 +210,10 @@ def _optimise_command(args) -> int:
         read_trajectory,
         write_platform_json,
     )
-    from ._smoothing import continuous_orientation
+    from ._design_bounds import describe_bounds
+    from ._design_report import constraint_report, format_terms, term_changes, verdict
+    from ._smoothing import rates_from_samples
+    from ._trajectory_forces import printed_noise
 
     check_option(args, "count", "steps", "starts", "samples", "check_samples")
     check_option(args, "positive", "learning_rate")
@@ -228,19 +244,33 @@ def _optimise_command(args) -> int:
     else:
         log = read_inputs(read_trajectory, args.trajectory, degrees=args.degrees)
         parametrisation, name = log.parametrisation, Path(args.trajectory).name
-        # The poses' spline, in the log's own coordinates (angles unwrapped, a quaternion's
-        # sign flips joined); logged rate columns are not used.
-        track = fit_spline(
-            log.times, continuous_orientation(log.poses, parametrisation), boundary="natural"
+        # The poses' spline, in the log's own coordinates (smoothed if asked, angles
+        # unwrapped, a quaternion's sign flips joined); logged rate columns are not used.
+        # The peak-force term sees the spline's accelerations: say when they are noise.
+        poses, _, _ = read_inputs(
+            rates_from_samples,
+            log.times,
+            log.poses,
+            cutoff_hz=args.smooth,
+            parametrisation=parametrisation,
         )
+        noise = printed_noise(log.times, log.poses, parametrisation, args.smooth, args.degrees)
+        if noise.noisy:
+            print(f"gsp-jax: warning: {noise.message}", file=sys.stderr)
+        track = fit_spline(log.times, poses, boundary="natural")
     if args.wrench is not None:
         wrench = np.asarray(args.wrench, float)
     else:
         wrench = PAPER_EXTERNAL_WRENCH if args.trajectory is None else np.zeros(6)
+    intervals = len(track.knots) - 1
+    samples = samples_per_interval(args.samples, intervals, OBJECTIVE_STATES, MAX_SAMPLES)
+    check_samples = samples_per_interval(
+        args.check_samples, intervals, CHECK_STATES, MAX_CHECK_SAMPLES
+    )
     problem = design_problem(
         platform,
         track,
-        samples_per_interval=args.samples,
+        samples_per_interval=samples,
         external_wrench=wrench,
         gravity=args.gravity,
         parametrisation=parametrisation,
@@ -253,6 +283,12 @@ def _optimise_command(args) -> int:
         + ("" if args.trajectory is None else f", orientation as {parametrisation!r}"),
         file=sys.stderr,
     )
+    length = float(characteristic_length(platform))
+    print(
+        f"  bounds from the start (L = {length:.4g} m; steps {args.learning_rate:g} L):\n"
+        + describe_bounds(objective),
+        file=sys.stderr,
+    )
     result = optimise_design(
         problem,
         layout,
@@ -261,20 +297,25 @@ def _optimise_command(args) -> int:
         num_starts=args.starts,
         seed=args.seed,
         progress=True,
+        length_scale=length,
     )
     start_platform = layout_platform(layout, platform, problem.home_z)
     summaries, checks = check_designs(
         {"before": start_platform, "after": result.platform},
         track,
-        samples_per_interval=args.check_samples,
+        samples_per_interval=check_samples,
         external_wrench=wrench,
         gravity=args.gravity,
         parametrisation=parametrisation,
     )
+    terms = term_changes(jax.tree.map(lambda x: x[0], result.initial), result.final)
+    constraints = constraint_report(result.platform, objective, summaries["after"])
+    improved, why = verdict(terms, constraints)
     out = Path(args.out)
-    platform_file = write_platform_json(out / "optimised_platform.json", result.platform)
-    plot_path = None
-    if not args.no_plot:
+    platform_file = plot_path = None
+    if improved:
+        platform_file = str(write_platform_json(out / "optimised_platform.json", result.platform))
+    if improved and not args.no_plot:
         fig = plotting.plot_design_comparison(
             checks["before"].times,
             checks["before"].analysis,
@@ -289,25 +330,35 @@ def _optimise_command(args) -> int:
         "starts": args.starts,
         "best_start": result.best_start,
         "seed": args.seed,
-        "check_samples_per_interval": args.check_samples,
+        "samples_per_interval": samples,
+        "check_samples_per_interval": check_samples,
+        "improved": improved,
+        "verdict": why,
         **summaries,
+        "terms": terms,
+        "constraints": constraints,
         "optimiser_reported": {
             "max_condition_number": float(result.final.worst_condition),
             "peak_force": float(result.final.peak_force),
             "objective_start": float(result.initial.objective[result.best_start]),
             "objective_final": float(result.final.objective),
         },
-        "platform_file": str(platform_file),
+        "platform_file": platform_file,
         "plot": plot_path,
     }
     if args.json:
         json.dump(data, sys.stdout, indent=2)
         print()
-        return 0
-    print(format_design_comparison(summaries, name, args.check_samples))
-    print(f"Optimised platform: {platform_file}")
-    if plot_path:
-        print(f"Plot: {plot_path}")
+    else:
+        print(format_design_comparison(summaries, name, check_samples))
+        print(format_terms(terms, constraints))
+        if platform_file:
+            print(f"Optimised platform: {platform_file}")
+        if plot_path:
+            print(f"Plot: {plot_path}")
+    if not improved:
+        print(f"gsp-jax optimise: no better design: {why}; nothing written", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -427,29 +478,49 @@ def main(argv=None) -> int:
         help="trajectory CSV, any orientation columns 'forces' reads (default: the paper's track)",
     )
     optimise.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
+    optimise.add_argument(
+        "--smooth",
+        type=float,
+        metavar="HZ",
+        help="zero-phase low-pass of the CSV's poses at HZ before the spline (as for 'forces')",
+    )
     optimise.add_argument("--steps", type=int, default=300, help="optimiser steps")
     optimise.add_argument("--starts", type=int, default=1, help="layouts optimised side by side")
     optimise.add_argument("--seed", type=int, default=0, help="seeds the extra starts")
-    optimise.add_argument("--learning-rate", type=float, default=0.02, help="m or rad per step")
     optimise.add_argument(
-        "--samples", type=int, default=40, help="samples per knot interval in the objective"
+        "--learning-rate",
+        type=float,
+        default=0.0125,
+        help="first step, as a fraction of the start's characteristic length L (RMS radius "
+        "of its platform anchors) for lengths, rad for angles (default: 0.0125)",
+    )
+    optimise.add_argument(
+        "--samples",
+        type=int,
+        help=f"samples per knot interval in the objective (default: about {OBJECTIVE_STATES} "
+        f"states in all, at least 1 and at most {MAX_SAMPLES} per interval)",
     )
     optimise.add_argument(
         "--check-samples",
         type=int,
-        default=200,
-        help="samples per knot interval of the independent check before and after",
+        help="samples per knot interval of the independent check before and after (default: "
+        f"about {CHECK_STATES} states in all, at least 1 and at most {MAX_CHECK_SAMPLES})",
     )
     optimise.add_argument(
         "--force-weight", type=float, default=0.1, help="weight of the peak-force term"
     )
-    optimise.add_argument("--min-spacing", type=float, default=0.3, help="between anchors, m")
-    optimise.add_argument("--stroke-margin", type=float, default=0.05, help="m")
+    optimise.add_argument(
+        "--min-spacing",
+        type=float,
+        help="least distance between two anchors of one body, m (default: half the start's)",
+    )
+    optimise.add_argument(
+        "--stroke-margin", type=float, help="m (default: 1%% of the start's least stroke)"
+    )
     optimise.add_argument(
         "--height-tolerance",
         type=float,
-        default=0.1,
-        help="anchors stay within this of their start's z range, m",
+        help="anchors stay within this of their start's z range, m (default: 5%% of L)",
     )
     optimise.add_argument("--base-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
     optimise.add_argument("--platform-radius", type=float, nargs=2, metavar=("MIN", "MAX"))

@@ -1,0 +1,139 @@
+"""Scale-free design defaults and the optimiser's verdict: bounds from the start platform at
+two scales, the optimiser stepping in units of the start's length, constraints judged from
+the geometry, and `gsp-jax optimise` refusing to call a design optimised when it is not."""
+
+import json
+
+import numpy as np
+import pytest
+
+import gsp_jax
+from gsp_jax import cli
+from gsp_jax._design_bounds import default_objective, least_spacing
+from gsp_jax._design_report import constraint_report, verdict
+
+
+def _desktop():
+    platform = gsp_jax.semi_regular_platform(0.15, 0.10, 0.3, 0.3)
+    return platform.replace(mass=2.0, inertia=0.005 * np.eye(3), leg_min=0.15, leg_max=0.25)
+
+
+@pytest.mark.parametrize("make", [gsp_jax.paper_platform, _desktop])
+def test_default_bounds_are_fractions_of_the_start(make):
+    platform = make()
+    objective = default_objective(platform, peak_force_weight=0.1)
+    pairs = [
+        np.linalg.norm(p[i] - p[j])
+        for p in (np.asarray(platform.base_anchors), np.asarray(platform.platform_anchors))
+        for i in range(6)
+        for j in range(i + 1, 6)
+    ]
+    assert least_spacing(platform) == pytest.approx(min(pairs), rel=1e-12)
+    assert objective.min_spacing == pytest.approx(0.5 * min(pairs), rel=1e-12)
+    stroke = np.min(np.asarray(platform.leg_max) - np.asarray(platform.leg_min))
+    assert objective.stroke_margin == pytest.approx(0.01 * stroke, rel=1e-12)
+    L = float(gsp_jax.characteristic_length(platform))
+    z = np.asarray(platform.base_anchors)[:, 2]
+    assert objective.base_height == pytest.approx((z.min() - 0.05 * L, z.max() + 0.05 * L))
+    # The start meets every default bound it is judged on.
+    summary = {"leg_min_used": platform.leg_min, "leg_max_used": platform.leg_max}
+    report = constraint_report(platform, objective, {**summary, "within_stroke": True})
+    assert all(c["met"] for c in report.values()), report
+
+
+def test_optimiser_steps_in_units_of_the_length_scale():
+    """Adam in units of L with the learning rate divided by L takes the same steps as in
+    metres (Adam is invariant to the parameters' scale, up to its epsilon)."""
+    platform = gsp_jax.paper_platform()
+    problem = gsp_jax.design_problem(
+        platform, poses=gsp_jax.paper_poses()[1:4], external_wrench=gsp_jax.PAPER_EXTERNAL_WRENCH
+    )
+    layout = gsp_jax.FreeLayout.from_platform(platform)
+    objective = gsp_jax.DesignObjective(peak_force_weight=0.1, min_spacing=0.3)
+    L = float(gsp_jax.characteristic_length(platform))
+    metres = gsp_jax.optimise_design(
+        problem, layout, objective, gsp_jax.Optimiser(learning_rate=0.02, steps=10)
+    )
+    scaled = gsp_jax.optimise_design(
+        problem,
+        layout,
+        objective,
+        gsp_jax.Optimiser(learning_rate=0.02 / L, steps=10),
+        length_scale=L,
+    )
+    moved = np.abs(np.asarray(metres.layout.base_anchors - layout.base_anchors)).max()
+    assert moved > 0.05  # it did move, by metres
+    np.testing.assert_allclose(scaled.layout.base_anchors, metres.layout.base_anchors, atol=1e-6)
+    np.testing.assert_allclose(scaled.final.objective, metres.final.objective, rtol=1e-7)
+    with pytest.raises(ValueError, match="length_scale"):
+        gsp_jax.optimise_design(problem, layout, objective, length_scale=0.0)
+
+
+def test_constraints_are_judged_from_the_geometry():
+    platform = _desktop()
+    objective = default_objective(platform, peak_force_weight=0.1)
+    summary = {"leg_min_used": [0.16] * 6, "leg_max_used": [0.24] * 6, "within_stroke": True}
+    # Two platform anchors brought within the least spacing, one pushed past the radius bound.
+    anchors = np.asarray(platform.platform_anchors).copy()
+    anchors[1] = anchors[0] + [0.001, 0.0, 0.0]
+    anchors[3, :2] *= 1.5
+    broken = platform.replace(platform_anchors=anchors)
+    report = constraint_report(broken, objective, summary)
+    assert not report["anchor_spacing"]["met"] and not report["platform_radius"]["met"]
+    assert report["base_radius"]["met"] and report["stroke"]["met"]
+    terms = {"objective": {"start": 2.0, "final": 1.0}}
+    assert verdict(terms, report) == (
+        False,
+        "the best design breaks anchor_spacing, platform_radius",
+    )
+    good = constraint_report(platform, objective, summary)
+    assert verdict(terms, good)[0]
+    same = {"objective": {"start": 2.0, "final": 2.0}}
+    assert verdict(same, good) == (False, "no design beats the start's objective (2 >= 2)")
+    out = constraint_report(platform, objective, {**summary, "within_stroke": False})
+    assert not out["stroke"]["met"]
+
+
+@pytest.fixture(scope="module")
+def desktop_files(tmp_path_factory):
+    """The desktop machine and a 2 s heave-and-roll log at 500 Hz printed to 5 decimals."""
+    folder = tmp_path_factory.mktemp("desktop")
+    platform_file = folder / "desktop.json"
+    platform_file.write_text(json.dumps(gsp_jax.platform_to_dict(_desktop())))
+    t = np.arange(1001) / 500
+    z = 0.2 + 0.01 * np.sin(2 * np.pi * t)
+    roll = np.deg2rad(5) * np.sin(np.pi * t)
+    rows = ["t,x,y,z,roll,pitch,yaw"]
+    rows += [f"{a:.5f},0,0,{b:.5f},{c:.5f},0,0" for a, b, c in zip(t, z, roll, strict=True)]
+    log = folder / "heave_roll.csv"
+    log.write_text("\n".join(rows) + "\n")
+    return platform_file, log
+
+
+def test_desktop_defaults_improve_the_start(desktop_files, tmp_path, capsys):
+    platform_file, log = desktop_files
+    out = tmp_path / "out"
+    argv = ["optimise", "--platform", str(platform_file), "--trajectory", str(log), "--json"]
+    code = cli.main([*argv, "--steps", "50", "--smooth", "10", "--no-plot", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    data = json.loads(captured.out)
+    assert "L = 0.1 m" in captured.err and "least anchor spacing 0.02955 m" in captured.err
+    assert data["samples_per_interval"] == 1 and data["check_samples_per_interval"] == 20
+    assert data["improved"] and all(c["met"] for c in data["constraints"].values())
+    assert data["after"]["max_condition_number"] < 0.8 * data["before"]["max_condition_number"]
+    assert (out / "optimised_platform.json").exists()
+
+
+def test_a_request_no_layout_meets_exits_1_and_writes_nothing(desktop_files, tmp_path, capsys):
+    """Anchors 1 m apart on a 0.1 m plate: no layout within the radius bounds has them."""
+    platform_file, log = desktop_files
+    out = tmp_path / "out"
+    argv = ["optimise", "--platform", str(platform_file), "--trajectory", str(log)]
+    argv += ["--steps", "5", "--min-spacing", "1.0", "--out", str(out)]
+    assert cli.main(argv) == 1
+    captured = capsys.readouterr()
+    assert "noise" in captured.err  # the 5-decimal log's accelerations, unsmoothed
+    assert "no better design: the best design breaks anchor_spacing" in captured.err
+    assert "anchor_spacing            BROKEN" in captured.out
+    assert not out.exists() or not any(out.iterdir())
