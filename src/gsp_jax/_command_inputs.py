@@ -200,23 +200,18 @@ def add_section_options(parser, names=tuple(SECTION_LABELS)) -> None:
         )
 
 
-#: What ``gsp-jax workspace --parametrisation`` takes: every parametrisation but the matrix's
-#: nine entries.
-WORKSPACE_PARAMETRISATIONS = ("zxz", "xyz", "zyx", "quaternion", "rotvec")
-
-
 def check_workspace_options(args) -> None:
     """The grid options: one kind of map, finite values, ranges that are ranges, an
     orientation with as many coordinates as its parametrisation has, and radians that do not
     look like degrees."""
-    from . import MAX_PLAUSIBLE_TILT, pose_columns
-    from ._parametrisations import COORDINATE_COUNTS
+    from . import MAX_PLAUSIBLE_TILT, PARAMETRISATIONS, pose_columns
     from ._trajectory import TILT_COORDINATES
 
-    if args.parametrisation not in WORKSPACE_PARAMETRISATIONS:
+    # Every parametrisation but the matrix's nine entries.
+    choices = [p for p in PARAMETRISATIONS if p != "matrix"]
+    if args.parametrisation not in choices:
         raise InputError(
-            f"--parametrisation: expected one of {', '.join(WORKSPACE_PARAMETRISATIONS)}, "
-            f"got {args.parametrisation!r}"
+            f"--parametrisation: expected one of {', '.join(choices)}, got {args.parametrisation!r}"
         )
     check_option(args, "grid", "n")
     check_option(args, "finite", "z", "orientation", "position")
@@ -238,9 +233,8 @@ def check_workspace_options(args) -> None:
     names = pose_columns(args.parametrisation)[3:]
     if args.orientation is not None and len(args.orientation) != len(names):
         raise InputError(
-            f"--orientation: {args.parametrisation!r} orientations have "
-            f"{COORDINATE_COUNTS[args.parametrisation]} coordinates ({', '.join(names)}), "
-            f"got {len(args.orientation)}"
+            f"--orientation: {args.parametrisation!r} orientations have {len(names)} "
+            f"coordinates ({', '.join(names)}), got {len(args.orientation)}"
         )
     if args.degrees and args.parametrisation == "quaternion" and args.orientation is not None:
         raise InputError("--degrees: a quaternion --orientation has no angles to convert")

@@ -6,8 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._parametrisations import Parametrisation, check_parametrisation, coordinates_from_rotation
-from ._rotations import rotation_matrix
+from ._parametrisations import Parametrisation, check_parametrisation, convert_pose
 from ._sweeps import orientation_grid, position_grid
 
 
@@ -31,10 +30,8 @@ def tilt_grid(
     poses[..., 5] = -poses[..., 3]
     if parametrisation == "zxz":
         return poses, psi, theta
-    to_coordinates = jax.vmap(lambda R: coordinates_from_rotation(R, parametrisation))
-    R = jax.vmap(rotation_matrix)(jnp.asarray(poses[..., 3:].reshape(-1, 3)))
-    coordinates = np.asarray(to_coordinates(R)).reshape(n, n, -1)
-    return np.concatenate([poses[..., :3], coordinates], axis=-1), psi, theta
+    converted = jax.vmap(lambda pose: convert_pose(pose, "zxz", parametrisation))
+    return np.asarray(converted(jnp.asarray(poses.reshape(-1, 6)))).reshape(n, n, -1), psi, theta
 
 
 def plane_grid(

@@ -37,7 +37,6 @@ from ._legs import Legs, centres_of_mass, leg_geometry, per_leg
 from ._linalg import solve
 from ._loads import STANDARD_GRAVITY, Loads
 from ._parametrisations import (
-    COORDINATE_COUNTS,
     Parametrisation,
     body_rate_matrix,
     check_parametrisation,
@@ -50,12 +49,12 @@ from ._solve import legs_and_jacobian, rate_map
 
 def check_minimal(parametrisation) -> None:
     """``ValueError`` for a parametrisation that is not three orientation coordinates."""
-    if check_parametrisation(parametrisation) != 3:
+    count = check_parametrisation(parametrisation)
+    if count != 3:
         raise ValueError(
             f"parametrisation: Lagrange's equations need minimal coordinates (three "
             f"orientation coordinates: zxz, xyz, zyx or rotvec), and {parametrisation!r} has "
-            f"{COORDINATE_COUNTS[parametrisation]}; convert the poses with "
-            "gsp_jax.convert_pose"
+            f"{count}; convert the poses with gsp_jax.convert_pose"
         )
 
 

@@ -101,6 +101,15 @@ def lowpass(times: np.ndarray, values: np.ndarray, cutoff_hz, order) -> np.ndarr
     return signal.sosfiltfilt(sos, values, axis=0, padlen=padlen)
 
 
+def spline_poses(times, poses, cutoff_hz, parametrisation) -> np.ndarray:
+    """The poses of a checked log as a spline is fitted to them: orientation continuous
+    (:func:`continuous_orientation`), low-passed at ``cutoff_hz`` if given
+    (:func:`smooth_samples`)."""
+    if cutoff_hz is None:
+        return continuous_orientation(poses, parametrisation)
+    return smooth_samples(times, poses, cutoff_hz, parametrisation=parametrisation)
+
+
 def rates_from_samples(
     times, poses, *, cutoff_hz=None, velocities=None, accelerations=None, parametrisation="zxz"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -132,9 +141,7 @@ def rates_from_samples(
         name: _check_rates(name, value, (n, m))
         for name, value in [("velocities", velocities), ("accelerations", accelerations)]
     }
-    rho = continuous_orientation(poses, parametrisation)
-    if cutoff_hz is not None:
-        rho = lowpass(times, rho, cutoff_hz, SMOOTHING_ORDER)
+    rho = spline_poses(times, poses, cutoff_hz, parametrisation)
     _, rho_dot, rho_ddot = spline_rates(times, rho)
     if given["velocities"] is not None:
         rho_dot = given["velocities"]

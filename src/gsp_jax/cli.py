@@ -212,7 +212,7 @@ def _optimise_command(args) -> int:
     )
     from ._design_bounds import describe_bounds
     from ._design_report import constraint_report, format_terms, term_changes, verdict
-    from ._smoothing import rates_from_samples
+    from ._smoothing import spline_poses
     from ._trajectory_forces import printed_noise
 
     check_option(args, "count", "steps", "starts", "samples", "check_samples")
@@ -247,13 +247,7 @@ def _optimise_command(args) -> int:
         # The poses' spline, in the log's own coordinates (smoothed if asked, angles
         # unwrapped, a quaternion's sign flips joined); logged rate columns are not used.
         # The peak-force term sees the spline's accelerations: say when they are noise.
-        poses, _, _ = read_inputs(
-            rates_from_samples,
-            log.times,
-            log.poses,
-            cutoff_hz=args.smooth,
-            parametrisation=parametrisation,
-        )
+        poses = read_inputs(spline_poses, log.times, log.poses, args.smooth, parametrisation)
         noise = printed_noise(log.times, log.poses, parametrisation, args.smooth, args.degrees)
         if noise.noisy:
             print(f"gsp-jax: warning: {noise.message}", file=sys.stderr)
