@@ -52,3 +52,16 @@ def world_rates(R, t, h=1e-4):
         return 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
 
     return omega(t), (omega(t + h) - omega(t - h)) / (2 * h)
+
+
+def build_fields(shape, *, joints_ok=None, legs_clear=None) -> dict:
+    """Buildability fields of a hand-made analysis or workspace map of ``shape``: joint
+    angles of 0.1 to 0.6 rad, a clearance of 0.05 m, flags as given (default all True)."""
+    angles = np.broadcast_to(np.linspace(0.1, 0.6, 6), (*shape, 6))
+    return dict(
+        base_joint_angles=angles,
+        platform_joint_angles=angles / 2,
+        leg_clearance=np.full(shape, 0.05),
+        joints_ok=np.ones(shape, bool) if joints_ok is None else np.asarray(joints_ok),
+        legs_clear=np.ones(shape, bool) if legs_clear is None else np.asarray(legs_clear),
+    )

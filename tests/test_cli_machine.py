@@ -11,6 +11,7 @@ from test_cli_user import files  # noqa: F401  (the fixture)
 
 import gsp_jax
 from gsp_jax import cli
+from gsp_jax._io import BUILD_COLUMNS
 
 LEGS = {"m1": 8.0, "e1": 0.6, "i1_perp": 0.96, "i1_axial": 0.004}
 LEGS |= {"m2": [4.0, 4.0, 4.5, 4.5, 5.0, 5.0], "e2": 0.75, "i2_perp": 0.75, "i2_axial": 0.001}
@@ -81,7 +82,8 @@ def test_forces_with_legs_friction_and_drive(files, capsys):  # noqa: F811
     assert "Model: legs with mass, joint friction, ball-screw drive" in stdout
     header, data = _read_csv(out)
     assert header[8:10] == ["near_singular", "within_stroke"]
-    assert header[10:] == [f"{n}{i}" for n in ("tau", "omega", "I") for i in range(1, 7)]
+    assert header[10:15] == list(BUILD_COLUMNS)
+    assert header[15:] == [f"{n}{i}" for n in ("tau", "omega", "I") for i in range(1, 7)]
     legs, friction = gsp_jax.Legs(**LEGS), gsp_jax.JointFriction(**FRICTION)
     ref = _reference(t, poses, legs, friction)
     np.testing.assert_allclose(data[:, 1:7], ref.forces, rtol=1e-9)
@@ -89,9 +91,9 @@ def test_forces_with_legs_friction_and_drive(files, capsys):  # noqa: F811
     assert np.max(np.abs(ref.forces - legless.forces)) > 0.5 * np.max(np.abs(legless.forces))
     drive = gsp_jax.BallScrewDrive(**DRIVE)
     req = gsp_jax.drive_requirements(drive, ref.forces, ref.leg_velocities, ref.leg_accelerations)
-    np.testing.assert_allclose(data[:, 10:16], req.torque, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(data[:, 16:22], req.speed, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(data[:, 22:28], req.current, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(data[:, 15:21], req.torque, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(data[:, 21:27], req.speed, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(data[:, 27:33], req.current, rtol=1e-9, atol=1e-12)
     report = gsp_jax.sizing_report(gsp_jax.paper_platform(), t, ref, drive)
     assert report.drive.requirement in stdout
     np.testing.assert_allclose(report.drive.peak_torque, np.abs(req.torque).max(0))

@@ -10,6 +10,7 @@ import pytest
 
 import gsp_jax
 from gsp_jax import cli
+from gsp_jax._io import BUILD_COLUMNS
 
 
 @pytest.fixture
@@ -55,6 +56,7 @@ def test_forces_command(files, capsys):
         "condition_number",
         "near_singular",
         "within_stroke",
+        *BUILD_COLUMNS,
     ]
     data = np.array(rows[1:], float)
     np.testing.assert_allclose(data[:, 0], t)
@@ -64,6 +66,9 @@ def test_forces_command(files, capsys):
     np.testing.assert_allclose(data[:, 1:7], ref.forces, rtol=1e-9)
     np.testing.assert_array_equal(data[:, 8], np.asarray(ref.near_singular, float))
     np.testing.assert_array_equal(data[:, 9], np.asarray(ref.within_stroke, float))
+    np.testing.assert_array_equal(data[:, 10:12], 1.0)  # no joint limits nor leg diameter set
+    np.testing.assert_allclose(data[:, 12], np.max(ref.base_joint_angles, -1), rtol=1e-12)
+    np.testing.assert_allclose(data[:, 14], ref.leg_clearance, rtol=1e-12)
     assert plot.read_bytes()[:4] == b"\x89PNG"
 
 

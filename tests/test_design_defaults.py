@@ -2,13 +2,10 @@
 two scales, the optimiser stepping in units of the start's length, constraints judged from
 the geometry, and `gsp-jax optimise` refusing to call a design optimised when it is not."""
 
-import json
-
 import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax import cli
 from gsp_jax._design_bounds import default_objective, least_spacing
 from gsp_jax._design_report import constraint_report, verdict
 
@@ -37,6 +34,7 @@ def test_default_bounds_are_fractions_of_the_start(make):
     assert objective.base_height == pytest.approx((z.min() - 0.05 * L, z.max() + 0.05 * L))
     # The start meets every default bound it is judged on.
     summary = {"leg_min_used": platform.leg_min, "leg_max_used": platform.leg_max}
+    summary["near_singular_intervals"] = []
     report = constraint_report(platform, objective, {**summary, "within_stroke": True})
     assert all(c["met"] for c in report.values()), report
 
@@ -73,6 +71,7 @@ def test_constraints_are_judged_from_the_geometry():
     platform = _desktop()
     objective = default_objective(platform, peak_force_weight=0.1)
     summary = {"leg_min_used": [0.16] * 6, "leg_max_used": [0.24] * 6, "within_stroke": True}
+    summary["near_singular_intervals"] = []
     # Two platform anchors brought within the least spacing, one pushed past the radius bound.
     anchors = np.asarray(platform.platform_anchors).copy()
     anchors[1] = anchors[0] + [0.001, 0.0, 0.0]
@@ -92,48 +91,3 @@ def test_constraints_are_judged_from_the_geometry():
     assert verdict(same, good) == (False, "no design beats the start's objective (2 >= 2)")
     out = constraint_report(platform, objective, {**summary, "within_stroke": False})
     assert not out["stroke"]["met"]
-
-
-@pytest.fixture(scope="module")
-def desktop_files(tmp_path_factory):
-    """The desktop machine and a 2 s heave-and-roll log at 500 Hz printed to 5 decimals."""
-    folder = tmp_path_factory.mktemp("desktop")
-    platform_file = folder / "desktop.json"
-    platform_file.write_text(json.dumps(gsp_jax.platform_to_dict(_desktop())))
-    t = np.arange(1001) / 500
-    z = 0.2 + 0.01 * np.sin(2 * np.pi * t)
-    roll = np.deg2rad(5) * np.sin(np.pi * t)
-    rows = ["t,x,y,z,roll,pitch,yaw"]
-    rows += [f"{a:.5f},0,0,{b:.5f},{c:.5f},0,0" for a, b, c in zip(t, z, roll, strict=True)]
-    log = folder / "heave_roll.csv"
-    log.write_text("\n".join(rows) + "\n")
-    return platform_file, log
-
-
-def test_desktop_defaults_improve_the_start(desktop_files, tmp_path, capsys):
-    platform_file, log = desktop_files
-    out = tmp_path / "out"
-    argv = ["optimise", "--platform", str(platform_file), "--trajectory", str(log), "--json"]
-    code = cli.main([*argv, "--steps", "50", "--smooth", "10", "--no-plot", "--out", str(out)])
-    captured = capsys.readouterr()
-    assert code == 0, captured.err
-    data = json.loads(captured.out)
-    assert "L = 0.1 m" in captured.err and "least anchor spacing 0.02955 m" in captured.err
-    assert data["samples_per_interval"] == 1 and data["check_samples_per_interval"] == 20
-    assert data["improved"] and all(c["met"] for c in data["constraints"].values())
-    assert data["after"]["max_condition_number"] < 0.8 * data["before"]["max_condition_number"]
-    assert (out / "optimised_platform.json").exists()
-
-
-def test_a_request_no_layout_meets_exits_1_and_writes_nothing(desktop_files, tmp_path, capsys):
-    """Anchors 1 m apart on a 0.1 m plate: no layout within the radius bounds has them."""
-    platform_file, log = desktop_files
-    out = tmp_path / "out"
-    argv = ["optimise", "--platform", str(platform_file), "--trajectory", str(log)]
-    argv += ["--steps", "5", "--min-spacing", "1.0", "--out", str(out)]
-    assert cli.main(argv) == 1
-    captured = capsys.readouterr()
-    assert "noise" in captured.err  # the 5-decimal log's accelerations, unsmoothed
-    assert "no better design: the best design breaks anchor_spacing" in captured.err
-    assert "anchor_spacing            BROKEN" in captured.out
-    assert not out.exists() or not any(out.iterdir())

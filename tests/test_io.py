@@ -8,9 +8,10 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from _reference import build_fields
 
 import gsp_jax
-from gsp_jax._io import write_platform_json, write_workspace_csv
+from gsp_jax._io import BUILD_COLUMNS, write_platform_json, write_workspace_csv
 
 OLD = "an earlier result\n"
 
@@ -23,6 +24,7 @@ def _workspace(shape=(3, 4)):
         max_abs_force=rng.uniform(0.0, 1e3, shape),
         within_stroke=rng.uniform(size=shape) > 0.3,
         near_singular=rng.uniform(size=shape) > 0.7,
+        **build_fields(shape, joints_ok=rng.uniform(size=shape) > 0.5),
     )
 
 
@@ -43,16 +45,18 @@ def test_workspace_csv_round_trip(tmp_path):
         "max_abs_force",
         "within_stroke",
         "near_singular",
+        *BUILD_COLUMNS,
     ]
     data = np.array(rows[1:], float)
-    assert data.shape == (12, 10)
+    assert data.shape == (12, 15)
     np.testing.assert_allclose(data[:, :6], result.poses.reshape(-1, 6), rtol=1e-15, atol=0)
     np.testing.assert_allclose(data[:, 6], result.condition_number.ravel(), rtol=1e-15)
     np.testing.assert_allclose(data[:, 7], result.max_abs_force.ravel(), rtol=1e-15)
-    np.testing.assert_array_equal(
-        data[:, 8:], np.c_[result.within_stroke.ravel(), result.near_singular.ravel()]
-    )
-    assert set(np.unique(data[:, 8:])) <= {0.0, 1.0}
+    flags = [result.within_stroke, result.near_singular, result.joints_ok, result.legs_clear]
+    np.testing.assert_array_equal(data[:, 8:12], np.stack([f.ravel() for f in flags], -1))
+    np.testing.assert_allclose(data[:, 12], 0.6, rtol=1e-15)  # the largest base joint angle
+    np.testing.assert_allclose(data[:, 13], 0.3, rtol=1e-15)
+    np.testing.assert_allclose(data[:, 14], result.leg_clearance.ravel(), rtol=1e-15)
 
 
 def test_platform_json_round_trip(tmp_path):
@@ -78,6 +82,7 @@ def _bad_forces(n=4):
         condition_number=np.full(n, 10.0),
         near_singular=np.zeros(n, bool),
         within_stroke=np.ones(n, bool),
+        **build_fields((n,)),
     )
 
 
@@ -119,14 +124,16 @@ def test_forces_csv_flags(tmp_path):
         condition_number=np.array([10.0, 2e3, 30.0]),
         near_singular=np.array([False, True, False]),
         within_stroke=np.array([True, True, False]),
+        **build_fields((3,), legs_clear=[True, False, True]),
     )
     path = gsp_jax.write_forces_csv(tmp_path / "f.csv", np.arange(3.0), analysis)
     with path.open(newline="") as f:
         rows = list(csv.reader(f))
-    assert rows[0][7:] == ["condition_number", "near_singular", "within_stroke"]
+    assert rows[0][7:] == ["condition_number", "near_singular", "within_stroke", *BUILD_COLUMNS]
     data = np.array(rows[1:], float)
     np.testing.assert_array_equal(data[:, 1:7], analysis.forces)
-    np.testing.assert_array_equal(data[:, 8:], [[0, 1], [1, 1], [0, 0]])
+    np.testing.assert_array_equal(data[:, 8:12], [[0, 1, 1, 1], [1, 1, 1, 0], [0, 0, 1, 1]])
+    np.testing.assert_allclose(data[:, 12:], [[0.6, 0.3, 0.05]] * 3, rtol=1e-15)
 
 
 def _platform_json(tmp_path, **changes):

@@ -11,10 +11,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _reference import build_fields
 from scipy.spatial.transform import Rotation
 
 import gsp_jax
 from gsp_jax import PARAMETRISATIONS, cli, convert_pose
+from gsp_jax._io import WORKSPACE_COLUMNS
 
 #: Same states in two parametrisations, float64, relative to the largest value compared.
 SAME_STATES = 1e-12
@@ -85,12 +87,13 @@ def test_workspace_csv_names_the_parametrisation_columns(tmp_path, parametrisati
         max_abs_force=np.array([[1.0, 2.0]]),
         within_stroke=np.array([[True, False]]),
         near_singular=np.array([[False, True]]),
+        **build_fields((1, 2)),
         parametrisation=parametrisation,
     )
     path = gsp_jax.write_workspace_csv(tmp_path / "map.csv", poses, result)
     header = path.read_text().splitlines()[0].split(",")
     assert header[:size] == list(gsp_jax.pose_columns(parametrisation))
-    assert header[size:] == ["condition_number", "max_abs_force", "within_stroke", "near_singular"]
+    assert header[size:] == list(WORKSPACE_COLUMNS)
     rows = np.loadtxt(path, delimiter=",", skiprows=1)
     np.testing.assert_array_equal(rows[:, :size], poses.reshape(-1, size))
     # Poses of another size than the result's parametrisation names: refused, none written.

@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import jax.monitoring
 import numpy as np
 import pytest
+from _reference import build_fields
 
 import gsp_jax
 from gsp_jax import cli
@@ -441,6 +442,7 @@ def test_interrupted_write_leaves_the_old_file(inputs, tmp_path, capsys, monkeyp
         condition_number=np.ones(n),
         near_singular=np.zeros(n, bool),
         within_stroke=np.ones(n, bool),
+        **build_fields((n,)),
     )
     fake = SimpleNamespace(analysis=analysis, check=None, warnings=[])
     monkeypatch.setattr(gsp_jax, "trajectory_forces", lambda *a, **k: fake)

@@ -2,6 +2,7 @@
 summary, the warnings of a logged trajectory's dense check, and the design comparison."""
 
 import numpy as np
+from _reference import build_fields
 
 import gsp_jax
 
@@ -14,11 +15,14 @@ def test_workspace_summary_counts_the_grid():
         max_abs_force=np.array([[10.0, 400.0], [20.0, 1e7]]),
         within_stroke=within,
         near_singular=np.array([[False, True], [False, True]]),
+        **build_fields((2, 2), joints_ok=[[True, False], [True, True]]),
     )
     text = result.summary
-    assert "4 poses, 75.0% within stroke, 25.0% near-singular and within stroke" in text
-    # The ranges cover the reachable poses only (the unreachable 1e9 and 1e7 are left out).
-    assert "condition number within stroke: 3 to 2e+03; max |Q| up to 400 N" in text
+    assert "4 poses, 75.0% within stroke, 50.0% also within the joint limits" in text
+    assert "0.0% near-singular and reachable" in text  # 2e3 is beyond a joint limit
+    # The ranges cover the reachable poses only (out of stroke: 1e9 and 1e7; beyond a joint
+    # limit: 2e3 and 400 are left out).
+    assert "condition number where reachable: 3 to 5; max |Q| up to 20 N" in text
     nowhere = result.__class__(**{**result.__dict__, "within_stroke": ~within & False})
     assert nowhere.summary.count("\n") == 0
 
@@ -30,10 +34,13 @@ def test_trajectory_warnings_name_the_stretches():
         analysis=None,
         near_singular_intervals=[[0.25, 0.5]],
         out_of_stroke_intervals=[],
+        joint_limit_intervals=[[0.75, 1.0]],
     )
     result = gsp_jax.TrajectoryForces(np.zeros(2), None, None, check, 20)
     assert result.warnings == [
-        "trajectory near-singular at t = 0.25-0.5 s (checked 20 samples per interval)"
+        "trajectory near-singular at t = 0.25-0.5 s (checked 20 samples per interval)",
+        "trajectory beyond a passive joint's limit at t = 0.75-1 s (checked 20 samples per "
+        "interval)",
     ]
 
 

@@ -1,5 +1,6 @@
 """Force analysis: actuator forces with what is needed to trust them (condition number,
-stroke and finiteness flags, leg rates and power), per state and over batches."""
+stroke, joint-limit, clearance and finiteness flags, leg rates and power), per state and over
+batches."""
 
 from functools import cache, partial
 from typing import NamedTuple
@@ -9,6 +10,7 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 from ._batching import Backend, map_batch
+from ._buildability import pose_buildability
 from ._friction import JointFriction
 from ._kinematics import (
     NEAR_SINGULAR_CONDITION,
@@ -40,6 +42,14 @@ class ForceAnalysis(NamedTuple):
         leg_velocities: q̇ in m/s, ``(..., 6)``.
         leg_accelerations: q̈ in m/s², ``(..., 6)``.
         power: mechanical power of each actuator ``Q_i q̇_i`` in W, ``(..., 6)``.
+        base_joint_angles, platform_joint_angles: angle of each passive joint from its
+            mounting axis, rad, ``(..., 6)`` (see :mod:`gsp_jax._buildability`).
+        leg_clearance: least distance between two legs' axes, m, ``(...)``.
+        joints_ok: every joint within ``Platform.base_joint_limit`` and
+            ``Platform.platform_joint_limit`` (always, where the platform gives no limit),
+            ``(...)``.
+        legs_clear: ``leg_clearance >= Platform.leg_diameter`` (always, where it is 0),
+            ``(...)``.
     """
 
     forces: Array
@@ -51,11 +61,22 @@ class ForceAnalysis(NamedTuple):
     leg_velocities: Array
     leg_accelerations: Array
     power: Array
+    base_joint_angles: Array
+    platform_joint_angles: Array
+    leg_clearance: Array
+    joints_ok: Array
+    legs_clear: Array
 
     @property
     def ok(self) -> Array:
-        """Finite, within stroke and not near-singular."""
-        return self.finite & self.within_stroke & ~self.near_singular
+        """Finite, within stroke, not near-singular, joints within limits and legs clear."""
+        return (
+            self.finite
+            & self.within_stroke
+            & ~self.near_singular
+            & self.joints_ok
+            & self.legs_clear
+        )
 
 
 def analyse_state(
@@ -93,6 +114,7 @@ def analyse_state(
         q_dot,
         leg_accelerations(platform, rho, rho_dot, rho_ddot, parametrisation=parametrisation),
         forces * q_dot,
+        *pose_buildability(platform, motion.position, motion.rotation),
     )
 
 

@@ -23,6 +23,11 @@ SPACING_FRACTION = 0.5
 STROKE_MARGIN_FRACTION = 0.01
 #: Default height tolerance of the anchors' mounting planes: this fraction of L.
 HEIGHT_TOLERANCE_FRACTION = 0.05
+#: Default margins of the buildability penalties, fractions: the joints are kept within 98 %
+#: of their limits and the legs 5 % farther apart than their diameter, so that a design the
+#: soft penalties leave just past a bound still passes the exact check.
+JOINT_MARGIN = 0.02
+CLEARANCE_MARGIN = 0.05
 
 
 def least_spacing(platform: Platform) -> float:
@@ -34,6 +39,15 @@ def least_spacing(platform: Platform) -> float:
         return float(np.min(np.linalg.norm(points[i] - points[j], axis=-1)))
 
     return min(least(platform.base_anchors), least(platform.platform_anchors))
+
+
+def turns_one_way(points) -> bool:
+    """Whether the polygon through ``points`` (leg order, seen along z) turns the same way
+    about the z axis from every anchor to the next: what ``keep_polygons`` keeps."""
+    xy = np.asarray(points, dtype=float)[:, :2]
+    following = np.roll(xy, -1, axis=0)
+    cross = xy[:, 0] * following[:, 1] - xy[:, 1] * following[:, 0]
+    return bool(np.all(cross > 0) or np.all(cross < 0))
 
 
 def _radius_bounds(points, given) -> tuple[float, float]:
@@ -68,7 +82,10 @@ def default_objective(
     ``height_tolerance`` on both sides (default :data:`HEIGHT_TOLERANCE_FRACTION` of the
     characteristic length). ``min_spacing`` defaults to :data:`SPACING_FRACTION` of the
     start's least anchor spacing, ``stroke_margin`` to :data:`STROKE_MARGIN_FRACTION` of its
-    least stroke. The other fields keep the objective's defaults.
+    least stroke. The joint limits and the leg diameter are the platform's own, kept with
+    the margins :data:`JOINT_MARGIN` and :data:`CLEARANCE_MARGIN`; the anchor polygons are
+    kept turning one way (``keep_polygons``) where they do so in ``platform``. The other
+    fields keep the objective's defaults.
 
     Raises ``ValueError`` for bounds the objective rejects (e.g. ``low >= high``).
     """
@@ -83,6 +100,10 @@ def default_objective(
         stroke_margin = STROKE_MARGIN_FRACTION * float(np.min(stroke))
     return DesignObjective(
         peak_force_weight=peak_force_weight,
+        joint_margin=JOINT_MARGIN,
+        clearance_margin=CLEARANCE_MARGIN,
+        keep_polygons=turns_one_way(platform.base_anchors)
+        and turns_one_way(platform.platform_anchors),
         stroke_margin=float(stroke_margin),
         min_spacing=float(min_spacing),
         base_radius=_radius_bounds(platform.base_anchors, base_radius),
@@ -104,4 +125,33 @@ def describe_bounds(objective: "DesignObjective") -> str:
         lines.append(
             f"  {name} anchors: radius {r[0]:.4g} to {r[1]:.4g} m, z {z[0]:.4g} to {z[1]:.4g} m"
         )
+    return "\n".join(lines)
+
+
+def describe_build_limits(platform: Platform, objective: "DesignObjective") -> str:
+    """The buildability constraints the objective keeps, from the platform's file, one line
+    each, for the command line (the ones the file does not set named as not checked)."""
+    lines = []
+    for name in ("base", "platform"):
+        limit = np.rad2deg(np.asarray(getattr(platform, f"{name}_joint_limit")))
+        if np.all(limit >= 180):
+            lines.append(f"  {name} joints: no limit given ({name}_joint_limit), not checked")
+        else:
+            lines.append(
+                f"  {name} joints: within {limit.min():.4g} to {limit.max():.4g} deg of their "
+                f"axes, kept {objective.joint_margin:.0%} inside"
+            )
+    diameter = float(np.asarray(platform.leg_diameter))
+    if diameter > 0:
+        lines.append(
+            f"  legs: axes at least {diameter:.4g} m apart (leg_diameter), kept "
+            f"{objective.clearance_margin:.0%} farther"
+        )
+    else:
+        lines.append("  legs: no leg_diameter given, clearance not checked")
+    lines.append(
+        "  anchor polygons: kept turning one way (not crossing)"
+        if objective.keep_polygons
+        else "  anchor polygons: the start's do not turn one way in leg order; not kept"
+    )
     return "\n".join(lines)

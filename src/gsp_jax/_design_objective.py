@@ -13,7 +13,11 @@ units: ``smax_T(log κ) = log ‖κ‖_p`` with ``p = 1/T``; it exceeds the true
 ``T · log(number of terms)``). Working in logs makes the weights trade relative changes: with
 ``w_c = w_p = 1`` halving the worst condition number is worth as much as halving the peak force.
 Penalties are squared, normalised violations of the stroke limits (with a margin), of a minimum
-spacing between anchors on each body and of bounds on the anchors' radii and heights.
+spacing between anchors on each body, of bounds on the anchors' radii and heights, and of what
+the machine needs to be built (:mod:`gsp_jax._buildability`): the passive joints' cone limits
+and the legs' clearance (the template platform's ``base_joint_limit``,
+``platform_joint_limit`` and ``leg_diameter``, with margins) at every state, and anchor
+polygons that keep turning one way around their body's axis.
 """
 
 from dataclasses import dataclass
@@ -26,8 +30,9 @@ import numpy as np
 from jax import Array
 
 from ._batching import map_states, unbatched
+from ._buildability import joint_cosines, segment_distances_sq
 from ._checks import check_array
-from ._kinematics import characteristic_length, homogenised_jacobian
+from ._kinematics import characteristic_length, homogenised_jacobian, leg_vectors_pose
 from ._layouts import Layout, layout_platform
 from ._linalg import singular_values
 from ._loads import STANDARD_GRAVITY, Loads
@@ -66,6 +71,13 @@ class DesignObjective:
             for the base, platform frame for the platform), m, or None: keeps free anchors
             near their mounting planes.
         penalty_weight: weight of the sum of squared normalised violations.
+        joint_margin: the joints are kept within ``(1 - joint_margin)`` times their limits
+            (a fraction; limits from the template platform, π: none).
+        clearance_margin: the legs' axes are kept ``(1 + clearance_margin)`` times the
+            template's ``leg_diameter`` apart (a fraction; a diameter of 0: not checked).
+        keep_polygons: penalise an anchor polygon (leg order, seen along its body's z axis)
+            whose turn from one anchor to the next goes against the polygon's own sense: a
+            smooth stand-in for "does not cross itself", which the report checks exactly.
     """
 
     condition_weight: float = 1.0
@@ -80,12 +92,19 @@ class DesignObjective:
     base_height: tuple[float, float] | None = None
     platform_height: tuple[float, float] | None = None
     penalty_weight: float = 100.0
+    joint_margin: float = 0.0
+    clearance_margin: float = 0.0
+    keep_polygons: bool = False
 
     def __post_init__(self):
         if self.condition not in ("homogenised", "raw"):
             raise ValueError(f"condition: expected 'homogenised' or 'raw', got {self.condition!r}")
         if not self.temperature > 0:
             raise ValueError(f"temperature: must be > 0, got {self.temperature}")
+        if not 0 <= self.joint_margin < 1:
+            raise ValueError(f"joint_margin: a fraction in [0, 1), got {self.joint_margin}")
+        if not self.clearance_margin >= 0:
+            raise ValueError(f"clearance_margin: must be >= 0, got {self.clearance_margin}")
         for name in ("base_radius", "platform_radius", "base_height", "platform_height"):
             bounds = getattr(self, name)
             if bounds is not None and not (len(bounds) == 2 and bounds[0] < bounds[1]):
@@ -195,6 +214,9 @@ class DesignTerms(NamedTuple):
         leg_min_used, leg_max_used: shortest and longest length of each leg, m, ``(6,)``.
         stroke_violation: worst excursion outside ``[leg_min, leg_max]`` (no margin), m.
         min_base_spacing, min_platform_spacing: least distance between two anchors, m.
+        max_base_joint_angle, max_platform_joint_angle: largest joint angle over the states
+            and legs, rad.
+        min_leg_clearance: least distance between two leg axes over the states, m.
     """
 
     objective: Array
@@ -210,20 +232,37 @@ class DesignTerms(NamedTuple):
     stroke_violation: Array
     min_base_spacing: Array
     min_platform_spacing: Array
+    max_base_joint_angle: Array
+    max_platform_joint_angle: Array
+    min_leg_clearance: Array
 
 
-def _condition_and_forces(platform, problem, kind):
-    """log condition number ``(N,)``, forces ``(N, 6)`` and leg lengths ``(N, 6)``, mapped over
-    the states by :func:`gsp_jax._batching.map_states`."""
+class _StateFigures(NamedTuple):
+    log_condition: Array  # (N,)
+    forces: Array  # (N, 6), N
+    leg_lengths: Array  # (N, 6), m
+    cos_base: Array  # (N, 6): cosines of the base joint angles
+    cos_platform: Array  # (N, 6)
+    leg_distances_sq: Array  # (N, 15), m²: between the legs' axes
+
+
+def _state_figures(platform, problem, kind) -> _StateFigures:
+    """What the objective needs of each state, mapped over the states by
+    :func:`gsp_jax._batching.map_states`."""
 
     def one(platform, rho, rho_dot, rho_ddot, loads):
-        _, q, J, Q = solve_state(
+        motion, q, J, Q = solve_state(
             platform, rho, rho_dot, rho_ddot, loads, parametrisation=problem.parametrisation
         )
         if kind == "homogenised":
             J = homogenised_jacobian(J, q, characteristic_length(platform))
         s = singular_values(J)
-        return jnp.log(s[0]) - jnp.log(s[-1]), Q, q
+        legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
+        cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation)
+        distances = segment_distances_sq(platform.base_anchors, platform.base_anchors + legs_world)
+        return _StateFigures(
+            jnp.log(s[0]) - jnp.log(s[-1]), Q, q, cos_base, cos_platform, distances
+        )
 
     loads = Loads(problem.external_wrench, problem.gravity)
     args = (platform, problem.rho, problem.rho_dot, problem.rho_ddot, loads)
@@ -244,6 +283,34 @@ def _bound_violation(values: Array, bounds) -> Array:
     return jnp.sum((outside / (high - low)) ** 2)
 
 
+def _joint_violation(cosines: Array, limit: Array, margin: float) -> Array:
+    """Sum of squared shortfalls of the joint angles' cosines below the cosine of the
+    shrunk limit, per unit of ``1 - cos(limit)``: zero for a limit of π."""
+    kept = jnp.cos(limit * (1 - margin))[None, :]
+    return jnp.sum((jax.nn.relu(kept - cosines) / (1 - kept + jnp.finfo(cosines.dtype).eps)) ** 2)
+
+
+def _clearance_violation(distances_sq: Array, diameter: Array, margin: float) -> Array:
+    """Sum of squared relative shortfalls of the legs' squared distances below the grown
+    diameter's square; zero where the diameter is 0 (not checked)."""
+    wanted_sq = (diameter * (1 + margin)) ** 2
+    safe = jnp.where(wanted_sq > 0, wanted_sq, 1)
+    return jnp.where(wanted_sq > 0, jnp.sum(jax.nn.relu(1 - distances_sq / safe) ** 2), 0)
+
+
+def _turn_violation(points: Array) -> Array:
+    """Sum of squared turns against the polygon's sense: the sine of the angle from anchor i
+    to anchor i + 1 about the body's z axis, which keeps the sign of the polygon's area along
+    a polygon that winds once around the axis."""
+    xy = points[:, :2]
+    following = jnp.roll(xy, -1, axis=0)
+    cross = xy[:, 0] * following[:, 1] - xy[:, 1] * following[:, 0]
+    tiny = jnp.finfo(points.dtype).tiny
+    norms = jnp.sqrt(jnp.sum(xy**2, -1) * jnp.sum(following**2, -1) + tiny)
+    sense = jnp.sign(jnp.sum(cross))
+    return jnp.sum(jax.nn.relu(-sense * cross / norms) ** 2)
+
+
 def _size_violation(platform: Platform, objective: "DesignObjective") -> Array:
     def radius(points):
         return jnp.sqrt(points[:, 0] ** 2 + points[:, 1] ** 2 + jnp.finfo(points.dtype).tiny)
@@ -261,7 +328,8 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
     """The objective of ``layout`` on ``problem`` with all its parts (jit-able, differentiable
     in the layout and the problem's arrays)."""
     platform = layout_platform(layout, problem.template, problem.home_z)
-    log_cond, Q, q = _condition_and_forces(platform, problem, objective.condition)
+    figures = _state_figures(platform, problem, objective.condition)
+    log_cond, Q, q = figures.log_condition, figures.forces, figures.leg_lengths
     T = objective.temperature
     tiny = jnp.finfo(Q.dtype).tiny
     log_abs_Q = 0.5 * jnp.log(Q**2 + tiny)
@@ -283,7 +351,18 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
             jax.nn.relu(1 - plat_d2 / d_min**2) ** 2
         )
     size = _size_violation(platform, objective)
-    penalty = stroke + spacing + size
+    joints = _joint_violation(
+        figures.cos_base, platform.base_joint_limit, objective.joint_margin
+    ) + _joint_violation(
+        figures.cos_platform, platform.platform_joint_limit, objective.joint_margin
+    )
+    clearance = _clearance_violation(
+        figures.leg_distances_sq, platform.leg_diameter, objective.clearance_margin
+    )
+    turns = jnp.zeros((), Q.dtype)
+    if objective.keep_polygons:
+        turns = _turn_violation(platform.base_anchors) + _turn_violation(platform.platform_anchors)
+    penalty = stroke + spacing + size + joints + clearance + turns
     total = (
         objective.condition_weight * smooth_cond
         + objective.peak_force_weight * smooth_force
@@ -304,6 +383,9 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
         stroke_violation=jnp.max(jax.nn.relu(low - q) + jax.nn.relu(q - high)),
         min_base_spacing=jnp.sqrt(jnp.min(base_d2)),
         min_platform_spacing=jnp.sqrt(jnp.min(plat_d2)),
+        max_base_joint_angle=jnp.arccos(jnp.clip(jnp.min(figures.cos_base), -1, 1)),
+        max_platform_joint_angle=jnp.arccos(jnp.clip(jnp.min(figures.cos_platform), -1, 1)),
+        min_leg_clearance=jnp.sqrt(jnp.min(figures.leg_distances_sq)),
     )
 
 

@@ -3,6 +3,7 @@ trajectory (densely sampled, its own sizing report), summarised as a dict and as
 
 import numpy as np
 
+from ._buildability import layout_check, limits_given
 from ._design_bounds import least_spacing
 from ._io import platform_to_dict
 from ._loads import STANDARD_GRAVITY
@@ -11,10 +12,16 @@ from ._sizing import SizingReport, sizing_report
 from ._sweeps import TrajectoryCheck, check_trajectory
 
 
-def design_summary(platform, check: TrajectoryCheck, report: SizingReport) -> dict:
-    """Anchors (m), worst condition number, peak force (N), stroke used and near-singular
-    stretches (s) of one design along one trajectory, JSON-ready."""
+def design_summary(
+    platform, check: TrajectoryCheck, report: SizingReport, home_z: float | None = None
+) -> dict:
+    """Anchors (m), worst condition number, peak force (N), stroke used, the largest joint
+    angles (rad), the least leg clearance (m), the stretches (s) near-singular, beyond a joint
+    limit or with legs clashing of one design along one trajectory, and (given the height
+    ``home_z`` of its home pose, m) its layout check (:func:`gsp_jax._buildability.layout_check`),
+    JSON-ready."""
     anchors = platform_to_dict(platform)
+    layout = {} if home_z is None else layout_check(platform, home_z)._asdict()
     return {
         "base_anchors": anchors["base_anchors"],
         "platform_anchors": anchors["platform_anchors"],
@@ -26,6 +33,12 @@ def design_summary(platform, check: TrajectoryCheck, report: SizingReport) -> di
         "stroke_used": report.stroke_used.tolist(),
         "within_stroke": report.within_stroke,
         "near_singular_intervals": check.near_singular_intervals,
+        "max_base_joint_angle": check.max_base_joint_angle,
+        "max_platform_joint_angle": check.max_platform_joint_angle,
+        "joint_limit_intervals": check.joint_limit_intervals,
+        "min_leg_clearance": check.min_leg_clearance,
+        "leg_clash_intervals": check.leg_clash_intervals,
+        **{f"layout_{k}": v for k, v in layout.items()},
     }
 
 
@@ -40,8 +53,11 @@ def check_designs(
 ) -> tuple[dict, dict]:
     """Each named platform of ``designs`` checked along ``trajectory`` (a
     :class:`gsp_jax.Spline` of poses in ``parametrisation``): ``(summaries, checks)``, dicts
-    by the same names, of :func:`design_summary` and :class:`gsp_jax.TrajectoryCheck`."""
+    by the same names, of :func:`design_summary` and :class:`gsp_jax.TrajectoryCheck`. The
+    layouts are checked at the home pose P = (0, 0, mean height of the trajectory), level, as
+    :func:`gsp_jax.design_problem` places it."""
     summaries, checks = {}, {}
+    home_z = float(np.mean(np.asarray(trajectory.values)[:, 2]))
     for key, design in designs.items():
         check = check_trajectory(
             design,
@@ -53,7 +69,7 @@ def check_designs(
         )
         checks[key] = check
         summaries[key] = design_summary(
-            design, check, sizing_report(design, check.times, check.analysis)
+            design, check, sizing_report(design, check.times, check.analysis), home_z
         )
     return summaries, checks
 
@@ -117,7 +133,61 @@ def constraint_report(design, objective, summary: dict) -> dict:
         "met": bool(summary["within_stroke"]),
         "active": bool(np.any(used[0] < low + margin) or np.any(used[1] > high - margin)),
     }
+    report.update(_build_constraints(design, summary))
     return report
+
+
+def _build_constraints(design, summary: dict) -> dict:
+    """The buildability constraints, judged on the dense check and the layout check of
+    ``summary``: the joint limits and the leg clearance where the platform sets them, the
+    polygons' simplicity and the base below the platform where the summary has a layout
+    check, and no near-singular stretch along the trajectory."""
+    out = {}
+    given = limits_given(design)
+    for name in ("base", "platform"):
+        if given[f"{name}_joint_limit"]:
+            limit = np.asarray(getattr(design, f"{name}_joint_limit"))
+            angle = summary[f"max_{name}_joint_angle"]
+            out[f"{name}_joint_angle"] = {
+                "value": angle,
+                "bound": float(limit.min()),
+                # Within the least limit, or no joint beyond its own anywhere.
+                "met": bool(angle <= float(limit.min())) or not summary["joint_limit_intervals"],
+                "active": bool(angle > (1 - ACTIVE_FRACTION) * float(limit.min())),
+            }
+    if given["leg_diameter"]:
+        diameter = float(np.asarray(design.leg_diameter))
+        clearance = summary["min_leg_clearance"]
+        out["leg_clearance"] = {
+            "value": clearance,
+            "bound": diameter,
+            "met": not summary["leg_clash_intervals"],
+            "active": bool(clearance < (1 + ACTIVE_FRACTION) * diameter),
+        }
+    if "layout_base_crossings" in summary:
+        for name in ("base", "platform"):
+            crossings = summary[f"layout_{name}_crossings"]
+            out[f"{name}_polygon_simple"] = {
+                "value": len(crossings),
+                "bound": 0,
+                "met": not crossings,
+                "active": False,
+            }
+        gap = summary["layout_vertical_gap"]
+        out["base_below_platform"] = {
+            "value": gap,
+            "bound": 0.0,
+            "met": bool(summary["layout_base_below_platform"]),
+            "active": False,
+        }
+    spans = summary["near_singular_intervals"]
+    out["not_near_singular"] = {
+        "value": len(spans),
+        "bound": 0,
+        "met": not spans,
+        "active": False,
+    }
+    return out
 
 
 def _judged(value, low, high, scale) -> dict:
@@ -170,5 +240,17 @@ def format_terms(terms: dict, constraints: dict) -> str:
     lines.append("Constraints of the optimised design (from its geometry and its check)")
     for name, c in constraints.items():
         state = ("met" if c["met"] else "BROKEN") + (", active" if c["active"] else "")
-        lines.append(f"  {name:<26}{state}")
+        lines.append(f"  {name:<26}{state:<16}{_value_and_bound(name, c)}")
     return "\n".join(lines)
+
+
+def _value_and_bound(name: str, c: dict) -> str:
+    """``value (bound)`` of one constraint: angles in degrees, lengths in m, counts as they
+    are."""
+    if name.endswith("_angle"):
+        return f"{np.rad2deg(c['value']):.3g} deg (limit {np.rad2deg(c['bound']):.3g} deg)"
+
+    def text(x):
+        return "-".join(f"{v:.4g}" for v in x) if isinstance(x, list | tuple) else f"{x:.4g}"
+
+    return f"{text(c['value'])} (bound {text(c['bound'])})"

@@ -3,7 +3,10 @@
 A platform file holds one object whose keys are the :class:`Platform` field names:
 ``base_anchors`` and ``platform_anchors`` (six ``[x, y, z]`` rows each, metres; required) and,
 optionally, ``mass`` (kg), ``inertia`` (3x3, kg m², about the centre of mass, platform frame),
-``com`` (``[x, y, z]``, m, platform frame), ``leg_min``, ``leg_max`` (m, one number or six).
+``com`` (``[x, y, z]``, m, platform frame), ``leg_min``, ``leg_max`` (m, one number or six),
+``base_joint_limit``, ``platform_joint_limit`` (rad, one number or six), ``base_joint_axes``
+(world frame), ``platform_joint_axes`` (platform frame) and ``leg_diameter`` (m): what the
+machine needs to be built, see :mod:`gsp_jax._buildability`.
 It may also hold the sections ``legs`` (:class:`Legs` fields), ``friction``
 (:class:`JointFriction` fields) and ``drive`` (:class:`BallScrewDrive` fields, all required),
 each an object (a TOML table) of numbers or six numbers per field, SI units. A section can
@@ -248,40 +251,77 @@ def replacing(path: Path, newline: str | None = None, *, binary: bool = False):
         raise
 
 
-def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None) -> Path:
-    """Write ``t, Q1..Q6, condition_number, near_singular, within_stroke`` (flags 0/1), one
-    row per time; with a ``drive``, also each motor's torque ``tau1..tau6`` (N m), speed
-    ``omega1..omega6`` (rad/s) and current ``I1..I6`` (A). ``within_stroke`` is every leg
-    within its stroke limits: a force at a pose the legs cannot reach is no sizing case.
-    Atomic: an existing file is replaced only by a complete one."""
-    path = Path(path)
-    header = ["t", *[f"Q{i + 1}" for i in range(6)], "condition_number", "near_singular"]
-    header.append("within_stroke")
-    columns = [
-        np.asarray(times)[:, None],
-        np.asarray(analysis.forces),
-        np.asarray(analysis.condition_number)[:, None],
+#: The buildability columns of a forces CSV, after ``within_stroke``: two flags (0/1), then
+#: the largest base and platform joint angles (rad) and the leg clearance (m) of each row.
+BUILD_COLUMNS = (
+    "joints_ok",
+    "legs_clear",
+    "max_base_joint_angle",
+    "max_platform_joint_angle",
+    "leg_clearance",
+)
+
+
+def _build_values(analysis) -> list[np.ndarray]:
+    """The :data:`BUILD_COLUMNS` of a :class:`gsp_jax.ForceAnalysis` or a workspace map."""
+    return [
+        np.asarray(analysis.joints_ok).ravel().astype(int),
+        np.asarray(analysis.legs_clear).ravel().astype(int),
+        np.max(np.asarray(analysis.base_joint_angles), axis=-1).ravel(),
+        np.max(np.asarray(analysis.platform_joint_angles), axis=-1).ravel(),
+        np.asarray(analysis.leg_clearance).ravel(),
     ]
+
+
+def _write_columns(path: Path, header: list[str], columns: list[np.ndarray]) -> Path:
+    """Rows of the 1-D ``columns`` under ``header``, atomically: integer columns (flags) as
+    integers, the others as shortest round-trip floats."""
+    cells = [
+        [str(int(v)) for v in c]
+        if np.issubdtype(c.dtype, np.integer)
+        else list(map(repr, map(float, c)))
+        for c in columns
+    ]
+    with replacing(path, newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        writer.writerows(zip(*cells, strict=True))
+    return path
+
+
+def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None) -> Path:
+    """Write ``t, Q1..Q6, condition_number, near_singular, within_stroke`` and the
+    :data:`BUILD_COLUMNS` (flags 0/1), one row per time; with a ``drive``, also each motor's
+    torque ``tau1..tau6`` (N m), speed ``omega1..omega6`` (rad/s) and current ``I1..I6`` (A).
+    ``within_stroke`` is every leg within its stroke limits, ``joints_ok`` every passive joint
+    within its limit, ``legs_clear`` no two legs closer than ``leg_diameter``: a force at a
+    pose the machine cannot reach is no sizing case. Atomic: an existing file is replaced only
+    by a complete one."""
+    forces = np.asarray(analysis.forces)
+    header = ["t", *[f"Q{i + 1}" for i in range(6)], "condition_number", "near_singular"]
+    header += ["within_stroke", *BUILD_COLUMNS]
+    columns = [np.asarray(times, dtype=float), *forces.T]
+    columns.append(np.asarray(analysis.condition_number))
+    columns += [np.asarray(analysis.near_singular).astype(int)]
+    columns += [np.asarray(analysis.within_stroke).astype(int), *_build_values(analysis)]
     if drive is not None:
         req = drive_requirements(
             drive, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
         )
         for name, values in [("tau", req.torque), ("omega", req.speed), ("I", req.current)]:
             header += [f"{name}{i + 1}" for i in range(6)]
-            columns.append(np.asarray(values))
-    flags = np.stack([analysis.near_singular, analysis.within_stroke], axis=-1).astype(int)
-    with replacing(path, newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(header)
-        for row, flag in zip(np.concatenate(columns, axis=1), flags, strict=True):
-            writer.writerow(
-                [*map(repr, map(float, row[:8])), *flag.tolist(), *map(repr, map(float, row[8:]))]
-            )
-    return path
+            columns += list(np.asarray(values).T)
+    return _write_columns(Path(path), header, columns)
 
 
 #: The columns of a workspace CSV after the pose's (:func:`gsp_jax.pose_columns`).
-WORKSPACE_COLUMNS = ("condition_number", "max_abs_force", "within_stroke", "near_singular")
+WORKSPACE_COLUMNS = (
+    "condition_number",
+    "max_abs_force",
+    "within_stroke",
+    "near_singular",
+    *BUILD_COLUMNS,
+)
 
 
 def write_workspace_csv(path, poses, result) -> Path:
@@ -289,9 +329,8 @@ def write_workspace_csv(path, poses, result) -> Path:
     pose columns of its parametrisation (``x, y, z`` in m, then ``psi, theta, phi`` in rad for
     Z-X-Z, ``qw, qx, qy, qz`` for a quaternion, ...: :func:`gsp_jax.pose_columns`), then
     ``condition_number``, ``max_abs_force`` (N), ``within_stroke`` and ``near_singular``
-    (0/1), one row per pose in C order. Atomic: an existing file is replaced only by a
-    complete one."""
-    path = Path(path)
+    (0/1) and the :data:`BUILD_COLUMNS`, one row per pose in C order. Atomic: an existing file
+    is replaced only by a complete one."""
     names = pose_columns(result.parametrisation)
     poses = np.asarray(poses)
     if poses.shape[-1] != len(names):
@@ -299,18 +338,9 @@ def write_workspace_csv(path, poses, result) -> Path:
             f"poses: expected (..., {len(names)}) for {result.parametrisation!r} poses, "
             f"got {poses.shape}"
         )
-    with replacing(path, newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow([*names, *WORKSPACE_COLUMNS])
-        for pose, c, q, w, s in zip(
-            poses.reshape(-1, len(names)),
-            np.asarray(result.condition_number).ravel(),
-            np.asarray(result.max_abs_force).ravel(),
-            np.asarray(result.within_stroke).ravel(),
-            np.asarray(result.near_singular).ravel(),
-            strict=True,
-        ):
-            writer.writerow(
-                [*map(repr, map(float, pose)), repr(float(c)), repr(float(q)), int(w), int(s)]
-            )
-    return path
+    columns = [*poses.reshape(-1, len(names)).T]
+    columns += [np.asarray(result.condition_number).ravel()]
+    columns += [np.asarray(result.max_abs_force).ravel()]
+    columns += [np.asarray(result.within_stroke).ravel().astype(int)]
+    columns += [np.asarray(result.near_singular).ravel().astype(int), *_build_values(result)]
+    return _write_columns(Path(path), [*names, *WORKSPACE_COLUMNS], columns)

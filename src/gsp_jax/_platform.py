@@ -40,6 +40,18 @@ class Platform:
         com: centre of mass in the platform frame, metres, shape ``(3,)``.
         leg_min, leg_max: stroke limits of each leg, metres, shape ``(6,)`` (a scalar is
             broadcast), ``0 < leg_min < leg_max``.
+        base_joint_axes: mounting axis of each base joint (the universal joint at A_i), unit
+            vectors in the world frame, ``(6, 3)``; default +z of the world.
+        platform_joint_axes: mounting axis of each platform joint (the spherical joint at
+            B_i), unit vectors in the platform frame, ``(6, 3)``; default -z of the platform.
+        base_joint_limit, platform_joint_limit: cone half-angle of each joint, rad, ``(6,)``
+            (a scalar is broadcast), in ``(0, π]``: the angle between the leg (u_i from A_i
+            to B_i at the base, -u_i at the platform) and the joint's axis may not exceed it.
+            Default π: no limit (see :mod:`gsp_jax._buildability`).
+        leg_diameter: least distance two legs' axes (the segments A_iB_i) may come to, m,
+            ``()``; default 0: not checked.
+
+    Axes given as non-unit vectors are normalised; a zero axis is refused.
     """
 
     base_anchors: Array = _leaf((6, 3))
@@ -49,6 +61,11 @@ class Platform:
     com: Array = _leaf((3,))
     leg_min: Array = _leaf((6,))
     leg_max: Array = _leaf((6,))
+    base_joint_axes: Array = _leaf((6, 3))
+    platform_joint_axes: Array = _leaf((6, 3))
+    base_joint_limit: Array = _leaf((6,))
+    platform_joint_limit: Array = _leaf((6,))
+    leg_diameter: Array = _leaf(())
 
     def __init__(
         self,
@@ -60,7 +77,20 @@ class Platform:
         com=None,
         leg_min=1e-3,
         leg_max=1e3,
+        base_joint_axes=None,
+        platform_joint_axes=None,
+        base_joint_limit=None,
+        platform_joint_limit=None,
+        leg_diameter=None,
     ):
+        # New fields' defaults take the anchors' dtype, so a float32 platform stays float32.
+        dtype = jnp.result_type(jnp.asarray(base_anchors))
+        if not jnp.issubdtype(dtype, jnp.floating):
+            dtype = jnp.result_type(float)
+
+        def default(value, fill):
+            return jnp.asarray(fill, dtype) if value is None else value
+
         values = dict(
             base_anchors=base_anchors,
             platform_anchors=platform_anchors,
@@ -69,13 +99,20 @@ class Platform:
             com=np.zeros(3) if com is None else com,
             leg_min=leg_min,
             leg_max=leg_max,
+            base_joint_axes=default(base_joint_axes, np.tile([0.0, 0.0, 1.0], (6, 1))),
+            platform_joint_axes=default(platform_joint_axes, np.tile([0.0, 0.0, -1.0], (6, 1))),
+            base_joint_limit=default(base_joint_limit, np.pi),
+            platform_joint_limit=default(platform_joint_limit, np.pi),
+            leg_diameter=default(leg_diameter, 0.0),
         )
-        for name in ("leg_min", "leg_max"):
+        for name in _PER_LEG:
             if jnp.ndim(values[name]) == 0:
                 values[name] = jnp.full((6,), values[name])
         for name, value in values.items():
             if _is_concrete(value):
                 _check_array(name, value)
+            if name in _AXES and _is_concrete(value):
+                value = _unit_rows(name, value)
             object.__setattr__(self, name, jnp.asarray(value))
         if all(_is_concrete(v) for v in values.values()):
             _check_physics(values)
@@ -104,6 +141,18 @@ class Platform:
 #: The fields in pytree order and the shape of each, both from the one declaration above.
 SHAPES = {f.name: f.metadata["shape"] for f in fields(Platform)}
 FIELDS = tuple(SHAPES)
+#: Fields given per leg, where a scalar is broadcast to the six legs.
+_PER_LEG = ("leg_min", "leg_max", "base_joint_limit", "platform_joint_limit")
+_AXES = ("base_joint_axes", "platform_joint_axes")
+
+
+def _unit_rows(name: str, value):
+    """``value`` with each row scaled to unit length, in its own dtype; a zero row refused."""
+    arr = jnp.asarray(value)
+    norms = np.linalg.norm(np.asarray(arr, dtype=float), axis=-1)
+    if np.any(norms < 1e-9):
+        raise ValueError(f"Platform.{name}: axis {int(np.argmin(norms)) + 1} has zero length")
+    return arr / jnp.linalg.norm(arr, axis=-1, keepdims=True)
 
 
 def _check_array(name: str, value) -> None:
@@ -139,6 +188,16 @@ def _check_physics(values: dict) -> None:
         raise ValueError(f"Platform.leg_min: must be > 0, got {leg_min}")
     if np.any(leg_min >= leg_max):
         raise ValueError(f"Platform.leg_max: must exceed leg_min, got {leg_min} and {leg_max}")
+    for name in ("base_joint_limit", "platform_joint_limit"):
+        limit = np.asarray(values[name], dtype=float)
+        if np.any(limit <= 0) or np.any(limit > np.pi * (1 + 1e-6)):
+            raise ValueError(
+                f"Platform.{name}: a cone half-angle in (0, pi] radians, got {limit}"
+                + (" (degrees?)" if np.any(limit > np.pi * (1 + 1e-6)) else "")
+            )
+    diameter = float(np.asarray(values["leg_diameter"]))
+    if diameter < 0:
+        raise ValueError(f"Platform.leg_diameter: must be >= 0 (0: not checked), got {diameter}")
 
 
 def paper_platform(dtype=None) -> Platform:

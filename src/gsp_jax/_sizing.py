@@ -8,6 +8,7 @@ import numpy as np
 
 from ._actuators import BallScrewDrive, drive_requirements
 from ._analysis import ForceAnalysis
+from ._buildability import limits_given
 from ._platform import Platform
 
 
@@ -64,6 +65,14 @@ class SizingReport:
         within_stroke: the whole trajectory within ``[leg_min, leg_max]`` (bool).
         max_condition_number: the worst homogenised condition number, and ``its_time``.
         near_singular_time: total time near-singular, s.
+        max_base_joint_angle, max_platform_joint_angle: largest angle each leg's base
+            (platform) joint turns from its mounting axis, rad.
+        joints_ok: every joint within its limit at every sample (bool).
+        min_leg_clearance: least distance between two leg axes, m; ``legs_clear``: never
+            below ``Platform.leg_diameter`` (bool).
+        limits_given: which of ``base_joint_limit``, ``platform_joint_limit`` and
+            ``leg_diameter`` the platform sets (a check it does not set passes by default,
+            and the report says so).
         drive: :class:`DriveSizing` where a drive was given, else None.
     """
 
@@ -80,6 +89,12 @@ class SizingReport:
     max_condition_number: float
     max_condition_time: float
     near_singular_time: float
+    max_base_joint_angle: np.ndarray
+    max_platform_joint_angle: np.ndarray
+    joints_ok: bool
+    min_leg_clearance: float
+    legs_clear: bool
+    limits_given: dict
     drive: DriveSizing | None = None
 
     def __str__(self) -> str:
@@ -93,6 +108,8 @@ class SizingReport:
             ("min q [m]", self.stroke_min, "{:>11.4f}"),
             ("max q [m]", self.stroke_max, "{:>11.4f}"),
             ("stroke used", self.stroke_used, "{:>11.1%}"),
+            ("base joint [deg]", np.rad2deg(self.max_base_joint_angle), "{:>11.1f}"),
+            ("top joint [deg]", np.rad2deg(self.max_platform_joint_angle), "{:>11.1f}"),
         ]
         if self.drive is not None:
             d = self.drive
@@ -117,6 +134,7 @@ class SizingReport:
             f"{self.max_condition_time:.4g} s; near-singular for {self.near_singular_time:.4g} s; "
             f"{'within' if self.within_stroke else 'OUTSIDE'} the stroke limits"
         )
+        lines.append("  " + self._build_line())
         if self.drive is not None:
             lines.append("  " + self.drive.requirement)
         if self.near_singular_time > 0:
@@ -126,6 +144,18 @@ class SizingReport:
                 "meets them: change the trajectory or the layout (gsp-jax optimise)"
             )
         return "\n".join(lines)
+
+    def _build_line(self) -> str:
+        given = self.limits_given
+        if given["base_joint_limit"] or given["platform_joint_limit"]:
+            joints = "joints " + ("within" if self.joints_ok else "BEYOND") + " their limits"
+        else:
+            joints = "no joint limits given (joint angles not judged)"
+        if given["leg_diameter"]:
+            legs = "legs " + ("clear" if self.legs_clear else "CLASH: closer than leg_diameter")
+        else:
+            legs = "no leg_diameter given (clearance not judged)"
+        return f"{joints}; least leg clearance {self.min_leg_clearance:.4g} m, {legs}"
 
 
 def _rms(x, t):
@@ -184,5 +214,11 @@ def sizing_report(
         max_condition_number=float(cond.max()),
         max_condition_time=float(t[cond.argmax()]),
         near_singular_time=float(np.sum(dt[np.asarray(analysis.near_singular)])),
+        max_base_joint_angle=np.asarray(analysis.base_joint_angles).max(0),
+        max_platform_joint_angle=np.asarray(analysis.platform_joint_angles).max(0),
+        joints_ok=bool(np.all(np.asarray(analysis.joints_ok))),
+        min_leg_clearance=float(np.min(np.asarray(analysis.leg_clearance))),
+        legs_clear=bool(np.all(np.asarray(analysis.legs_clear))),
+        limits_given=limits_given(platform),
         drive=None if drive is None else _drive_sizing(drive, t, analysis),
     )

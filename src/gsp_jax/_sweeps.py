@@ -6,7 +6,7 @@ the devices, solved by one compiled kernel per shape, reshaped back; chunked wit
 bar where asked).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import jax
@@ -159,6 +159,8 @@ class WorkspaceMap:
         condition_number: homogenised, ``(...)``.
         max_abs_force: largest |Q_i| holding the platform still under gravity and the wrench, N.
         within_stroke, near_singular: flags, ``(...)``.
+        base_joint_angles, platform_joint_angles, leg_clearance, joints_ok, legs_clear: as in
+            :class:`gsp_jax.ForceAnalysis`, ``(..., 6)`` for the angles, ``(...)`` otherwise.
         parametrisation: that of the poses (:data:`gsp_jax.PARAMETRISATIONS`).
     """
 
@@ -167,20 +169,32 @@ class WorkspaceMap:
     max_abs_force: np.ndarray
     within_stroke: np.ndarray
     near_singular: np.ndarray
+    base_joint_angles: np.ndarray
+    platform_joint_angles: np.ndarray
+    leg_clearance: np.ndarray
+    joints_ok: np.ndarray
+    legs_clear: np.ndarray
     parametrisation: Parametrisation = "zxz"
 
     @property
+    def reachable(self) -> np.ndarray:
+        """Within stroke, joints within their limits and legs clear, ``(...)``."""
+        return self.within_stroke & self.joints_ok & self.legs_clear
+
+    @property
     def summary(self) -> str:
-        """How much of the grid is within stroke and near-singular, and the ranges there."""
-        reachable = self.within_stroke
+        """How much of the grid is reachable (stroke, joints, clearance) and near-singular,
+        and the ranges there."""
+        reachable = self.reachable
         lines = [
-            f"Workspace map: {reachable.size} poses, {reachable.mean():.1%} within stroke, "
-            f"{(self.near_singular & reachable).mean():.1%} near-singular and within stroke"
+            f"Workspace map: {reachable.size} poses, {self.within_stroke.mean():.1%} within "
+            f"stroke, {reachable.mean():.1%} also within the joint limits and with the legs "
+            f"clear; {(self.near_singular & reachable).mean():.1%} near-singular and reachable"
         ]
         if reachable.any():
             cond = self.condition_number[reachable]
             lines.append(
-                f"  condition number within stroke: {cond.min():.3g} to {cond.max():.3g}; "
+                f"  condition number where reachable: {cond.min():.3g} to {cond.max():.3g}; "
                 f"max |Q| up to {self.max_abs_force[reachable].max():.3g} N"
             )
         return "\n".join(lines)
@@ -220,6 +234,11 @@ def workspace_map(
         max_abs_force=np.max(np.abs(result.forces), axis=-1),
         within_stroke=result.within_stroke,
         near_singular=result.near_singular,
+        base_joint_angles=result.base_joint_angles,
+        platform_joint_angles=result.platform_joint_angles,
+        leg_clearance=result.leg_clearance,
+        joints_ok=result.joints_ok,
+        legs_clear=result.legs_clear,
         parametrisation=parametrisation,
     )
 
@@ -236,6 +255,13 @@ class TrajectoryCheck:
             kept (``check_trajectory(keep_analysis=False)``: flags only, for long logs).
         near_singular_intervals: ``[t_start, t_end]`` of each near-singular stretch, s.
         out_of_stroke_intervals: the same for stretches outside the stroke limits.
+        joint_limit_intervals: the same for stretches where a passive joint is beyond its
+            limit (``Platform.base_joint_limit``, ``platform_joint_limit``).
+        leg_clash_intervals: the same for stretches where two legs come closer than
+            ``Platform.leg_diameter``.
+        max_base_joint_angle, max_platform_joint_angle: largest angle of a base (platform)
+            joint along the dense samples, rad.
+        min_leg_clearance: least distance between two leg axes along them, m.
     """
 
     times: np.ndarray
@@ -243,16 +269,45 @@ class TrajectoryCheck:
     analysis: ForceAnalysis | None
     near_singular_intervals: list
     out_of_stroke_intervals: list
+    joint_limit_intervals: list = field(default_factory=list)
+    leg_clash_intervals: list = field(default_factory=list)
+    max_base_joint_angle: float = float("nan")
+    max_platform_joint_angle: float = float("nan")
+    min_leg_clearance: float = float("nan")
 
     @property
     def ok(self) -> bool:
-        return not self.near_singular_intervals and not self.out_of_stroke_intervals
+        return not (
+            self.near_singular_intervals
+            or self.out_of_stroke_intervals
+            or self.joint_limit_intervals
+            or self.leg_clash_intervals
+        )
 
 
 class _DenseFlags(NamedTuple):
     condition_number: jax.Array
     near_singular: jax.Array
     within_stroke: jax.Array
+    joints_ok: jax.Array
+    legs_clear: jax.Array
+    max_base_joint_angle: jax.Array
+    max_platform_joint_angle: jax.Array
+    leg_clearance: jax.Array
+
+
+def _dense_flags(analysis: ForceAnalysis) -> _DenseFlags:
+    """What a long check keeps of each state: 5 numbers and 4 flags."""
+    return _DenseFlags(
+        analysis.condition_number,
+        analysis.near_singular,
+        analysis.within_stroke,
+        analysis.joints_ok,
+        analysis.legs_clear,
+        jnp.max(analysis.base_joint_angles, axis=-1),
+        jnp.max(analysis.platform_joint_angles, axis=-1),
+        analysis.leg_clearance,
+    )
 
 
 def runs(mask) -> list[tuple[int, int]]:
@@ -290,7 +345,8 @@ def check_trajectory(
 
     The dense states are sampled and analysed in chunks of ``chunk_size`` (with a progress bar
     if asked), so memory is bounded by what is kept: with ``keep_analysis=False`` only the
-    condition number and the flags of each dense state (about 10 bytes each, against 260 for
+    condition number, the flags, the largest joint angles and the leg clearance of each dense
+    state (about 36 bytes each, against 360 for
     the whole :class:`gsp_jax.ForceAnalysis`), for logs of millions of rows."""
     times = np.asarray(dense_times(trajectory, samples_per_interval))
 
@@ -308,17 +364,19 @@ def check_trajectory(
             legs=legs,
             parametrisation=parametrisation,
         )
-        if keep_analysis:
-            return analysis
-        return _DenseFlags(
-            analysis.condition_number, analysis.near_singular, analysis.within_stroke
-        )
+        return (analysis, _dense_flags(analysis)) if keep_analysis else _dense_flags(analysis)
 
     dense = map_chunks(analyse, [times], chunk_size=chunk_size, progress=progress)
+    analysis, dense = dense if keep_analysis else (None, dense)
     return TrajectoryCheck(
         times=times,
         condition_number=dense.condition_number,
-        analysis=dense if keep_analysis else None,
+        analysis=analysis,
         near_singular_intervals=intervals(times, dense.near_singular),
         out_of_stroke_intervals=intervals(times, ~dense.within_stroke),
+        joint_limit_intervals=intervals(times, ~dense.joints_ok),
+        leg_clash_intervals=intervals(times, ~dense.legs_clear),
+        max_base_joint_angle=float(np.max(np.asarray(dense.max_base_joint_angle))),
+        max_platform_joint_angle=float(np.max(np.asarray(dense.max_platform_joint_angle))),
+        min_leg_clearance=float(np.min(np.asarray(dense.leg_clearance))),
     )

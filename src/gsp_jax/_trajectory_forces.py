@@ -54,6 +54,8 @@ class TrajectoryForces:
         for name, intervals in [
             ("near-singular", self.check.near_singular_intervals),
             ("outside the stroke limits", self.check.out_of_stroke_intervals),
+            ("beyond a passive joint's limit", self.check.joint_limit_intervals),
+            ("with two legs closer than leg_diameter", self.check.leg_clash_intervals),
         ]:
             if intervals:
                 spans = ", ".join(f"{a:.4g}-{b:.4g} s" for a, b in intervals[:NAMED_SPANS])

@@ -210,7 +210,7 @@ def _optimise_command(args) -> int:
         read_trajectory,
         write_platform_json,
     )
-    from ._design_bounds import describe_bounds
+    from ._design_bounds import describe_bounds, describe_build_limits
     from ._design_report import constraint_report, format_terms, term_changes, verdict
     from ._smoothing import spline_poses
     from ._trajectory_forces import printed_noise
@@ -280,7 +280,9 @@ def _optimise_command(args) -> int:
     length = float(characteristic_length(platform))
     print(
         f"  bounds from the start (L = {length:.4g} m; steps {args.learning_rate:g} L):\n"
-        + describe_bounds(objective),
+        + describe_bounds(objective)
+        + "\n  buildability, from the platform file:\n"
+        + describe_build_limits(platform, objective),
         file=sys.stderr,
     )
     result = optimise_design(
@@ -406,8 +408,9 @@ def main(argv=None) -> int:
         "-o",
         "--output",
         required=True,
-        help="output CSV: t, Q1..Q6, condition_number, near_singular, within_stroke (and with "
-        "a drive tau1..6, omega1..6, I1..6)",
+        help="output CSV: t, Q1..Q6, condition_number, near_singular, within_stroke, joints_ok, "
+        "legs_clear, max_base_joint_angle, max_platform_joint_angle, leg_clearance (and with a "
+        "drive tau1..6, omega1..6, I1..6)",
     )
     forces.add_argument(
         "--plot", help="image of forces and condition number (.png, .pdf, .svg, ...)"
