@@ -4,6 +4,7 @@ a dense search for crossing edges), never through the library's own formulas; th
 file's keys; and optimised designs at two scales that keep every constraint."""
 
 import json
+import re
 
 import jax
 import jax.numpy as jnp
@@ -305,6 +306,8 @@ def test_a_joint_limit_no_layout_meets_exits_1_and_writes_nothing(desktop_files,
     assert cli.main([*argv, "--out", str(out)]) == 1
     captured = capsys.readouterr()
     assert "noise" in captured.err  # the 5-decimal log's accelerations, unsmoothed
-    assert "no better design: the best design breaks platform_joint_angle" in captured.err
+    assert re.search(
+        r"no better design: the best design breaks [a-z_, ]*platform_joint_angle", captured.err
+    )
     assert "platform_joint_angle      BROKEN" in captured.out
     assert not out.exists() or not any(out.iterdir())

@@ -55,6 +55,7 @@ class DesignResult(NamedTuple):
         platform: the template with its anchors.
         initial: :class:`DesignTerms` of each start, leading axis ``(starts,)``.
         final: :class:`DesignTerms` of ``layout``.
+        final_each: :class:`DesignTerms` of every final layout, leading axis ``(starts,)``.
         history: :class:`DesignTerms` before each step, leading axes ``(steps, starts)``.
         start_layouts: the initial layouts, leading axis ``(starts,)``.
         final_layouts: the final layouts, leading axis ``(starts,)``.
@@ -65,6 +66,7 @@ class DesignResult(NamedTuple):
     platform: Platform
     initial: DesignTerms
     final: DesignTerms
+    final_each: DesignTerms
     history: DesignTerms
     start_layouts: Layout
     final_layouts: Layout
@@ -191,6 +193,7 @@ def optimise_design(
         platform=layout_platform(best_layout, problem.template, problem.home_z),
         initial=initial,
         final=jax.tree_util.tree_map(lambda x: x[best], final_all),
+        final_each=final_all,
         history=history,
         start_layouts=starts,
         final_layouts=layouts,

@@ -1,6 +1,9 @@
 """The report of a design before and after optimisation: each checked independently along the
 trajectory (densely sampled, its own sizing report), summarised as a dict and as text."""
 
+from typing import NamedTuple
+
+import jax
 import numpy as np
 
 from ._buildability import layout_check, limits_given
@@ -133,11 +136,11 @@ def constraint_report(design, objective, summary: dict) -> dict:
         "met": bool(summary["within_stroke"]),
         "active": bool(np.any(used[0] < low + margin) or np.any(used[1] > high - margin)),
     }
-    report.update(_build_constraints(design, summary))
+    report.update(_build_constraints(design, objective, summary))
     return report
 
 
-def _build_constraints(design, summary: dict) -> dict:
+def _build_constraints(design, objective, summary: dict) -> dict:
     """The buildability constraints, judged on the dense check and the layout check of
     ``summary``: the joint limits and the leg clearance where the platform sets them, the
     polygons' simplicity and the base below the platform where the summary has a layout
@@ -153,7 +156,10 @@ def _build_constraints(design, summary: dict) -> dict:
                 "bound": float(limit.min()),
                 # Within the least limit, or no joint beyond its own anywhere.
                 "met": bool(angle <= float(limit.min())) or not summary["joint_limit_intervals"],
-                "active": bool(angle > (1 - ACTIVE_FRACTION) * float(limit.min())),
+                # Active: at the limit the objective keeps (the margin inside the real one).
+                "active": bool(
+                    angle > (1 - objective.joint_margin - ACTIVE_FRACTION) * float(limit.min())
+                ),
             }
     if given["leg_diameter"]:
         diameter = float(np.asarray(design.leg_diameter))
@@ -162,7 +168,9 @@ def _build_constraints(design, summary: dict) -> dict:
             "value": clearance,
             "bound": diameter,
             "met": not summary["leg_clash_intervals"],
-            "active": bool(clearance < (1 + ACTIVE_FRACTION) * diameter),
+            "active": bool(
+                clearance < (1 + objective.clearance_margin + ACTIVE_FRACTION) * diameter
+            ),
         }
     if "layout_base_crossings" in summary:
         for name in ("base", "platform"):
@@ -251,6 +259,79 @@ def _value_and_bound(name: str, c: dict) -> str:
         return f"{np.rad2deg(c['value']):.3g} deg (limit {np.rad2deg(c['bound']):.3g} deg)"
 
     def text(x):
-        return "-".join(f"{v:.4g}" for v in x) if isinstance(x, list | tuple) else f"{x:.4g}"
+        return " to ".join(f"{v:.4g}" for v in x) if isinstance(x, list | tuple) else f"{x:.4g}"
 
     return f"{text(c['value'])} (bound {text(c['bound'])})"
+
+
+class DesignChoice(NamedTuple):
+    """The design :func:`choose_design` picked among the optimiser's final layouts.
+
+    Attributes:
+        platform: the chosen design (the best final layout when none passes).
+        start: index of the start that gave it.
+        improved: it beats the start's objective with every constraint met.
+        verdict: why it is, or why not.
+        terms: :func:`term_changes` from the user's start (start 0) to it.
+        constraints: :func:`constraint_report` of it.
+        summaries, checks: ``"before"`` (the start) and ``"after"`` (it), as
+            :func:`check_designs` gives them.
+        candidates_checked: how many final layouts the dense check judged.
+    """
+
+    platform: object
+    start: int
+    improved: bool
+    verdict: str
+    terms: dict
+    constraints: dict
+    summaries: dict
+    checks: dict
+    candidates_checked: int
+
+
+def choose_design(result, problem, objective, trajectory, **check_options) -> DesignChoice:
+    """The first of the optimiser's final layouts, in order of their objective, that beats
+    the start's (start 0, the user's design) with every constraint met by the independent
+    dense check (:func:`check_designs` with ``check_options``) and the geometry; the best by
+    objective, with the reason, when none does. Layouts whose objective does not beat the
+    start's are not checked: they cannot be answers."""
+    from ._layouts import layout_platform  # the layouts import the platform, not reports
+
+    def platform_of(layouts, k):
+        layout = jax.tree_util.tree_map(lambda x: x[k], layouts)
+        return layout_platform(layout, problem.template, problem.home_z)
+
+    start_terms = jax.tree_util.tree_map(lambda x: x[0], result.initial)
+    before, before_check = check_designs(
+        {"before": platform_of(result.start_layouts, 0)}, trajectory, **check_options
+    )
+    objectives = np.asarray(result.final_each.objective, dtype=float)
+    order = [int(k) for k in np.argsort(np.where(np.isfinite(objectives), objectives, np.inf))]
+    first = None
+    checked = 0
+    for k in order:
+        if checked and not objectives[k] < float(start_terms.objective):
+            break
+        design = platform_of(result.final_layouts, k)
+        after, after_check = check_designs({"after": design}, trajectory, **check_options)
+        checked += 1
+        final = jax.tree_util.tree_map(lambda x, k=k: x[k], result.final_each)
+        terms = term_changes(start_terms, final)
+        constraints = constraint_report(design, objective, after["after"])
+        improved, why = verdict(terms, constraints)
+        choice = DesignChoice(
+            design,
+            k,
+            improved,
+            why,
+            terms,
+            constraints,
+            before | after,
+            before_check | after_check,
+            checked,
+        )
+        if improved:
+            return choice._replace(candidates_checked=checked)
+        first = first or choice
+    return first._replace(candidates_checked=checked)

@@ -189,20 +189,17 @@ def samples_per_interval(given, intervals: int, budget: int, most: int) -> int:
 
 
 def _optimise_command(args) -> int:
-    import jax
     import jax.numpy as jnp
 
     from . import (
         PAPER_EXTERNAL_WRENCH,
         Optimiser,
         characteristic_length,
-        check_designs,
         default_objective,
         design_problem,
         fit_spline,
         format_design_comparison,
         initial_layout,
-        layout_platform,
         optimise_design,
         paper_platform,
         paper_track,
@@ -211,7 +208,7 @@ def _optimise_command(args) -> int:
         write_platform_json,
     )
     from ._design_bounds import describe_bounds, describe_build_limits
-    from ._design_report import constraint_report, format_terms, term_changes, verdict
+    from ._design_report import choose_design, format_terms
     from ._smoothing import spline_poses
     from ._trajectory_forces import printed_noise
 
@@ -295,22 +292,27 @@ def _optimise_command(args) -> int:
         progress=True,
         length_scale=length,
     )
-    start_platform = layout_platform(layout, platform, problem.home_z)
-    summaries, checks = check_designs(
-        {"before": start_platform, "after": result.platform},
+    choice = choose_design(
+        result,
+        problem,
+        objective,
         track,
         samples_per_interval=check_samples,
         external_wrench=wrench,
         gravity=args.gravity,
         parametrisation=parametrisation,
     )
-    terms = term_changes(jax.tree.map(lambda x: x[0], result.initial), result.final)
-    constraints = constraint_report(result.platform, objective, summaries["after"])
-    improved, why = verdict(terms, constraints)
+    summaries, checks, improved, why = (
+        choice.summaries,
+        choice.checks,
+        choice.improved,
+        choice.verdict,
+    )
+    terms, constraints = choice.terms, choice.constraints
     out = Path(args.out)
     platform_file = plot_path = None
     if improved:
-        platform_file = str(write_platform_json(out / "optimised_platform.json", result.platform))
+        platform_file = str(write_platform_json(out / "optimised_platform.json", choice.platform))
     if improved and not args.no_plot:
         fig = plotting.plot_design_comparison(
             checks["before"].times,
@@ -324,7 +326,8 @@ def _optimise_command(args) -> int:
         "layout": args.layout,
         "steps": args.steps,
         "starts": args.starts,
-        "best_start": result.best_start,
+        "best_start": choice.start,
+        "candidates_checked": choice.candidates_checked,
         "seed": args.seed,
         "samples_per_interval": samples,
         "check_samples_per_interval": check_samples,
@@ -334,10 +337,10 @@ def _optimise_command(args) -> int:
         "terms": terms,
         "constraints": constraints,
         "optimiser_reported": {
-            "max_condition_number": float(result.final.worst_condition),
-            "peak_force": float(result.final.peak_force),
-            "objective_start": float(result.initial.objective[result.best_start]),
-            "objective_final": float(result.final.objective),
+            "max_condition_number": terms["worst_condition"]["final"],
+            "peak_force": terms["peak_force"]["final"],
+            "objective_start": terms["objective"]["start"],
+            "objective_final": terms["objective"]["final"],
         },
         "platform_file": platform_file,
         "plot": plot_path,
@@ -482,7 +485,12 @@ def main(argv=None) -> int:
         help="zero-phase low-pass of the CSV's poses at HZ before the spline (as for 'forces')",
     )
     optimise.add_argument("--steps", type=int, default=300, help="optimiser steps")
-    optimise.add_argument("--starts", type=int, default=1, help="layouts optimised side by side")
+    optimise.add_argument(
+        "--starts",
+        type=int,
+        default=4,
+        help="layouts optimised side by side: the start and perturbations of it (default 4)",
+    )
     optimise.add_argument("--seed", type=int, default=0, help="seeds the extra starts")
     optimise.add_argument(
         "--learning-rate",
