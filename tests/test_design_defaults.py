@@ -91,3 +91,32 @@ def test_constraints_are_judged_from_the_geometry():
     assert verdict(same, good) == (False, "no design beats the start's objective (2 >= 2)")
     out = constraint_report(platform, objective, {**summary, "within_stroke": False})
     assert not out["stroke"]["met"]
+
+
+def test_objective_forces_include_legs_and_friction():
+    """The design objective's forces are force_analysis's with the same legs and friction,
+    state by state; heavy legs change the peak-force term."""
+    platform = gsp_jax.paper_platform()
+    spline = gsp_jax.paper_track()
+    legs = gsp_jax.ILLUSTRATIVE_LEGS
+    friction = gsp_jax.JointFriction(viscous=50.0, coulomb=20.0)
+    options = dict(samples_per_interval=4, external_wrench=gsp_jax.PAPER_EXTERNAL_WRENCH)
+    plain = gsp_jax.design_problem(platform, spline, **options)
+    loaded = gsp_jax.design_problem(platform, spline, **options, legs=legs, friction=friction)
+    layout = gsp_jax.FreeLayout.from_platform(platform)
+    objective = gsp_jax.DesignObjective(peak_force_weight=1.0)
+    with_legs = gsp_jax.evaluate_design(layout, loaded, objective)
+    without = gsp_jax.evaluate_design(layout, plain, objective)
+    reference = gsp_jax.force_analysis(
+        gsp_jax.layout_platform(layout, platform, loaded.home_z),
+        loaded.rho,
+        loaded.rho_dot,
+        loaded.rho_ddot,
+        external_wrench=gsp_jax.PAPER_EXTERNAL_WRENCH,
+        legs=legs,
+        friction=friction,
+    )
+    peak = float(np.max(np.abs(reference.forces)))
+    assert float(with_legs.peak_force) == pytest.approx(peak, rel=1e-9)
+    assert float(with_legs.worst_condition) == pytest.approx(float(without.worst_condition))
+    assert abs(float(with_legs.peak_force) / float(without.peak_force) - 1) > 0.01

@@ -32,8 +32,10 @@ from jax import Array
 from ._batching import map_states, unbatched
 from ._buildability import joint_cosines, segment_distances_sq
 from ._checks import check_array
+from ._friction import JointFriction
 from ._kinematics import characteristic_length, homogenised_jacobian, leg_vectors_pose
 from ._layouts import Layout, layout_platform
+from ._legs import Legs
 from ._linalg import singular_values
 from ._loads import STANDARD_GRAVITY, Loads
 from ._parametrisations import Parametrisation, pose_size
@@ -113,7 +115,17 @@ class DesignObjective:
 
 @partial(
     jax.tree_util.register_dataclass,
-    data_fields=["template", "rho", "rho_dot", "rho_ddot", "external_wrench", "gravity", "home_z"],
+    data_fields=[
+        "template",
+        "rho",
+        "rho_dot",
+        "rho_ddot",
+        "external_wrench",
+        "gravity",
+        "home_z",
+        "legs",
+        "friction",
+    ],
     meta_fields=["parametrisation"],
 )
 @dataclass(frozen=True)
@@ -128,6 +140,8 @@ class DesignProblem:
         gravity: m/s² along -z of the world.
         home_z: height of the platform origin at the home pose, m (used by layouts with a
             ``height``).
+        legs: :class:`gsp_jax.Legs` whose weight and inertia the forces include, or None.
+        friction: :class:`gsp_jax.JointFriction` the forces overcome, or None.
         parametrisation: that of the states (static: part of the pytree's structure).
     """
 
@@ -138,6 +152,8 @@ class DesignProblem:
     external_wrench: Array
     gravity: Array
     home_z: Array
+    legs: Legs | None = None
+    friction: JointFriction | None = None
     parametrisation: Parametrisation = "zxz"
 
 
@@ -150,6 +166,8 @@ def design_problem(
     external_wrench=None,
     gravity: float = STANDARD_GRAVITY,
     home_z: float | None = None,
+    legs: Legs | None = None,
+    friction: JointFriction | None = None,
     parametrisation: Parametrisation = "zxz",
 ) -> DesignProblem:
     """A design problem from a trajectory (sampled densely between its knots), static poses
@@ -163,6 +181,9 @@ def design_problem(
         external_wrench: ``(6,)``, N and N m (default 0).
         gravity: m/s².
         home_z: default: the mean height of P over the states.
+        legs, friction: as in :func:`gsp_jax.actuator_forces`: the forces of the peak- and
+            RMS-force terms then include the legs' weight and inertia and the joints'
+            friction (the condition number does not depend on them).
         parametrisation: of the trajectory's and the poses' coordinates
             (:data:`gsp_jax.PARAMETRISATIONS`; default the paper's Z-X-Z).
     """
@@ -197,6 +218,8 @@ def design_problem(
         jnp.asarray(external_wrench, dtype),
         jnp.asarray(gravity, dtype),
         jnp.asarray(home_z, dtype),
+        legs,
+        friction,
         parametrisation,
     )
 
@@ -264,7 +287,7 @@ def _state_figures(platform, problem, kind) -> _StateFigures:
             jnp.log(s[0]) - jnp.log(s[-1]), Q, q, cos_base, cos_platform, distances
         )
 
-    loads = Loads(problem.external_wrench, problem.gravity)
+    loads = Loads(problem.external_wrench, problem.gravity, problem.friction, problem.legs)
     args = (platform, problem.rho, problem.rho_dot, problem.rho_ddot, loads)
     return map_states(one, (unbatched(platform), True, True, True, unbatched(loads)), args)
 

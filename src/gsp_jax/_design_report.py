@@ -52,10 +52,13 @@ def check_designs(
     samples_per_interval: int,
     external_wrench=None,
     gravity: float = STANDARD_GRAVITY,
+    legs=None,
+    friction=None,
     parametrisation: Parametrisation = "zxz",
 ) -> tuple[dict, dict]:
     """Each named platform of ``designs`` checked along ``trajectory`` (a
-    :class:`gsp_jax.Spline` of poses in ``parametrisation``): ``(summaries, checks)``, dicts
+    :class:`gsp_jax.Spline` of poses in ``parametrisation``), with the ``legs`` and the
+    ``friction`` where given: ``(summaries, checks)``, dicts
     by the same names, of :func:`design_summary` and :class:`gsp_jax.TrajectoryCheck`. The
     layouts are checked at the home pose P = (0, 0, mean height of the trajectory), level, as
     :func:`gsp_jax.design_problem` places it."""
@@ -68,6 +71,8 @@ def check_designs(
             samples_per_interval=samples_per_interval,
             external_wrench=external_wrench,
             gravity=gravity,
+            legs=legs,
+            friction=friction,
             parametrisation=parametrisation,
         )
         checks[key] = check

@@ -222,12 +222,16 @@ def machine_to_dict(machine: Machine) -> dict:
     return data
 
 
-def write_platform_json(path, platform: Platform) -> Path:
-    """Write a platform file (JSON, the object of :func:`platform_to_dict`), atomically: an
-    existing file is replaced only by a complete one."""
+def write_platform_json(path, platform: Platform | Machine) -> Path:
+    """Write a platform file (JSON, the object of :func:`platform_to_dict`, or of
+    :func:`machine_to_dict` with its sections for a :class:`Machine`), atomically: an existing
+    file is replaced only by a complete one."""
     path = Path(path)
+    data = (
+        machine_to_dict(platform) if isinstance(platform, Machine) else platform_to_dict(platform)
+    )
     with replacing(path) as f:
-        f.write(json.dumps(platform_to_dict(platform), indent=2))
+        f.write(json.dumps(data, indent=2))
     return path
 
 

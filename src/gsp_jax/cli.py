@@ -193,6 +193,7 @@ def _optimise_command(args) -> int:
 
     from . import (
         PAPER_EXTERNAL_WRENCH,
+        Machine,
         Optimiser,
         characteristic_length,
         default_objective,
@@ -219,11 +220,11 @@ def _optimise_command(args) -> int:
     check_option(args, "finite", "gravity", "wrench")
     files = OPTIMISE_FILES if not args.no_plot else OPTIMISE_FILES[:1]
     check_out_folder("--out", args.out, files, input_files(args))
-    platform = (
-        paper_platform()
-        if args.platform is None
-        else load_command_machine(args, uses=())[0].platform
-    )
+    if args.platform is None:
+        machine, model = Machine(paper_platform()), "Model: massless, frictionless legs"
+    else:
+        machine, model = load_command_machine(args, uses=("legs", "friction"))
+    platform = machine.platform
     try:
         objective = default_objective(
             platform,
@@ -264,6 +265,8 @@ def _optimise_command(args) -> int:
         samples_per_interval=samples,
         external_wrench=wrench,
         gravity=args.gravity,
+        legs=machine.legs,
+        friction=machine.friction,
         parametrisation=parametrisation,
     )
     layout = initial_layout(args.layout, platform, problem.home_z)
@@ -275,6 +278,11 @@ def _optimise_command(args) -> int:
         file=sys.stderr,
     )
     length = float(characteristic_length(platform))
+    print(
+        f"  objective: condition number, peak |Q| (weight {args.force_weight:g}); forces "
+        f"with the {model[len('Model: ') :]}",
+        file=sys.stderr,
+    )
     print(
         f"  bounds from the start (L = {length:.4g} m; steps {args.learning_rate:g} L):\n"
         + describe_bounds(objective)
@@ -300,6 +308,8 @@ def _optimise_command(args) -> int:
         samples_per_interval=check_samples,
         external_wrench=wrench,
         gravity=args.gravity,
+        legs=machine.legs,
+        friction=machine.friction,
         parametrisation=parametrisation,
     )
     summaries, checks, improved, why = (
@@ -312,7 +322,9 @@ def _optimise_command(args) -> int:
     out = Path(args.out)
     platform_file = plot_path = None
     if improved:
-        platform_file = str(write_platform_json(out / "optimised_platform.json", choice.platform))
+        # The design with the file's sections (legs, friction, drive) kept as they were.
+        design = machine._replace(platform=choice.platform)
+        platform_file = str(write_platform_json(out / "optimised_platform.json", design))
     if improved and not args.no_plot:
         fig = plotting.plot_design_comparison(
             checks["before"].times,
@@ -473,6 +485,7 @@ def main(argv=None) -> int:
         "--layout", default="free", choices=["free", "symmetric", "semi-regular", "cubic"]
     )
     optimise.add_argument("--platform", help="platform file (default: the paper's platform)")
+    add_section_options(optimise, ("legs", "friction"))
     optimise.add_argument(
         "--trajectory",
         help="trajectory CSV, any orientation columns 'forces' reads (default: the paper's track)",
