@@ -311,3 +311,29 @@ def test_a_joint_limit_no_layout_meets_exits_1_and_writes_nothing(desktop_files,
     )
     assert "platform_joint_angle      BROKEN" in captured.out
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_buildability_plot_draws_each_design_and_its_limits(tmp_path):
+    """One curve per design and axis, one dashed line per distinct limit (the designs share
+    the platform limits here, so one black line each), and the polygons from above."""
+    from gsp_jax import plotting
+
+    platform = _desktop(base_joint_limit=0.6, leg_diameter=0.02)
+    other = platform.replace(platform_anchors=0.9 * np.asarray(platform.platform_anchors))
+    poses = _poses(platform, 5, seed=2)
+    zeros = np.zeros_like(poses)
+    designs = {
+        name: (p, gsp_jax.force_analysis(p, poses, zeros, zeros))
+        for name, p in [("start", platform), ("other", other)]
+    }
+    fig = plotting.plot_buildability(np.arange(5.0), designs, title="t")
+    ax_base, ax_top_joint, ax_clear, ax_plan = fig.axes
+    dashed = [line for line in ax_base.lines if line.get_linestyle() == "--"]
+    assert len(ax_base.lines) == 3 and len(dashed) == 1
+    assert dashed[0].get_ydata()[0] == pytest.approx(np.rad2deg(0.6))
+    assert len(ax_top_joint.lines) == 2  # no platform limit set: none drawn
+    np.testing.assert_allclose(
+        ax_clear.lines[0].get_ydata(), 1e3 * np.asarray(designs["start"][1].leg_clearance)
+    )
+    assert len(ax_plan.lines) == 4  # two polygons per design
+    assert plotting.save(fig, tmp_path / "b.png").read_bytes()[:4] == b"\x89PNG"

@@ -8,6 +8,9 @@ from ._actuators import drive_requirements as drive_requirements
 from ._analysis import ForceAnalysis as ForceAnalysis
 from ._analysis import force_analysis as force_analysis
 from ._batching import EntrywiseFallbackWarning as EntrywiseFallbackWarning
+from ._buildability import LayoutCheck as LayoutCheck
+from ._buildability import layout_check as layout_check
+from ._buildability import polygon_crossings as polygon_crossings
 from ._derivative_noise import NOISE_WARNING_FRACTION as NOISE_WARNING_FRACTION
 from ._derivative_noise import DerivativeNoise as DerivativeNoise
 from ._derivative_noise import derivative_noise as derivative_noise

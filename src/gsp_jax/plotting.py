@@ -134,6 +134,86 @@ def plot_design_comparison(
     return fig
 
 
+def plot_buildability(
+    times,
+    designs: dict,
+    *,
+    title: str | None = None,
+) -> Figure:
+    """Joint angles and leg clearance along a trajectory for several designs, against the
+    limits each design's platform sets, and each design's anchor polygons seen from above.
+
+    Args:
+        times: ``(N,)`` sample times, s.
+        designs: ``{label: (platform, analysis)}``, the :class:`gsp_jax.ForceAnalysis` of
+            each platform at ``times``.
+        title: optional figure title.
+
+    Angles are drawn in degrees (the largest over the six legs at each time), the clearance
+    in mm; a limit the platform does not set (π, or a leg diameter of 0) is not drawn.
+    """
+    t = np.asarray(times)
+    fig = Figure(figsize=(11, 6.5), layout="constrained")
+    grid = fig.add_gridspec(3, 2, width_ratios=(2.2, 1))
+    ax_b = fig.add_subplot(grid[0, 0])
+    ax_p = fig.add_subplot(grid[1, 0], sharex=ax_b)
+    ax_c = fig.add_subplot(grid[2, 0], sharex=ax_b)
+    ax_top = fig.add_subplot(grid[:, 1])
+    colours = ("tab:red", "tab:blue", "tab:green", "tab:purple")
+    drawn = set()
+
+    def bound_line(ax, value, label, colour, name):
+        """One dashed line per distinct limit: black where every design shares it, else in
+        the colour of the design it belongs to."""
+        shared = all(
+            np.allclose(np.asarray(getattr(p, name)), np.asarray(getattr(first, name)))
+            for p, _ in designs.values()
+        )
+        key = (ax, round(value, 9), None if shared else colour)
+        if key not in drawn:
+            drawn.add(key)
+            ax.axhline(value, color="k" if shared else colour, ls="--", lw=1, label=label)
+
+    first = next(iter(designs.values()))[0]
+
+    for (label, (platform, analysis)), colour in zip(designs.items(), colours, strict=False):
+        for ax, field, limit in [
+            (ax_b, "base_joint_angles", "base_joint_limit"),
+            (ax_p, "platform_joint_angles", "platform_joint_limit"),
+        ]:
+            angles = np.rad2deg(np.max(np.asarray(getattr(analysis, field)), axis=-1))
+            ax.plot(*_envelope(t, angles), color=colour, label=label)
+            bound = np.rad2deg(float(np.min(np.asarray(getattr(platform, limit)))))
+            if bound < 180:
+                bound_line(ax, bound, f"limit {bound:.4g} deg", colour, limit)
+        clearance = 1e3 * np.asarray(analysis.leg_clearance)
+        ax_c.plot(*_envelope(t, clearance), color=colour, label=label)
+        diameter = 1e3 * float(np.asarray(platform.leg_diameter))
+        if diameter > 0:
+            bound_line(ax_c, diameter, f"leg diameter {diameter:.4g} mm", colour, "leg_diameter")
+        for points, style in [(platform.base_anchors, "-"), (platform.platform_anchors, ":")]:
+            xy = np.asarray(points)[:, :2]
+            closed = np.vstack([xy, xy[:1]])
+            ax_top.plot(closed[:, 0], closed[:, 1], style, color=colour, marker="o", ms=3)
+            for i, (x, y) in enumerate(xy):
+                ax_top.annotate(str(i + 1), (x, y), fontsize=7, color=colour)
+    ax_b.set_ylabel("base joint [deg]")
+    ax_p.set_ylabel("platform joint [deg]")
+    ax_c.set_ylabel("leg clearance [mm]")
+    ax_c.set_xlabel("t [s]")
+    for ax in (ax_b, ax_p, ax_c):
+        ax.legend(fontsize="x-small", loc="best")
+        ax.grid(True, alpha=0.3)
+    ax_top.set_aspect("equal")
+    ax_top.set_title("anchors from above (base -, platform :)", fontsize="small")
+    ax_top.set_xlabel("x [m]")
+    ax_top.set_ylabel("y [m]")
+    ax_top.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
 def save(fig: Figure, path) -> Path:
     """Write a figure to ``path`` (format by its suffix: PNG, PDF, SVG, ...; PNG without one),
     creating folders; returns the path. Atomic, like the result files: the image is written
