@@ -113,6 +113,15 @@ def pose_buildability(
     return PoseBuildability(base, top, clearance, joints_ok, clearance >= platform.leg_diameter)
 
 
+def anchor_turns(points) -> Array:
+    """The turn from each anchor to the next (leg order, closing back to the first) about its
+    body's z axis, as the z component of ``p_i × p_{i+1}`` in the xy plane, ``(6,)``, m²: its
+    sign is the sense of the turn."""
+    xy = jnp.asarray(points)[:, :2]
+    following = jnp.roll(xy, -1, axis=0)
+    return xy[:, 0] * following[:, 1] - xy[:, 1] * following[:, 0]
+
+
 def limits_given(platform: Platform) -> dict[str, bool]:
     """Which buildability checks the platform asks for (concrete platforms only): a joint
     limit below π, a leg diameter above 0."""

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._buildability import anchor_turns, limits_given
+from ._design_objective import pair_distances_sq
 from ._platform import Platform
 
 if TYPE_CHECKING:
@@ -32,21 +34,14 @@ CLEARANCE_MARGIN = 0.05
 
 def least_spacing(platform: Platform) -> float:
     """The least distance between two anchors of one body, m."""
-
-    def least(points):
-        points = np.asarray(points)
-        i, j = np.triu_indices(len(points), 1)
-        return float(np.min(np.linalg.norm(points[i] - points[j], axis=-1)))
-
-    return min(least(platform.base_anchors), least(platform.platform_anchors))
+    squared = [pair_distances_sq(p) for p in (platform.base_anchors, platform.platform_anchors)]
+    return float(np.sqrt(min(float(np.min(d2)) for d2 in squared)))
 
 
 def turns_one_way(points) -> bool:
     """Whether the polygon through ``points`` (leg order, seen along z) turns the same way
     about the z axis from every anchor to the next: what ``keep_polygons`` keeps."""
-    xy = np.asarray(points, dtype=float)[:, :2]
-    following = np.roll(xy, -1, axis=0)
-    cross = xy[:, 0] * following[:, 1] - xy[:, 1] * following[:, 0]
+    cross = np.asarray(anchor_turns(points))
     return bool(np.all(cross > 0) or np.all(cross < 0))
 
 
@@ -132,9 +127,10 @@ def describe_build_limits(platform: Platform, objective: "DesignObjective") -> s
     """The buildability constraints the objective keeps, from the platform's file, one line
     each, for the command line (the ones the file does not set named as not checked)."""
     lines = []
+    given = limits_given(platform)
     for name in ("base", "platform"):
         limit = np.rad2deg(np.asarray(getattr(platform, f"{name}_joint_limit")))
-        if np.all(limit >= 180):
+        if not given[f"{name}_joint_limit"]:
             lines.append(f"  {name} joints: no limit given ({name}_joint_limit), not checked")
         else:
             lines.append(
@@ -142,7 +138,7 @@ def describe_build_limits(platform: Platform, objective: "DesignObjective") -> s
                 f"axes, kept {objective.joint_margin:.0%} inside"
             )
     diameter = float(np.asarray(platform.leg_diameter))
-    if diameter > 0:
+    if given["leg_diameter"]:
         lines.append(
             f"  legs: axes at least {diameter:.4g} m apart (leg_diameter), kept "
             f"{objective.clearance_margin:.0%} farther"

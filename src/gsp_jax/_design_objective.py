@@ -30,7 +30,7 @@ import numpy as np
 from jax import Array
 
 from ._batching import map_states, unbatched
-from ._buildability import joint_cosines, segment_distances_sq
+from ._buildability import anchor_turns, joint_cosines, segment_distances_sq
 from ._checks import check_array
 from ._friction import JointFriction
 from ._kinematics import characteristic_length, homogenised_jacobian, leg_vectors_pose
@@ -292,7 +292,8 @@ def _state_figures(platform, problem, kind) -> _StateFigures:
     return map_states(one, (unbatched(platform), True, True, True, unbatched(loads)), args)
 
 
-def _pair_distances_sq(points: Array) -> Array:
+def pair_distances_sq(points: Array) -> Array:
+    """Squared distance between every two of ``points`` ``(n, 3)``, ``(n (n - 1) / 2,)``."""
     i, j = np.triu_indices(points.shape[0], 1)
     return jnp.sum((points[i] - points[j]) ** 2, axis=-1)
 
@@ -325,11 +326,10 @@ def _turn_violation(points: Array) -> Array:
     """Sum of squared turns against the polygon's sense: the sine of the angle from anchor i
     to anchor i + 1 about the body's z axis, which keeps the sign of the polygon's area along
     a polygon that winds once around the axis."""
+    cross = anchor_turns(points)
     xy = points[:, :2]
-    following = jnp.roll(xy, -1, axis=0)
-    cross = xy[:, 0] * following[:, 1] - xy[:, 1] * following[:, 0]
     tiny = jnp.finfo(points.dtype).tiny
-    norms = jnp.sqrt(jnp.sum(xy**2, -1) * jnp.sum(following**2, -1) + tiny)
+    norms = jnp.sqrt(jnp.sum(xy**2, -1) * jnp.sum(jnp.roll(xy, -1, axis=0) ** 2, -1) + tiny)
     sense = jnp.sign(jnp.sum(cross))
     return jnp.sum(jax.nn.relu(-sense * cross / norms) ** 2)
 
@@ -366,8 +366,8 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
     outside = jax.nn.relu(low + margin - q) + jax.nn.relu(q - high + margin)
     stroke = jnp.sum((outside / span) ** 2)
     d_min = objective.min_spacing
-    base_d2 = _pair_distances_sq(platform.base_anchors)
-    plat_d2 = _pair_distances_sq(platform.platform_anchors)
+    base_d2 = pair_distances_sq(platform.base_anchors)
+    plat_d2 = pair_distances_sq(platform.platform_anchors)
     spacing = jnp.zeros((), Q.dtype)
     if d_min > 0:
         spacing = jnp.sum(jax.nn.relu(1 - base_d2 / d_min**2) ** 2) + jnp.sum(

@@ -337,6 +337,6 @@ def choose_design(result, problem, objective, trajectory, **check_options) -> De
             checked,
         )
         if improved:
-            return choice._replace(candidates_checked=checked)
+            return choice
         first = first or choice
     return first._replace(candidates_checked=checked)

@@ -280,16 +280,20 @@ def _build_values(analysis) -> list[np.ndarray]:
 def _write_columns(path: Path, header: list[str], columns: list[np.ndarray]) -> Path:
     """Rows of the 1-D ``columns`` under ``header``, atomically: integer columns (flags) as
     integers, the others as shortest round-trip floats."""
-    cells = [
-        [str(int(v)) for v in c]
-        if np.issubdtype(c.dtype, np.integer)
-        else list(map(repr, map(float, c)))
-        for c in columns
-    ]
+
+    def as_int(v):
+        return str(int(v))
+
+    def as_float(v):
+        return repr(float(v))
+
+    formats = [as_int if np.issubdtype(c.dtype, np.integer) else as_float for c in columns]
     with replacing(path, newline="") as f:
         writer = csv.writer(f)
         writer.writerow(header)
-        writer.writerows(zip(*cells, strict=True))
+        # Row by row: a log of millions of rows is never held as text.
+        for row in zip(*columns, strict=True):
+            writer.writerow([fmt(v) for fmt, v in zip(formats, row, strict=True)])
     return path
 
 

@@ -364,10 +364,11 @@ def check_trajectory(
             legs=legs,
             parametrisation=parametrisation,
         )
-        return (analysis, _dense_flags(analysis)) if keep_analysis else _dense_flags(analysis)
+        return analysis if keep_analysis else _dense_flags(analysis)
 
-    dense = map_chunks(analyse, [times], chunk_size=chunk_size, progress=progress)
-    analysis, dense = dense if keep_analysis else (None, dense)
+    mapped = map_chunks(analyse, [times], chunk_size=chunk_size, progress=progress)
+    analysis = mapped if keep_analysis else None
+    dense = _dense_flags(mapped) if keep_analysis else mapped
     return TrajectoryCheck(
         times=times,
         condition_number=dense.condition_number,
