@@ -263,7 +263,8 @@ def test_desktop_defaults_keep_a_buildable_design(desktop_files, tmp_path, capsy
     assert "L = 0.1 m" in captured.err and "least anchor spacing 0.02955 m" in captured.err
     assert "base joints: within 29.79 to 29.79 deg of their axes" in captured.err
     assert "legs: axes at least 0.02 m apart (leg_diameter)" in captured.err
-    assert data["samples_per_interval"] == 1 and data["check_samples_per_interval"] == 20
+    assert data["states"] == 1000 and data["sampling"] == "by content"
+    assert data["check_samples_per_interval"] == 20
     assert data["improved"] and all(c["met"] for c in data["constraints"].values())
     for name in ("base_joint_angle", "platform_joint_angle", "leg_clearance"):
         assert name in data["constraints"]

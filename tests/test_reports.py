@@ -1,6 +1,8 @@
 """The library's report formatters, from hand-made inputs (no solve): the workspace map's
 summary, the warnings of a logged trajectory's dense check, and the design comparison."""
 
+import dataclasses
+
 import numpy as np
 from _reference import build_fields
 
@@ -23,8 +25,12 @@ def test_workspace_summary_counts_the_grid():
     # The ranges cover the reachable poses only (out of stroke: 1e9 and 1e7; beyond a joint
     # limit: 2e3 and 400 are left out).
     assert "condition number where reachable: 3 to 5; max |Q| up to 20 N" in text
-    nowhere = result.__class__(**{**result.__dict__, "within_stroke": ~within & False})
-    assert nowhere.summary.count("\n") == 0
+    assert "good (reachable, condition number <= 1000): 50.0% of the grid" in text
+    tighter = dataclasses.replace(result, condition_limit=4.0)
+    assert "good (reachable, condition number <= 4): 25.0% of the grid" in tighter.summary
+    nowhere = dataclasses.replace(result, within_stroke=~within & False)
+    assert "where reachable" not in nowhere.summary
+    assert "good (reachable, condition number <= 1000): 0.0% of the grid" in nowhere.summary
 
 
 def test_trajectory_warnings_name_the_stretches():

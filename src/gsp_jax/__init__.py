@@ -11,6 +11,7 @@ from ._batching import EntrywiseFallbackWarning as EntrywiseFallbackWarning
 from ._buildability import LayoutCheck as LayoutCheck
 from ._buildability import layout_check as layout_check
 from ._buildability import polygon_crossings as polygon_crossings
+from ._content_times import content_times as content_times
 from ._derivative_noise import NOISE_WARNING_FRACTION as NOISE_WARNING_FRACTION
 from ._derivative_noise import DerivativeNoise as DerivativeNoise
 from ._derivative_noise import derivative_noise as derivative_noise
@@ -35,6 +36,7 @@ from ._forces import actuator_forces_twist as actuator_forces_twist
 from ._friction import JointFriction as JointFriction
 from ._grids import plane_grid as plane_grid
 from ._grids import tilt_grid as tilt_grid
+from ._grids import workspace_box as workspace_box
 from ._io import Machine as Machine
 from ._io import load_machine as load_machine
 from ._io import load_platform as load_platform

@@ -33,6 +33,7 @@ RULES = {
     "non-negative": (lambda v: math.isfinite(v) and v >= 0, "must be a finite number >= 0"),
     "count": (lambda v: v >= 1, "must be >= 1"),
     "grid": (lambda v: v >= 2, "must be >= 2 (points per axis of a map)"),
+    "condition": (lambda v: math.isfinite(v) and v > 1, "must be a condition number > 1"),
 }
 
 
@@ -215,6 +216,7 @@ def check_workspace_options(args) -> None:
         )
     check_option(args, "grid", "n")
     check_option(args, "finite", "z", "orientation", "position")
+    check_option(args, "condition", "condition")
     check_option(args, "positive", "tilt")
     check_range(args, "x", "y")
     plane = [option_name(n) for n in ("x", "y", "z", "orientation") if getattr(args, n) is not None]
@@ -274,3 +276,52 @@ def on_sigterm(handler):
         return None
     previous = signal.signal(signal.SIGTERM, handler)
     return signal.SIG_DFL if previous is None else previous
+
+
+#: Default positions per axis of ``optimise --workspace-box``.
+WORKSPACE_BOX_POINTS = 5
+WORKSPACE_GOAL_OPTIONS = (
+    "workspace_tilt",
+    "workspace_n",
+    "workspace_weight",
+    "workspace_condition",
+)
+
+
+def workspace_goal_poses(args, parametrisation: str):
+    """The pose set of ``optimise --workspace-box`` (None without it), from
+    :func:`gsp_jax.workspace_box`: positions as given (m, world frame), the tilt in rad (in
+    degrees with ``--degrees``); the other workspace options are checked, and refused without
+    the box."""
+    from . import workspace_box
+
+    if args.workspace_box is None:
+        given = [option_name(n) for n in WORKSPACE_GOAL_OPTIONS if getattr(args, n) is not None]
+        if given:
+            raise InputError(f"{', '.join(given)}: set the workspace with --workspace-box first")
+        return None
+    check_option(args, "finite", "workspace_box")
+    check_option(args, "non-negative", "workspace_tilt", "workspace_weight")
+    check_option(args, "count", "workspace_n")
+    box = args.workspace_box
+    for k, axis in enumerate("XYZ"):
+        if box[2 * k] > box[2 * k + 1]:
+            raise InputError(
+                f"--workspace-box: {axis}MIN {box[2 * k]:g} is above {axis}MAX {box[2 * k + 1]:g}"
+            )
+    check_option(args, "condition", "workspace_condition")
+    tilt = args.workspace_tilt or 0.0
+    tilt_rad = math.radians(tilt) if args.degrees else tilt
+    if not tilt_rad < math.pi / 2:
+        raise InputError(
+            f"--workspace-tilt: {tilt:g} is a tilt of 90 deg or more"
+            + ("" if args.degrees else " (rad; were they degrees? use --degrees)")
+        )
+    return workspace_box(
+        box[0:2],
+        box[2:4],
+        box[4:6],
+        tilt_rad,
+        args.workspace_n or WORKSPACE_BOX_POINTS,
+        parametrisation=parametrisation,
+    )

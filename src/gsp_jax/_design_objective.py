@@ -5,7 +5,8 @@ dense samples of a trajectory, static poses of a workspace, or both) and the loa
 The objective of a layout (see :mod:`gsp_jax._layouts`) is differentiable end to end through
 Ψ, the twist Jacobian, its singular values and the force solve:
 
-``f = w_c · smax_T(log κ) + w_p · smax_T(log |Q|) + w_r · log rms(Q) + w_pen · penalties``
+``f = w_c · smax_T(log κ) + w_p · smax_T(log |Q|) + w_r · log rms(Q) + w_pen · penalties
+- w_w · log(good workspace fraction)``
 
 where κ is the condition number of the (homogenised or raw) twist Jacobian at each state,
 ``smax_T(x) = T · logsumexp(x / T)`` is the smooth maximum at temperature T (natural-log
@@ -17,7 +18,11 @@ spacing between anchors on each body, of bounds on the anchors' radii and height
 the machine needs to be built (:mod:`gsp_jax._buildability`): the passive joints' cone limits
 and the legs' clearance (the template platform's ``base_joint_limit``,
 ``platform_joint_limit`` and ``leg_diameter``, with margins) at every state, and anchor
-polygons that keep turning one way around their body's axis.
+polygons that keep turning one way around their body's axis. The last term, where the problem
+has a workspace (a set of poses held at rest), is the smooth fraction of it that the design
+reaches with every constraint met and a condition number within a bound
+(:mod:`gsp_jax._workspace_goal`): the design that maximises it has the largest good workspace,
+while the states' penalties keep the trajectory itself inside every bound.
 """
 
 from dataclasses import dataclass
@@ -32,16 +37,23 @@ from jax import Array
 from ._batching import map_states, unbatched
 from ._buildability import anchor_turns, joint_cosines, segment_distances_sq
 from ._checks import check_array
+from ._content_times import content_times
 from ._friction import JointFriction
-from ._kinematics import characteristic_length, homogenised_jacobian, leg_vectors_pose
+from ._kinematics import (
+    NEAR_SINGULAR_CONDITION,
+    characteristic_length,
+    homogenised_jacobian,
+    leg_vectors_pose,
+)
 from ._layouts import Layout, layout_platform
 from ._legs import Legs
 from ._linalg import singular_values
 from ._loads import STANDARD_GRAVITY, Loads
-from ._parametrisations import Parametrisation, pose_size
+from ._parametrisations import Parametrisation, motion_from_pose, pose_size
 from ._platform import Platform
-from ._solve import solve_state
+from ._solve import legs_and_jacobian, solve_state
 from ._trajectory import Spline, dense_times, sample_spline
+from ._workspace_goal import DEFAULT_SOFTNESS, good_poses, log_good_fraction, pose_margins
 
 
 def smooth_max(x: Array, temperature) -> Array:
@@ -80,6 +92,14 @@ class DesignObjective:
         keep_polygons: penalise an anchor polygon (leg order, seen along its body's z axis)
             whose turn from one anchor to the next goes against the polygon's own sense: a
             smooth stand-in for "does not cross itself", which the report checks exactly.
+        workspace_weight: weight of ``-log`` of the smooth good fraction of the problem's
+            workspace (0: not used; a problem without a workspace ignores it). With weight 1,
+            doubling the good fraction is worth halving the worst condition number.
+        workspace_condition: a workspace pose is good only with its condition number (the
+            kind of ``condition``) at most this (default: the near-singular threshold of
+            :func:`gsp_jax.workspace_map`).
+        workspace_softness: s of the smooth fraction, in margin units
+            (:mod:`gsp_jax._workspace_goal`).
     """
 
     condition_weight: float = 1.0
@@ -97,6 +117,9 @@ class DesignObjective:
     joint_margin: float = 0.0
     clearance_margin: float = 0.0
     keep_polygons: bool = False
+    workspace_weight: float = 0.0
+    workspace_condition: float = NEAR_SINGULAR_CONDITION
+    workspace_softness: float = DEFAULT_SOFTNESS
 
     def __post_init__(self):
         if self.condition not in ("homogenised", "raw"):
@@ -107,6 +130,14 @@ class DesignObjective:
             raise ValueError(f"joint_margin: a fraction in [0, 1), got {self.joint_margin}")
         if not self.clearance_margin >= 0:
             raise ValueError(f"clearance_margin: must be >= 0, got {self.clearance_margin}")
+        if not self.workspace_weight >= 0:
+            raise ValueError(f"workspace_weight: must be >= 0, got {self.workspace_weight}")
+        if not self.workspace_condition > 1:
+            raise ValueError(
+                f"workspace_condition: a condition number > 1, got {self.workspace_condition}"
+            )
+        if not self.workspace_softness > 0:
+            raise ValueError(f"workspace_softness: must be > 0, got {self.workspace_softness}")
         for name in ("base_radius", "platform_radius", "base_height", "platform_height"):
             bounds = getattr(self, name)
             if bounds is not None and not (len(bounds) == 2 and bounds[0] < bounds[1]):
@@ -125,6 +156,7 @@ class DesignObjective:
         "home_z",
         "legs",
         "friction",
+        "workspace",
     ],
     meta_fields=["parametrisation"],
 )
@@ -142,6 +174,8 @@ class DesignProblem:
             ``height``).
         legs: :class:`gsp_jax.Legs` whose weight and inertia the forces include, or None.
         friction: :class:`gsp_jax.JointFriction` the forces overcome, or None.
+        workspace: ``(M, m)`` poses in ``parametrisation`` whose good fraction the workspace
+            term counts (judged at rest, on the geometry alone), or None.
         parametrisation: that of the states (static: part of the pytree's structure).
     """
 
@@ -154,6 +188,7 @@ class DesignProblem:
     home_z: Array
     legs: Legs | None = None
     friction: JointFriction | None = None
+    workspace: Array | None = None
     parametrisation: Parametrisation = "zxz"
 
 
@@ -162,21 +197,25 @@ def design_problem(
     trajectory: Spline | None = None,
     *,
     samples_per_interval: int = 40,
+    states: int | None = None,
     poses=None,
     external_wrench=None,
     gravity: float = STANDARD_GRAVITY,
     home_z: float | None = None,
     legs: Legs | None = None,
     friction: JointFriction | None = None,
+    workspace=None,
     parametrisation: Parametrisation = "zxz",
 ) -> DesignProblem:
     """A design problem from a trajectory (sampled densely between its knots), static poses
-    (a workspace sample, at rest), or both.
+    (at rest), or both; and a workspace whose good part the objective may enlarge.
 
     Args:
         template: keeps its mass, inertia, centre of mass and stroke limits.
         trajectory: a :class:`gsp_jax.Spline` of poses in ``parametrisation``, sampled
-            ``samples_per_interval`` times per knot interval.
+            ``samples_per_interval`` times per knot interval, or at ``states`` times placed
+            by its content (:func:`gsp_jax.content_times`: half evenly in time, half where
+            the poses bend), as many for a 10-row and a 10,000-row log.
         poses: ``(M, m)`` poses in ``parametrisation`` held at rest, m and rad.
         external_wrench: ``(6,)``, N and N m (default 0).
         gravity: m/s².
@@ -184,6 +223,10 @@ def design_problem(
         legs, friction: as in :func:`gsp_jax.actuator_forces`: the forces of the peak- and
             RMS-force terms then include the legs' weight and inertia and the joints'
             friction (the condition number does not depend on them).
+        workspace: ``(M, m)`` poses in ``parametrisation`` (e.g. :func:`gsp_jax.workspace_box`)
+            for the objective's workspace term: unlike the states, they need not all be
+            reachable. For a workspace-only design give the home pose as ``poses``: the
+            states' penalties then keep it buildable.
         parametrisation: of the trajectory's and the poses' coordinates
             (:data:`gsp_jax.PARAMETRISATIONS`; default the paper's Z-X-Z).
     """
@@ -195,7 +238,11 @@ def design_problem(
                 f"trajectory: its values have {trajectory.values.shape[-1]} columns, a "
                 f"{parametrisation!r} pose has {size}"
             )
-        parts.append(sample_spline(trajectory, dense_times(trajectory, samples_per_interval)))
+        if states is None:
+            times = dense_times(trajectory, samples_per_interval)
+        else:
+            times = content_times(trajectory, states)
+        parts.append(sample_spline(trajectory, times))
     if poses is not None:
         check_array("poses", poses, (-1, size))
         poses = jnp.asarray(poses)
@@ -210,6 +257,9 @@ def design_problem(
     check_array("gravity", gravity, ())
     home_z = jnp.mean(rho[:, 2]) if home_z is None else home_z
     check_array("home_z", home_z, ())
+    if workspace is not None:
+        check_array("workspace", workspace, (-1, size))
+        workspace = jnp.asarray(workspace, dtype)
     return DesignProblem(
         template,
         rho,
@@ -220,6 +270,7 @@ def design_problem(
         jnp.asarray(home_z, dtype),
         legs,
         friction,
+        workspace,
         parametrisation,
     )
 
@@ -240,6 +291,10 @@ class DesignTerms(NamedTuple):
         max_base_joint_angle, max_platform_joint_angle: largest joint angle over the states
             and legs, rad.
         min_leg_clearance: least distance between two leg axes over the states, m.
+        log_workspace_fraction: log of the smooth good fraction of the workspace (0 without
+            a workspace).
+        workspace_fraction: the fraction of its poses that are good (every margin ≥ 0; NaN
+            without a workspace).
     """
 
     objective: Array
@@ -258,6 +313,8 @@ class DesignTerms(NamedTuple):
     max_base_joint_angle: Array
     max_platform_joint_angle: Array
     min_leg_clearance: Array
+    log_workspace_fraction: Array
+    workspace_fraction: Array
 
 
 class _StateFigures(NamedTuple):
@@ -290,6 +347,27 @@ def _state_figures(platform, problem, kind) -> _StateFigures:
     loads = Loads(problem.external_wrench, problem.gravity, problem.friction, problem.legs)
     args = (platform, problem.rho, problem.rho_dot, problem.rho_ddot, loads)
     return map_states(one, (unbatched(platform), True, True, True, unbatched(loads)), args)
+
+
+def _workspace_margins(platform, problem, kind, condition_limit) -> Array:
+    """The workspace poses' margins ``(M, 26)`` (:func:`gsp_jax._workspace_goal.pose_margins`),
+    at rest, from the geometry alone."""
+
+    def one(platform, rho):
+        zero = jnp.zeros_like(rho)
+        motion = motion_from_pose(rho, zero, zero, problem.parametrisation)
+        q, J = legs_and_jacobian(platform, motion)
+        if kind == "homogenised":
+            J = homogenised_jacobian(J, q, characteristic_length(platform))
+        s = singular_values(J)
+        legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
+        cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation)
+        ends = platform.base_anchors + legs_world
+        clearance = jnp.sqrt(jnp.min(segment_distances_sq(platform.base_anchors, ends)))
+        return q, s[0] / s[-1], cos_base, cos_platform, clearance
+
+    figures = map_states(one, (unbatched(platform), True), (platform, problem.workspace))
+    return pose_margins(platform, *figures, condition_limit)
 
 
 def pair_distances_sq(points: Array) -> Array:
@@ -386,11 +464,19 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
     if objective.keep_polygons:
         turns = _turn_violation(platform.base_anchors) + _turn_violation(platform.platform_anchors)
     penalty = stroke + spacing + size + joints + clearance + turns
+    log_fraction, fraction = jnp.zeros((), Q.dtype), jnp.full((), jnp.nan, Q.dtype)
+    if problem.workspace is not None:
+        margins = _workspace_margins(
+            platform, problem, objective.condition, objective.workspace_condition
+        )
+        log_fraction = log_good_fraction(margins, objective.workspace_softness)
+        fraction = jnp.mean(good_poses(margins).astype(Q.dtype))
     total = (
         objective.condition_weight * smooth_cond
         + objective.peak_force_weight * smooth_force
         + objective.rms_force_weight * log_rms
         + objective.penalty_weight * penalty
+        - objective.workspace_weight * log_fraction
     )
     return DesignTerms(
         objective=total,
@@ -409,6 +495,8 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
         max_base_joint_angle=jnp.arccos(jnp.clip(jnp.min(figures.cos_base), -1, 1)),
         max_platform_joint_angle=jnp.arccos(jnp.clip(jnp.min(figures.cos_platform), -1, 1)),
         min_leg_clearance=jnp.sqrt(jnp.min(figures.leg_distances_sq)),
+        log_workspace_fraction=log_fraction,
+        workspace_fraction=fraction,
     )
 
 

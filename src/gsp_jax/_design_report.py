@@ -9,10 +9,12 @@ import numpy as np
 from ._buildability import layout_check, limits_given
 from ._design_bounds import least_spacing
 from ._io import platform_to_dict
+from ._kinematics import NEAR_SINGULAR_CONDITION
 from ._loads import STANDARD_GRAVITY
 from ._parametrisations import Parametrisation
 from ._sizing import SizingReport, sizing_report
-from ._sweeps import TrajectoryCheck, check_trajectory
+from ._sweeps import TrajectoryCheck, check_trajectory, workspace_map
+from ._workspace_goal import DEFAULT_SOFTNESS
 
 
 def design_summary(
@@ -55,13 +57,20 @@ def check_designs(
     legs=None,
     friction=None,
     parametrisation: Parametrisation = "zxz",
+    workspace=None,
+    workspace_condition: float = NEAR_SINGULAR_CONDITION,
+    workspace_softness: float = DEFAULT_SOFTNESS,
 ) -> tuple[dict, dict]:
     """Each named platform of ``designs`` checked along ``trajectory`` (a
     :class:`gsp_jax.Spline` of poses in ``parametrisation``), with the ``legs`` and the
     ``friction`` where given: ``(summaries, checks)``, dicts
     by the same names, of :func:`design_summary` and :class:`gsp_jax.TrajectoryCheck`. The
     layouts are checked at the home pose P = (0, 0, mean height of the trajectory), level, as
-    :func:`gsp_jax.design_problem` places it."""
+    :func:`gsp_jax.design_problem` places it. Given a ``workspace`` (poses ``(M, m)`` in
+    ``parametrisation``), the summaries also hold its good fraction by
+    :func:`gsp_jax.workspace_map` (``workspace_good_fraction``, condition number at most
+    ``workspace_condition``) and the smooth measure of it
+    (``workspace_smooth_good_fraction``)."""
     summaries, checks = {}, {}
     home_z = float(np.mean(np.asarray(trajectory.values)[:, 2]))
     for key, design in designs.items():
@@ -79,6 +88,17 @@ def check_designs(
         summaries[key] = design_summary(
             design, check, sizing_report(design, check.times, check.analysis), home_z
         )
+        if workspace is not None:
+            good = workspace_map(
+                design,
+                workspace,
+                legs=legs,
+                parametrisation=parametrisation,
+                condition_limit=workspace_condition,
+                softness=workspace_softness,
+            )
+            summaries[key]["workspace_good_fraction"] = float(good.good.mean())
+            summaries[key]["workspace_smooth_good_fraction"] = good.smooth_good_fraction
     return summaries, checks
 
 
@@ -92,6 +112,8 @@ def format_design_comparison(summaries: dict, name: str, samples_per_interval: i
         f"Design on {name} (checked at {samples_per_interval} samples per interval)",
         f"  {'':<26}" + "".join(f"{key:>12}" for key in summaries),
     ]
+    if all("workspace_good_fraction" in s for s in summaries.values()):
+        rows.append(("good workspace", "workspace_good_fraction", "{:>12.1%}"))
     for label, key, fmt in rows:
         lines.append(f"  {label:<26}" + "".join(fmt.format(summaries[k][key]) for k in summaries))
     for key in summaries:
@@ -226,10 +248,16 @@ TERMS = (
 )
 
 
+#: The workspace terms, reported where the problem has a workspace.
+WORKSPACE_TERMS = ("log_workspace_fraction", "workspace_fraction")
+
+
 def term_changes(initial, final) -> dict:
-    """``{term: {"start", "final"}}`` of the optimiser's :class:`gsp_jax.DesignTerms`."""
+    """``{term: {"start", "final"}}`` of the optimiser's :class:`gsp_jax.DesignTerms`, with
+    the workspace terms where the problem has a workspace."""
+    names = TERMS + (WORKSPACE_TERMS if np.isfinite(float(final.workspace_fraction)) else ())
     return {
-        t: {"start": float(getattr(initial, t)), "final": float(getattr(final, t))} for t in TERMS
+        t: {"start": float(getattr(initial, t)), "final": float(getattr(final, t))} for t in names
     }
 
 
@@ -308,6 +336,13 @@ def choose_design(result, problem, objective, trajectory, **check_options) -> De
         return layout_platform(layout, problem.template, problem.home_z)
 
     start_terms = jax.tree_util.tree_map(lambda x: x[0], result.initial)
+    if problem.workspace is not None:
+        check_options = {
+            "workspace": problem.workspace,
+            "workspace_condition": objective.workspace_condition,
+            "workspace_softness": objective.workspace_softness,
+            **check_options,
+        }
     before, before_check = check_designs(
         {"before": platform_of(result.start_layouts, 0)}, trajectory, **check_options
     )

@@ -47,3 +47,52 @@ def plane_grid(
     x, y = np.linspace(*x_range, n), np.linspace(*y_range, n)
     poses = np.asarray(position_grid(orientation, x, y, [z]))[:, :, 0]
     return poses, x, y
+
+
+#: Azimuths of the tilted orientations of :func:`workspace_box`.
+BOX_AZIMUTHS = 6
+
+
+def workspace_box(
+    x_range,
+    y_range,
+    z_range,
+    max_tilt: float = 0.0,
+    n: int = 5,
+    *,
+    parametrisation: Parametrisation = "zxz",
+) -> np.ndarray:
+    """A box of positions × tilts as a pose set, for the design objective's workspace term and
+    :func:`gsp_jax.workspace_map`: positions on an ``n`` per axis grid over ``x_range`` ×
+    ``y_range`` × ``z_range`` (each ``(min, max)``, m, world frame, ends included; an axis with
+    ``min == max`` has one point), each held level and, where ``max_tilt > 0`` (rad), tilted by
+    ``max_tilt`` towards :data:`BOX_AZIMUTHS` azimuths evenly spaced from 0 (no twist about z,
+    as in :func:`tilt_grid`).
+
+    Returns ``(n_x n_y n_z (1 + 6), m)`` poses in ``parametrisation``, the positions in the
+    outer loop.
+    """
+    check_parametrisation(parametrisation)
+    if n < 1:
+        raise ValueError(f"n: points per axis, at least 1, got {n}")
+    if not 0 <= max_tilt < np.pi / 2:
+        raise ValueError(f"max_tilt: a tilt in [0, pi/2) rad, got {max_tilt}")
+    axes = []
+    for name, bounds in [("x_range", x_range), ("y_range", y_range), ("z_range", z_range)]:
+        low, high = (float(v) for v in bounds)
+        if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+            raise ValueError(f"{name}: expected (min, max) with min <= max, m; got {bounds}")
+        axes.append(np.linspace(low, high, n) if high > low else np.array([low]))
+    positions = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    angles = [(0.0, 0.0, 0.0)]
+    if max_tilt > 0:
+        azimuths = 2 * np.pi * np.arange(BOX_AZIMUTHS) / BOX_AZIMUTHS
+        angles += [(a, float(max_tilt), -a) for a in azimuths]
+    angles = np.asarray(angles)
+    poses = np.concatenate(
+        [np.repeat(positions, len(angles), 0), np.tile(angles, (len(positions), 1))], -1
+    )
+    if parametrisation == "zxz":
+        return poses
+    converted = jax.vmap(lambda pose: convert_pose(pose, "zxz", parametrisation))
+    return np.asarray(converted(jnp.asarray(poses)))

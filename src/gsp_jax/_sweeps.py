@@ -15,6 +15,7 @@ import numpy as np
 
 from ._analysis import ForceAnalysis, analyse_batch, force_analysis
 from ._batching import Backend, map_chunks
+from ._checks import check_array
 from ._friction import JointFriction
 from ._kinematics import NEAR_SINGULAR_CONDITION
 from ._legs import Legs
@@ -23,6 +24,7 @@ from ._parametrisations import Parametrisation, pose_size
 from ._platform import Platform
 from ._state_checks import as_array, batch_inputs, check_threshold
 from ._trajectory import Spline, dense_times, sample_spline
+from ._workspace_goal import DEFAULT_SOFTNESS, log_good_fraction, pose_margins
 
 
 def stack_platforms(platforms) -> Platform:
@@ -161,6 +163,10 @@ class WorkspaceMap:
         within_stroke, near_singular: flags, ``(...)``.
         base_joint_angles, platform_joint_angles, leg_clearance, joints_ok, legs_clear: as in
             :class:`gsp_jax.ForceAnalysis`, ``(..., 6)`` for the angles, ``(...)`` otherwise.
+        condition_limit: the bound of the condition number of a good pose (:attr:`good`).
+        smooth_good_fraction: the design objective's smooth measure of the good fraction
+            of the grid (:func:`gsp_jax._workspace_goal.log_good_fraction`), which tends to
+            ``good.mean()`` as its softness goes to 0; NaN: not computed.
         parametrisation: that of the poses (:data:`gsp_jax.PARAMETRISATIONS`).
     """
 
@@ -174,12 +180,20 @@ class WorkspaceMap:
     leg_clearance: np.ndarray
     joints_ok: np.ndarray
     legs_clear: np.ndarray
+    condition_limit: float = NEAR_SINGULAR_CONDITION
+    smooth_good_fraction: float = float("nan")
     parametrisation: Parametrisation = "zxz"
 
     @property
     def reachable(self) -> np.ndarray:
         """Within stroke, joints within their limits and legs clear, ``(...)``."""
         return self.within_stroke & self.joints_ok & self.legs_clear
+
+    @property
+    def good(self) -> np.ndarray:
+        """Reachable with the condition number at most ``condition_limit``, ``(...)``: the
+        workspace that the design objective's workspace term enlarges."""
+        return self.reachable & (self.condition_number <= self.condition_limit)
 
     @property
     def summary(self) -> str:
@@ -197,6 +211,12 @@ class WorkspaceMap:
                 f"  condition number where reachable: {cond.min():.3g} to {cond.max():.3g}; "
                 f"max |Q| up to {self.max_abs_force[reachable].max():.3g} N"
             )
+        smooth = self.smooth_good_fraction
+        lines.append(
+            f"  good (reachable, condition number <= {self.condition_limit:.4g}): "
+            f"{self.good.mean():.1%} of the grid"
+            + (f" (smooth measure {smooth:.1%})" if np.isfinite(smooth) else "")
+        )
         return "\n".join(lines)
 
 
@@ -210,10 +230,15 @@ def workspace_map(
     progress: bool = False,
     legs: Legs | None = None,
     parametrisation: Parametrisation = "zxz",
+    condition_limit: float | None = None,
+    softness: float = DEFAULT_SOFTNESS,
 ) -> WorkspaceMap:
     """Condition number and max |Q| of the platform held at rest at each pose of a grid
     ``(..., m)`` in ``parametrisation`` (with ``legs``, their weight too; friction does not act
-    at rest)."""
+    at rest), and which poses are good: reachable with the condition number at most
+    ``condition_limit`` (default ``threshold``), with the smooth measure of their fraction
+    that the design objective's workspace term uses (``softness`` as
+    ``DesignObjective.workspace_softness``)."""
     poses = np.asarray(poses)
     zeros = np.zeros_like(poses)
     result = sweep(
@@ -228,6 +253,17 @@ def workspace_map(
         legs=legs,
         parametrisation=parametrisation,
     )
+    limit = threshold if condition_limit is None else condition_limit
+    check_array("condition_limit", limit, (), positive=True)
+    margins = pose_margins(
+        platform,
+        result.leg_lengths,
+        result.condition_number,
+        np.cos(result.base_joint_angles),
+        np.cos(result.platform_joint_angles),
+        result.leg_clearance,
+        limit,
+    )
     return WorkspaceMap(
         poses=poses,
         condition_number=result.condition_number,
@@ -239,6 +275,10 @@ def workspace_map(
         leg_clearance=result.leg_clearance,
         joints_ok=result.joints_ok,
         legs_clear=result.legs_clear,
+        condition_limit=float(limit),
+        smooth_good_fraction=float(
+            np.exp(log_good_fraction(margins.reshape(-1, margins.shape[-1]), softness))
+        ),
         parametrisation=parametrisation,
     )
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ._command_inputs import (
+    WORKSPACE_BOX_POINTS,
     InputError,
     Terminated,
     add_section_options,
@@ -27,6 +28,7 @@ from ._command_inputs import (
     on_sigterm,
     read_inputs,
     terminate,
+    workspace_goal_poses,
 )
 from ._compile_cache import CACHE_ENV, cache_dir, default_cache_dir, use_compile_cache
 
@@ -155,6 +157,7 @@ def _workspace_command(args) -> int:
         progress=size > 20_000,
         legs=machine.legs,
         parametrisation=parametrisation,
+        condition_limit=args.condition,
     )
     out = write_workspace_csv(args.output, grid, result)
     print(model)
@@ -175,8 +178,8 @@ def _workspace_command(args) -> int:
 
 
 OPTIMISE_FILES = ("optimised_platform.json", "optimise.png")
-#: Default state budgets of ``optimise``: the objective's samples and the independent check's,
-#: spread over the trajectory's knot intervals (a 1,000-row log is sampled at its rows).
+#: Default state budgets of ``optimise``: the objective's states, placed by the trajectory's
+#: content, and the independent check's, spread over its knot intervals.
 OBJECTIVE_STATES, MAX_SAMPLES = 1000, 40
 CHECK_STATES, MAX_CHECK_SAMPLES = 20_000, 200
 
@@ -189,9 +192,12 @@ def samples_per_interval(given, intervals: int, budget: int, most: int) -> int:
 
 
 def _optimise_command(args) -> int:
+    import dataclasses
+
     import jax.numpy as jnp
 
     from . import (
+        NEAR_SINGULAR_CONDITION,
         PAPER_EXTERNAL_WRENCH,
         Machine,
         Optimiser,
@@ -255,18 +261,30 @@ def _optimise_command(args) -> int:
     else:
         wrench = PAPER_EXTERNAL_WRENCH if args.trajectory is None else np.zeros(6)
     intervals = len(track.knots) - 1
-    samples = samples_per_interval(args.samples, intervals, OBJECTIVE_STATES, MAX_SAMPLES)
+    # The objective's states: --samples per interval, or about OBJECTIVE_STATES placed by
+    # the trajectory's content (as many for a 10,000-row log as for a 1,000-row one), never
+    # more than MAX_SAMPLES per interval (the paper's 5-interval track: 200).
+    states = None if args.samples is not None else min(OBJECTIVE_STATES, MAX_SAMPLES * intervals)
     check_samples = samples_per_interval(
         args.check_samples, intervals, CHECK_STATES, MAX_CHECK_SAMPLES
     )
+    workspace = workspace_goal_poses(args, parametrisation)
+    if workspace is not None:
+        objective = dataclasses.replace(
+            objective,
+            workspace_weight=1.0 if args.workspace_weight is None else args.workspace_weight,
+            workspace_condition=args.workspace_condition or NEAR_SINGULAR_CONDITION,
+        )
     problem = design_problem(
         platform,
         track,
-        samples_per_interval=samples,
+        samples_per_interval=args.samples,
+        states=states,
         external_wrench=wrench,
         gravity=args.gravity,
         legs=machine.legs,
         friction=machine.friction,
+        workspace=workspace,
         parametrisation=parametrisation,
     )
     layout = initial_layout(args.layout, platform, problem.home_z)
@@ -274,6 +292,7 @@ def _optimise_command(args) -> int:
     print(
         f"gsp-jax optimise: {args.layout} layout ({num_params} parameters) on {name}, "
         f"{args.steps} steps, {args.starts} start(s), {len(problem.rho)} states"
+        + (" placed by content" if states is not None else f" ({args.samples} per interval)")
         + ("" if args.trajectory is None else f", orientation as {parametrisation!r}"),
         file=sys.stderr,
     )
@@ -290,6 +309,13 @@ def _optimise_command(args) -> int:
         + describe_build_limits(platform, objective),
         file=sys.stderr,
     )
+    if workspace is not None:
+        print(
+            f"  workspace goal: {len(workspace)} poses of --workspace-box, good where reachable "
+            f"with every constraint met and the condition number <= "
+            f"{objective.workspace_condition:g}; weight {objective.workspace_weight:g}",
+            file=sys.stderr,
+        )
     result = optimise_design(
         problem,
         layout,
@@ -341,7 +367,9 @@ def _optimise_command(args) -> int:
         "best_start": choice.start,
         "candidates_checked": choice.candidates_checked,
         "seed": args.seed,
-        "samples_per_interval": samples,
+        "states": len(problem.rho),
+        "sampling": "per interval" if states is None else "by content",
+        "samples_per_interval": args.samples,
         "check_samples_per_interval": check_samples,
         "improved": improved,
         "verdict": why,
@@ -475,6 +503,12 @@ def main(argv=None) -> int:
     )
     workspace.add_argument("--degrees", action="store_true", help="angles given in degrees")
     workspace.add_argument("--n", type=int, default=81, help="grid points per axis (>= 2)")
+    workspace.add_argument(
+        "--condition",
+        type=float,
+        help="a good pose is reachable with its homogenised condition number at most this "
+        "(default 1000, the near-singular threshold); the summary gives the good fraction",
+    )
     add_section_options(workspace, ("legs",))
     workspace.set_defaults(run=_workspace_command)
 
@@ -490,7 +524,11 @@ def main(argv=None) -> int:
         "--trajectory",
         help="trajectory CSV, any orientation columns 'forces' reads (default: the paper's track)",
     )
-    optimise.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
+    optimise.add_argument(
+        "--degrees",
+        action="store_true",
+        help="angles in the CSV and --workspace-tilt are degrees",
+    )
     optimise.add_argument(
         "--smooth",
         type=float,
@@ -515,8 +553,9 @@ def main(argv=None) -> int:
     optimise.add_argument(
         "--samples",
         type=int,
-        help=f"samples per knot interval in the objective (default: about {OBJECTIVE_STATES} "
-        f"states in all, at least 1 and at most {MAX_SAMPLES} per interval)",
+        help=f"samples per knot interval in the objective (default: {OBJECTIVE_STATES} states "
+        f"placed by the trajectory's content, half evenly in time and half where it bends, "
+        f"at most {MAX_SAMPLES} per interval on average)",
     )
     optimise.add_argument(
         "--check-samples",
@@ -542,6 +581,41 @@ def main(argv=None) -> int:
     )
     optimise.add_argument("--base-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
     optimise.add_argument("--platform-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
+    workspace_goal = optimise.add_argument_group(
+        "workspace goal",
+        "enlarge the part of a box of poses that the design reaches with every constraint met "
+        "and a condition number within a bound (the trajectory must stay inside every bound)",
+    )
+    workspace_goal.add_argument(
+        "--workspace-box",
+        type=float,
+        nargs=6,
+        metavar=("XMIN", "XMAX", "YMIN", "YMAX", "ZMIN", "ZMAX"),
+        help="positions of P, m, world frame (MIN = MAX: one value on that axis)",
+    )
+    workspace_goal.add_argument(
+        "--workspace-tilt",
+        type=float,
+        help="each position also tilted by this towards 6 azimuths, rad (deg with --degrees); "
+        "default 0: level only",
+    )
+    workspace_goal.add_argument(
+        "--workspace-n",
+        type=int,
+        help=f"positions per axis of the box (default {WORKSPACE_BOX_POINTS})",
+    )
+    workspace_goal.add_argument(
+        "--workspace-weight",
+        type=float,
+        help="weight of -log(good fraction) in the objective (default 1: doubling the good "
+        "part is worth halving the worst condition number)",
+    )
+    workspace_goal.add_argument(
+        "--workspace-condition",
+        type=float,
+        help="a good pose's homogenised condition number is at most this (default 1000, the "
+        "near-singular threshold)",
+    )
     _add_load_options(
         optimise, "external wrench at P, world frame (default: the paper's on its track, else 0)"
     )
