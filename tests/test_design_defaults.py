@@ -120,3 +120,53 @@ def test_objective_forces_include_legs_and_friction():
     assert float(with_legs.peak_force) == pytest.approx(peak, rel=1e-9)
     assert float(with_legs.worst_condition) == pytest.approx(float(without.worst_condition))
     assert abs(float(with_legs.peak_force) / float(without.peak_force) - 1) > 0.01
+
+
+def test_choose_design_takes_the_first_candidate_that_passes():
+    """Candidates in order of objective: the best breaks the stroke (its base is three times
+    as wide), the next passes and is taken; a passing candidate that does not beat the start's
+    objective is not checked, and the best is then returned with its reason."""
+    import jax
+    import jax.numpy as jnp
+
+    from gsp_jax._design_report import choose_design
+
+    platform = _desktop()
+    t = np.linspace(0.0, 1.0, 5)
+    poses = np.zeros((5, 6))
+    poses[:, 2] = 0.2 + 0.005 * np.sin(np.pi * t)
+    spline = gsp_jax.fit_spline(t, poses, boundary="natural")
+    problem = gsp_jax.design_problem(platform, spline, samples_per_interval=2)
+    objective = default_objective(platform, peak_force_weight=0.0)
+    start = gsp_jax.FreeLayout.from_platform(platform)
+    wide = start._replace(base_anchors=3 * start.base_anchors)
+
+    def stacked(*layouts):
+        return jax.tree_util.tree_map(lambda *x: jnp.stack(x), *layouts)
+
+    def result(final_objectives):
+        finals = stacked(wide, start)
+        each = jax.vmap(lambda lay: gsp_jax.evaluate_design(lay, problem, objective))(finals)
+        initial = jax.vmap(lambda lay: gsp_jax.evaluate_design(lay, problem, objective))(
+            stacked(start)
+        )
+        return gsp_jax.DesignResult(
+            layout=wide,
+            platform=None,
+            initial=initial._replace(objective=jnp.array([2.0])),
+            final=None,
+            final_each=each._replace(objective=jnp.asarray(final_objectives)),
+            history=None,
+            start_layouts=stacked(start),
+            final_layouts=finals,
+            best_start=0,
+        )
+
+    options = dict(samples_per_interval=2)
+    choice = choose_design(result([0.5, 1.0]), problem, objective, spline, **options)
+    assert (choice.start, choice.improved, choice.candidates_checked) == (1, True, 2)
+    assert all(c["met"] for c in choice.constraints.values())
+    np.testing.assert_allclose(choice.platform.base_anchors, platform.base_anchors)
+    refused = choose_design(result([0.5, 3.0]), problem, objective, spline, **options)
+    assert (refused.start, refused.improved, refused.candidates_checked) == (0, False, 1)
+    assert "breaks" in refused.verdict and "stroke" in refused.verdict

@@ -97,7 +97,8 @@ class DesignObjective:
             doubling the good fraction is worth halving the worst condition number.
         workspace_condition: a workspace pose is good only with its condition number (the
             kind of ``condition``) at most this (default: the near-singular threshold of
-            :func:`gsp_jax.workspace_map`).
+            :func:`gsp_jax.workspace_map`). The report's independent map judges the
+            homogenised condition number: with ``condition="raw"`` the two differ.
         workspace_softness: s of the smooth fraction, in margin units
             (:mod:`gsp_jax._workspace_goal`).
     """
