@@ -208,3 +208,4 @@ def test_optimise_reports_the_good_workspace_of_each_design(tmp_path, capsys):
         assert data[key]["workspace_good_fraction"] == pytest.approx(good)
         assert data["terms"]["workspace_fraction"][end] == pytest.approx(good)
     assert data["after"]["workspace_good_fraction"] > data["before"]["workspace_good_fraction"]
+    assert "good workspace shrank" not in captured.err  # said only when it does

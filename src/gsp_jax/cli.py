@@ -395,6 +395,15 @@ def _optimise_command(args) -> int:
             print(f"Optimised platform: {platform_file}")
         if plot_path:
             print(f"Plot: {plot_path}")
+    if workspace is not None:
+        good = [summaries[k]["workspace_good_fraction"] for k in ("before", "after")]
+        if good[1] < good[0]:
+            print(
+                f"gsp-jax optimise: note: the good workspace shrank, {good[0]:.1%} -> "
+                f"{good[1]:.1%}, traded for the other terms: raise --workspace-weight (now "
+                f"{objective.workspace_weight:g}) to favour it",
+                file=sys.stderr,
+            )
     if not improved:
         print(f"gsp-jax optimise: no better design: {why}; nothing written", file=sys.stderr)
         return 1
