@@ -288,18 +288,15 @@ WORKSPACE_GOAL_OPTIONS = (
 )
 
 
-def workspace_goal_poses(args, parametrisation: str):
-    """The pose set of ``optimise --workspace-box`` (None without it), from
-    :func:`gsp_jax.workspace_box`: positions as given (m, world frame), the tilt in rad (in
-    degrees with ``--degrees``); the other workspace options are checked, and refused without
-    the box."""
-    from . import workspace_box
-
+def check_workspace_goal_options(args) -> None:
+    """The workspace-goal options of ``optimise``, before any work: none without
+    ``--workspace-box``, a box whose MINs are not above its MAXs, a count, a weight and a tilt
+    below 90° (rad, or deg with ``--degrees``), a condition number above 1."""
     if args.workspace_box is None:
         given = [option_name(n) for n in WORKSPACE_GOAL_OPTIONS if getattr(args, n) is not None]
         if given:
             raise InputError(f"{', '.join(given)}: set the workspace with --workspace-box first")
-        return None
+        return
     check_option(args, "finite", "workspace_box")
     check_option(args, "non-negative", "workspace_tilt", "workspace_weight")
     check_option(args, "count", "workspace_n")
@@ -310,18 +307,33 @@ def workspace_goal_poses(args, parametrisation: str):
                 f"--workspace-box: {axis}MIN {box[2 * k]:g} is above {axis}MAX {box[2 * k + 1]:g}"
             )
     check_option(args, "condition", "workspace_condition")
-    tilt = args.workspace_tilt or 0.0
-    tilt_rad = math.radians(tilt) if args.degrees else tilt
-    if not tilt_rad < math.pi / 2:
+    if not _workspace_tilt(args) < math.pi / 2:
         raise InputError(
-            f"--workspace-tilt: {tilt:g} is a tilt of 90 deg or more"
+            f"--workspace-tilt: {args.workspace_tilt:g} is a tilt of 90 deg or more"
             + ("" if args.degrees else " (rad; were they degrees? use --degrees)")
         )
+
+
+def _workspace_tilt(args) -> float:
+    """``--workspace-tilt`` in rad (0 where not given)."""
+    tilt = args.workspace_tilt or 0.0
+    return math.radians(tilt) if args.degrees else tilt
+
+
+def workspace_goal_poses(args, parametrisation: str):
+    """The pose set of ``optimise --workspace-box`` (None without it), from
+    :func:`gsp_jax.workspace_box`: positions as given (m, world frame), the tilt in rad (in
+    degrees with ``--degrees``); the options checked by :func:`check_workspace_goal_options`."""
+    from . import workspace_box
+
+    if args.workspace_box is None:
+        return None
+    box = args.workspace_box
     return workspace_box(
         box[0:2],
         box[2:4],
         box[4:6],
-        tilt_rad,
+        _workspace_tilt(args),
         args.workspace_n or WORKSPACE_BOX_POINTS,
         parametrisation=parametrisation,
     )

@@ -327,6 +327,17 @@ class _StateFigures(NamedTuple):
     leg_distances_sq: Array  # (N, 15), m²: between the legs' axes
 
 
+def _pose_figures(platform, motion, q, J, kind):
+    """The geometry of one pose the objective judges: the singular values of J (homogenised
+    or raw, as ``kind``), the joint angles' cosines and the squared leg-axis distances."""
+    if kind == "homogenised":
+        J = homogenised_jacobian(J, q, characteristic_length(platform))
+    legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
+    cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation)
+    distances = segment_distances_sq(platform.base_anchors, platform.base_anchors + legs_world)
+    return singular_values(J), cos_base, cos_platform, distances
+
+
 def _state_figures(platform, problem, kind) -> _StateFigures:
     """What the objective needs of each state, mapped over the states by
     :func:`gsp_jax._batching.map_states`."""
@@ -335,12 +346,7 @@ def _state_figures(platform, problem, kind) -> _StateFigures:
         motion, q, J, Q = solve_state(
             platform, rho, rho_dot, rho_ddot, loads, parametrisation=problem.parametrisation
         )
-        if kind == "homogenised":
-            J = homogenised_jacobian(J, q, characteristic_length(platform))
-        s = singular_values(J)
-        legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
-        cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation)
-        distances = segment_distances_sq(platform.base_anchors, platform.base_anchors + legs_world)
+        s, cos_base, cos_platform, distances = _pose_figures(platform, motion, q, J, kind)
         return _StateFigures(
             jnp.log(s[0]) - jnp.log(s[-1]), Q, q, cos_base, cos_platform, distances
         )
@@ -358,14 +364,8 @@ def _workspace_margins(platform, problem, kind, condition_limit) -> Array:
         zero = jnp.zeros_like(rho)
         motion = motion_from_pose(rho, zero, zero, problem.parametrisation)
         q, J = legs_and_jacobian(platform, motion)
-        if kind == "homogenised":
-            J = homogenised_jacobian(J, q, characteristic_length(platform))
-        s = singular_values(J)
-        legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
-        cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation)
-        ends = platform.base_anchors + legs_world
-        clearance = jnp.sqrt(jnp.min(segment_distances_sq(platform.base_anchors, ends)))
-        return q, s[0] / s[-1], cos_base, cos_platform, clearance
+        s, cos_base, cos_platform, distances = _pose_figures(platform, motion, q, J, kind)
+        return q, s[0] / s[-1], cos_base, cos_platform, jnp.sqrt(jnp.min(distances))
 
     figures = map_states(one, (unbatched(platform), True), (platform, problem.workspace))
     return pose_margins(platform, *figures, condition_limit)

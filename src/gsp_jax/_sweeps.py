@@ -239,6 +239,8 @@ def workspace_map(
     ``condition_limit`` (default ``threshold``), with the smooth measure of their fraction
     that the design objective's workspace term uses (``softness`` as
     ``DesignObjective.workspace_softness``)."""
+    limit = threshold if condition_limit is None else condition_limit
+    check_array("condition_limit", limit, (), positive=True)  # before the sweep's work
     poses = np.asarray(poses)
     zeros = np.zeros_like(poses)
     result = sweep(
@@ -253,8 +255,6 @@ def workspace_map(
         legs=legs,
         parametrisation=parametrisation,
     )
-    limit = threshold if condition_limit is None else condition_limit
-    check_array("condition_limit", limit, (), positive=True)
     margins = pose_margins(
         platform,
         result.leg_lengths,

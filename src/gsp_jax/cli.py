@@ -22,6 +22,7 @@ from ._command_inputs import (
     check_option,
     check_out_folder,
     check_output,
+    check_workspace_goal_options,
     check_workspace_options,
     input_files,
     load_command_machine,
@@ -224,6 +225,7 @@ def _optimise_command(args) -> int:
     check_option(args, "non-negative", "force_weight", "min_spacing", "stroke_margin")
     check_option(args, "non-negative", "height_tolerance", "base_radius", "platform_radius")
     check_option(args, "finite", "gravity", "wrench")
+    check_workspace_goal_options(args)
     files = OPTIMISE_FILES if not args.no_plot else OPTIMISE_FILES[:1]
     check_out_folder("--out", args.out, files, input_files(args))
     if args.platform is None:
