@@ -34,7 +34,7 @@ def test_paper_poses_in_radians():
 
 def test_platform_is_a_pytree(paper):
     leaves, tree = jax.tree_util.tree_flatten(paper)
-    assert len(leaves) == 12  # anchors, mass, inertia, com, stroke, joints, leg diameter
+    assert len(leaves) == 13  # anchors, mass, inertia, com, stroke, joints, leg diameter, offsets
     doubled = jax.tree_util.tree_unflatten(tree, [2 * x for x in leaves])
     assert float(doubled.mass) == 30.0
     stacked = jax.tree_util.tree_map(lambda *x: jnp.stack(x), paper, paper)

@@ -11,6 +11,18 @@ from ._batching import EntrywiseFallbackWarning as EntrywiseFallbackWarning
 from ._buildability import LayoutCheck as LayoutCheck
 from ._buildability import layout_check as layout_check
 from ._buildability import polygon_crossings as polygon_crossings
+from ._calibration import OBSERVABILITY_INDICES as OBSERVABILITY_INDICES
+from ._calibration import RANK_RTOL as RANK_RTOL
+from ._calibration import CalibrationResult as CalibrationResult
+from ._calibration import calibrate as calibrate
+from ._calibration import calibration_parameter_names as calibration_parameter_names
+from ._calibration import observability_indices as observability_indices
+from ._calibration_io import Measurements as Measurements
+from ._calibration_io import read_measurements as read_measurements
+from ._calibration_io import write_poses_csv as write_poses_csv
+from ._calibration_plan import CalibrationPlan as CalibrationPlan
+from ._calibration_plan import mid_stroke_pose as mid_stroke_pose
+from ._calibration_plan import plan_calibration as plan_calibration
 from ._content_times import content_times as content_times
 from ._derivative_noise import NOISE_WARNING_FRACTION as NOISE_WARNING_FRACTION
 from ._derivative_noise import DerivativeNoise as DerivativeNoise
@@ -37,6 +49,7 @@ from ._friction import JointFriction as JointFriction
 from ._grids import plane_grid as plane_grid
 from ._grids import tilt_grid as tilt_grid
 from ._grids import workspace_box as workspace_box
+from ._io import CalibrationSection as CalibrationSection
 from ._io import Machine as Machine
 from ._io import load_machine as load_machine
 from ._io import load_platform as load_platform
@@ -45,6 +58,7 @@ from ._io import machine_to_dict as machine_to_dict
 from ._io import platform_to_dict as platform_to_dict
 from ._io import write_forces_csv as write_forces_csv
 from ._io import write_platform_json as write_platform_json
+from ._io import write_tolerance_csv as write_tolerance_csv
 from ._io import write_workspace_csv as write_workspace_csv
 from ._jaccheck import JacobianCheckReport as JacobianCheckReport
 from ._jaccheck import check_jacobian as check_jacobian
@@ -98,6 +112,7 @@ from ._parametrisations import motion_from_pose as motion_from_pose
 from ._parametrisations import pose_size as pose_size
 from ._parametrisations import rotation_from_coordinates as rotation_from_coordinates
 from ._platform import Platform as Platform
+from ._platform import leg_readings as leg_readings
 from ._platform import paper_platform as paper_platform
 from ._platform import paper_poses as paper_poses
 from ._reference_jacobians import JACOBIAN_CONVENTIONS as JACOBIAN_CONVENTIONS
@@ -125,6 +140,11 @@ from ._sweeps import position_grid as position_grid
 from ._sweeps import stack_platforms as stack_platforms
 from ._sweeps import sweep as sweep
 from ._sweeps import workspace_map as workspace_map
+from ._tolerance import MonteCarloErrors as MonteCarloErrors
+from ._tolerance import ToleranceMap as ToleranceMap
+from ._tolerance import pose_sensitivity as pose_sensitivity
+from ._tolerance import tolerance_map as tolerance_map
+from ._tolerance import tolerance_monte_carlo as tolerance_monte_carlo
 from ._trajectory import MAX_PLAUSIBLE_TILT as MAX_PLAUSIBLE_TILT
 from ._trajectory import QUATERNION_NORM_TOLERANCE as QUATERNION_NORM_TOLERANCE
 from ._trajectory import Spline as Spline

@@ -21,7 +21,7 @@ from ._kinematics import (
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
 from ._parametrisations import Parametrisation
-from ._platform import Platform
+from ._platform import Platform, leg_readings
 from ._solve import Method, solve_state, solved_matrix
 from ._state_checks import as_array, batch_inputs, check_threshold
 
@@ -100,7 +100,8 @@ def analyse_state(
     )
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
-    within = jnp.all((q >= platform.leg_min) & (q <= platform.leg_max))
+    readings = leg_readings(platform, q)
+    within = jnp.all((readings >= platform.leg_min) & (readings <= platform.leg_max))
     wrench = () if loads.external_wrench is None else (loads.external_wrench,)
     inputs = jnp.concatenate([rho, rho_dot, rho_ddot, *wrench])
     finite = jnp.all(jnp.isfinite(forces)) & jnp.all(jnp.isfinite(inputs))

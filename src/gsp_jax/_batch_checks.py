@@ -30,6 +30,7 @@ from ._kinematics import (
 from ._linalg import frobenius_condition
 from ._motion import RigidMotion
 from ._parametrisations import motion_from_pose
+from ._platform import leg_readings
 from ._solve import legs_and_jacobian, solved_matrix
 from ._state_checks import NearSingularWarning
 
@@ -55,7 +56,8 @@ def _solved(platform, pose, method, parametrisation):
 def screen(platform, q, solved) -> tuple:
     """Per state: ``(within_stroke, cond_F)`` from the leg lengths and the matrix solved with,
     for :func:`check_batch`; part of a force program, it shares their computation."""
-    within = jnp.all((q >= platform.leg_min) & (q <= platform.leg_max))
+    readings = leg_readings(platform, q)
+    within = jnp.all((readings >= platform.leg_min) & (readings <= platform.leg_max))
     homogenised = homogenised_jacobian(solved, q, characteristic_length(platform))
     return within, frobenius_condition(homogenised)
 
@@ -172,7 +174,7 @@ def check_batch(
         q, _ = legs_and_jacobian(one_platform, _motion(first_pose, parametrisation))
         raise ValueError(
             f"states outside the stroke limits: {describe_states(outside)}; the first has leg "
-            f"lengths {np.round(np.asarray(q), 4)} m, limits "
+            f"readings {np.round(np.asarray(leg_readings(one_platform, q)), 4)} m, limits "
             f"[{np.min(one_platform.leg_min):g}, {np.max(one_platform.leg_max):g}] m "
             "(force_analysis flags each state instead of raising)"
         )

@@ -63,6 +63,7 @@ def check_range(args, *names: str) -> None:
 
 INPUT_LABELS = {
     "trajectory": "the input trajectory",
+    "measurements": "the measurement CSV",
     "platform": "the --platform file",
     "legs": "the --legs file",
     "friction": "the --friction file",
@@ -188,6 +189,8 @@ def load_command_machine(args, uses=tuple(SECTION_LABELS)):
                 file=sys.stderr,
             )
     used = [SECTION_LABELS[n] for n in uses if getattr(machine, n) is not None]
+    if machine.calibration is not None:
+        used.append("leg readings with the calibrated offsets")
     return machine, "Model: " + (", ".join(used) if used else "massless, frictionless legs")
 
 

@@ -50,7 +50,7 @@ from ._legs import Legs
 from ._linalg import singular_values
 from ._loads import STANDARD_GRAVITY, Loads
 from ._parametrisations import Parametrisation, motion_from_pose, pose_size
-from ._platform import Platform
+from ._platform import Platform, leg_readings
 from ._solve import legs_and_jacobian, solve_state
 from ._trajectory import Spline, dense_times, sample_spline
 from ._workspace_goal import DEFAULT_SOFTNESS, good_poses, log_good_fraction, pose_margins
@@ -286,7 +286,8 @@ class DesignTerms(NamedTuple):
         worst_condition: max condition number over the states (the kind the objective uses).
         peak_force: max |Q_i| over states and legs, N.
         rms_force: RMS of Q over states and legs, N.
-        leg_min_used, leg_max_used: shortest and longest length of each leg, m, ``(6,)``.
+        leg_min_used, leg_max_used: shortest and longest reading of each leg (its length plus
+            ``Platform.leg_offsets``), m, ``(6,)``.
         stroke_violation: worst excursion outside ``[leg_min, leg_max]`` (no margin), m.
         min_base_spacing, min_platform_spacing: least distance between two anchors, m.
         max_base_joint_angle, max_platform_joint_angle: largest joint angle over the states
@@ -440,6 +441,7 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
     log_rms = 0.5 * jnp.log(jnp.mean(Q**2))
 
     low, high = platform.leg_min[None, :], platform.leg_max[None, :]
+    q = leg_readings(platform, q)  # the limits bound the encoders' readings
     span = high - low
     margin = objective.stroke_margin
     outside = jax.nn.relu(low + margin - q) + jax.nn.relu(q - high + margin)

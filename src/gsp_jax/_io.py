@@ -10,7 +10,10 @@ machine needs to be built, see :mod:`gsp_jax._buildability`.
 It may also hold the sections ``legs`` (:class:`Legs` fields), ``friction``
 (:class:`JointFriction` fields) and ``drive`` (:class:`BallScrewDrive` fields, all required),
 each an object (a TOML table) of numbers or six numbers per field, SI units. A section can
-also stand alone in its own file, one object of its fields. Numbers must be numbers: a boolean
+also stand alone in its own file, one object of its fields. A ``calibration`` section
+(:class:`CalibrationSection`, written by ``gsp-jax calibrate``) holds the leg encoders'
+offsets, which the platform takes as ``Platform.leg_offsets``, and how well they and the
+anchors are known. Numbers must be numbers: a boolean
 (``true`` would read as 1), a string or a null is refused, naming the file and the key.
 """
 
@@ -34,6 +37,79 @@ from ._trajectory import pose_columns
 
 REQUIRED = ("base_anchors", "platform_anchors")
 SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive}
+#: The platform fields a file gives at its top level; ``leg_offsets`` comes from the
+#: ``calibration`` section, with its standard deviations.
+FILE_FIELDS = tuple(f for f in FIELDS if f != "leg_offsets")
+
+
+class CalibrationSection(NamedTuple):
+    """The ``calibration`` section of a platform file: what :func:`gsp_jax.calibrate` found.
+
+    Attributes:
+        leg_offsets: encoder reading minus true leg length, per leg, m, ``(6,)`` (required).
+        leg_offset_std: their standard deviations, m, ``(6,)``.
+        base_anchor_std, platform_anchor_std: standard deviations of the identified anchors,
+            m, ``(6, 3)`` (base in the world frame, platform in the platform frame).
+        residual_rms: RMS residual of the fit, m (leg readings, or positions for a
+            position-only instrument).
+        poses: how many measured poses the fit used.
+        instrument_frame: where the fit placed the measuring instrument, ``(t, r)`` in the
+            world frame (m, rotation vector in rad), ``(6,)``, if it estimated it.
+    """
+
+    leg_offsets: np.ndarray
+    leg_offset_std: np.ndarray | None = None
+    base_anchor_std: np.ndarray | None = None
+    platform_anchor_std: np.ndarray | None = None
+    residual_rms: float | None = None
+    poses: int | None = None
+    instrument_frame: np.ndarray | None = None
+
+
+_CALIBRATION_SHAPES = {
+    "leg_offsets": (6,),
+    "leg_offset_std": (6,),
+    "base_anchor_std": (6, 3),
+    "platform_anchor_std": (6, 3),
+    "residual_rms": (),
+    "poses": (),
+    "instrument_frame": (6,),
+}
+
+
+def _calibration(path: Path, data) -> CalibrationSection:
+    """Validate a ``calibration`` section: known keys, shapes, finite values, standard
+    deviations and the residual >= 0, a whole positive pose count."""
+    allowed = ", ".join(_CALIBRATION_SHAPES)
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: calibration: expected an object with the keys {allowed}")
+    unknown = sorted(set(data) - set(_CALIBRATION_SHAPES))
+    if unknown:
+        raise ValueError(
+            f"{path}: calibration: unknown key(s) {', '.join(unknown)}; allowed: {allowed}"
+        )
+    if "leg_offsets" not in data:
+        raise ValueError(f"{path}: calibration: missing required key leg_offsets")
+    values = {}
+    for key, value in data.items():
+        arr = _numeric(path, f"calibration.{key}", value, "not a number")
+        shape = _CALIBRATION_SHAPES[key]
+        if arr.shape != shape or not np.all(np.isfinite(arr)):
+            raise ValueError(
+                f"{path}: calibration.{key}: expected finite values of shape {shape}, got {value!r}"
+            )
+        if key not in ("leg_offsets", "instrument_frame") and np.any(arr < 0):
+            raise ValueError(f"{path}: calibration.{key}: must be >= 0, got {value!r}")
+        values[key] = arr
+    if "poses" in values:
+        if values["poses"] != np.round(values["poses"]) or values["poses"] < 1:
+            raise ValueError(f"{path}: calibration.poses: a whole number >= 1")
+        values["poses"] = int(values["poses"])
+    if "residual_rms" in values:
+        values["residual_rms"] = float(values["residual_rms"])
+    return CalibrationSection(**values)
+
+
 #: Beyond these a platform file is suspected of millimetres: an anchor farther than 50 m from
 #: the origin, a stroke limit above 100 m. Hexapods range from centimetres (micro-positioners)
 #: to ~10 m (flight simulators); the same machine in mm is 1000 times larger.
@@ -48,6 +124,7 @@ class Machine(NamedTuple):
     legs: Legs | None = None
     friction: JointFriction | None = None
     drive: BallScrewDrive | None = None
+    calibration: CalibrationSection | None = None
 
 
 def _read_object(path: Path) -> dict:
@@ -180,8 +257,10 @@ def load_machine(path) -> Machine:
     path = Path(path)
     data = _read_object(path)
     sections = {name: _section(path, name, data.pop(name)) for name in SECTIONS if name in data}
-    allowed = (*FIELDS, *SECTIONS)
-    unknown = sorted(set(data) - set(FIELDS))
+    if "calibration" in data:
+        sections["calibration"] = _calibration(path, data.pop("calibration"))
+    allowed = (*FILE_FIELDS, *SECTIONS, "calibration")
+    unknown = sorted(set(data) - set(FILE_FIELDS))
     if unknown:
         raise ValueError(
             f"{path}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}"
@@ -193,6 +272,8 @@ def load_machine(path) -> Machine:
     for key, value in data.items():
         values[key] = _numeric(path, f"Platform.{key}", value, "not a numeric array")
     sizes = dict(values)
+    if "calibration" in sections:
+        values["leg_offsets"] = sections["calibration"].leg_offsets
     try:
         platform = Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
     except ValueError as err:
@@ -208,17 +289,31 @@ def load_platform(path) -> Platform:
 
 
 def platform_to_dict(platform: Platform) -> dict:
-    """The platform-file object of a platform (lists of floats)."""
-    return {name: np.asarray(getattr(platform, name)).tolist() for name in FIELDS}
+    """The platform-file object of a platform (lists of floats); its leg offsets, where any is
+    not 0, in a ``calibration`` section."""
+    data = {name: np.asarray(getattr(platform, name)).tolist() for name in FILE_FIELDS}
+    if np.any(np.asarray(platform.leg_offsets) != 0):
+        data["calibration"] = {"leg_offsets": np.asarray(platform.leg_offsets).tolist()}
+    return data
 
 
 def machine_to_dict(machine: Machine) -> dict:
-    """The platform-file object of a machine, with the sections it has."""
+    """The platform-file object of a machine, with the sections it has (the calibration's
+    ``leg_offsets`` are the platform's)."""
     data = platform_to_dict(machine.platform)
     for name in SECTIONS:
         section = getattr(machine, name)
         if section is not None:
             data[name] = {k: np.asarray(v, float).tolist() for k, v in section._asdict().items()}
+    if machine.calibration is not None:
+        record = {k: v for k, v in machine.calibration._asdict().items() if v is not None}
+        record = {
+            k: v if isinstance(v, int | float) else np.asarray(v).tolist()
+            for k, v in record.items()
+        }
+        data["calibration"] = record | {
+            "leg_offsets": np.asarray(machine.platform.leg_offsets).tolist()
+        }
     return data
 
 
@@ -352,3 +447,36 @@ def write_workspace_csv(path, poses, result) -> Path:
     columns += [np.asarray(result.within_stroke).ravel().astype(int)]
     columns += [np.asarray(result.near_singular).ravel().astype(int), *_build_values(result)]
     return _write_columns(Path(path), [*names, *WORKSPACE_COLUMNS], columns)
+
+
+#: The columns of a tolerance CSV after the pose's: the worst case of each coordinate of the
+#: pose error (m, rad), of its position and rotation (m, rad) and their RMS, the worst leg
+#: force change at rest (N), then the pose's condition number and flags (0/1).
+TOLERANCE_COLUMNS = (
+    *(f"worst_{c}" for c in ("x", "y", "z", "rx", "ry", "rz")),
+    "worst_position_error",
+    "rms_position_error",
+    "worst_rotation_error",
+    "rms_rotation_error",
+    "worst_force_change",
+    "condition_number",
+    "near_singular",
+    "within_stroke",
+)
+
+
+def write_tolerance_csv(path, poses, result, parametrisation: str = "zxz") -> Path:
+    """Write a tolerance map (:func:`gsp_jax.tolerance_map` at ``poses`` ``(..., m)``) as the
+    pose columns of ``parametrisation`` and the :data:`TOLERANCE_COLUMNS`, one row per pose
+    in C order, atomically."""
+    names = pose_columns(parametrisation)
+    poses = np.asarray(poses)
+    if poses.shape[-1] != len(names):
+        raise ValueError(f"poses: expected (..., {len(names)}), got {poses.shape}")
+    worst = np.concatenate([result.worst_position, result.worst_rotation], axis=-1)
+    columns = [*poses.reshape(-1, len(names)).T, *worst.reshape(-1, 6).T]
+    for name in TOLERANCE_COLUMNS[6:11] + ("condition_number",):
+        columns.append(np.asarray(getattr(result, name), float).ravel())
+    for name in ("near_singular", "within_stroke"):
+        columns.append(np.asarray(getattr(result, name)).ravel().astype(int))
+    return _write_columns(Path(path), [*names, *TOLERANCE_COLUMNS], columns)

@@ -50,6 +50,12 @@ class Platform:
             Default π: no limit (see :mod:`gsp_jax._buildability`).
         leg_diameter: least distance two legs' axes (the segments A_iB_i) may come to, m,
             ``()``; default 0: not checked.
+        leg_offsets: what each leg's encoder reads beyond the leg's true length (the A_i–B_i
+            distance), m, ``(6,)`` (a scalar is broadcast); default 0. A reading is
+            ``q_i + leg_offsets_i``; ``leg_min`` and ``leg_max`` bound the readings, the
+            numbers the controller limits (see :func:`leg_readings`). Identified by
+            :func:`gsp_jax.calibrate`; a platform file holds it in its ``calibration``
+            section.
 
     Axes given as non-unit vectors are normalised; a zero axis is refused.
     """
@@ -66,6 +72,7 @@ class Platform:
     base_joint_limit: Array = _leaf((6,))
     platform_joint_limit: Array = _leaf((6,))
     leg_diameter: Array = _leaf(())
+    leg_offsets: Array = _leaf((6,))
 
     def __init__(
         self,
@@ -82,6 +89,7 @@ class Platform:
         base_joint_limit=None,
         platform_joint_limit=None,
         leg_diameter=None,
+        leg_offsets=None,
     ):
         # New fields' defaults take the anchors' dtype, so a float32 platform stays float32.
         dtype = jnp.result_type(jnp.asarray(base_anchors))
@@ -104,6 +112,7 @@ class Platform:
             base_joint_limit=default(base_joint_limit, np.pi),
             platform_joint_limit=default(platform_joint_limit, np.pi),
             leg_diameter=default(leg_diameter, 0.0),
+            leg_offsets=default(leg_offsets, 0.0),
         )
         for name in _PER_LEG:
             if jnp.ndim(values[name]) == 0:
@@ -142,7 +151,7 @@ class Platform:
 SHAPES = {f.name: f.metadata["shape"] for f in fields(Platform)}
 FIELDS = tuple(SHAPES)
 #: Fields given per leg, where a scalar is broadcast to the six legs.
-_PER_LEG = ("leg_min", "leg_max", "base_joint_limit", "platform_joint_limit")
+_PER_LEG = ("leg_min", "leg_max", "base_joint_limit", "platform_joint_limit", "leg_offsets")
 _AXES = ("base_joint_axes", "platform_joint_axes")
 
 
@@ -198,6 +207,13 @@ def _check_physics(values: dict) -> None:
     diameter = float(np.asarray(values["leg_diameter"]))
     if diameter < 0:
         raise ValueError(f"Platform.leg_diameter: must be >= 0 (0: not checked), got {diameter}")
+
+
+def leg_readings(platform: Platform, q: Array) -> Array:
+    """What the leg encoders read at true leg lengths ``q`` (m, ``(..., 6)``): ``q +
+    leg_offsets``, m; the numbers ``leg_min`` and ``leg_max`` bound."""
+    offsets = platform.leg_offsets
+    return q + jnp.reshape(offsets, (1,) * (jnp.ndim(q) - jnp.ndim(offsets)) + offsets.shape)
 
 
 def paper_platform(dtype=None) -> Platform:

@@ -60,7 +60,8 @@ class SizingReport:
         rms_force: time-weighted RMS of Q_i (trapezoidal), N.
         peak_power: max |Q_i q̇_i|, W; ``peak_power_time``: when, s.
         peak_speed: max |q̇_i|, m/s.
-        stroke_min, stroke_max: shortest and longest leg length reached, m.
+        stroke_min, stroke_max: shortest and longest leg reading reached (length plus
+            ``Platform.leg_offsets``, what the stroke limits bound), m.
         stroke_used: ``(stroke_max - stroke_min) / (leg_max - leg_min)``.
         within_stroke: the whole trajectory within ``[leg_min, leg_max]`` (bool).
         max_condition_number: the worst homogenised condition number, and ``its_time``.
@@ -74,6 +75,7 @@ class SizingReport:
             ``leg_diameter`` the platform sets (a check it does not set passes by default,
             and the report says so).
         drive: :class:`DriveSizing` where a drive was given, else None.
+        calibrated: the platform has leg offsets: the stroke columns are readings.
     """
 
     peak_force: np.ndarray
@@ -96,8 +98,10 @@ class SizingReport:
     legs_clear: bool
     limits_given: dict
     drive: DriveSizing | None = None
+    calibrated: bool = False
 
     def __str__(self) -> str:
+        length = "reading" if self.calibrated else "q"  # readings: lengths plus the offsets
         rows = [
             ("peak |Q| [N]", self.peak_force, "{:>11.4g}"),
             ("  at t [s]", self.peak_force_time, "{:>11.4g}"),
@@ -105,8 +109,8 @@ class SizingReport:
             ("peak |P| [W]", self.peak_power, "{:>11.4g}"),
             ("  at t [s]", self.peak_power_time, "{:>11.4g}"),
             ("peak |q'| [m/s]", self.peak_speed, "{:>11.4g}"),
-            ("min q [m]", self.stroke_min, "{:>11.4f}"),
-            ("max q [m]", self.stroke_max, "{:>11.4f}"),
+            (f"min {length} [m]", self.stroke_min, "{:>11.4f}"),
+            (f"max {length} [m]", self.stroke_max, "{:>11.4f}"),
             ("stroke used", self.stroke_used, "{:>11.1%}"),
             ("base joint [deg]", np.rad2deg(self.max_base_joint_angle), "{:>11.1f}"),
             ("top joint [deg]", np.rad2deg(self.max_platform_joint_angle), "{:>11.1f}"),
@@ -190,7 +194,8 @@ def sizing_report(
     with a ``drive``, also what its motors must deliver (:class:`DriveSizing`), exact at the
     samples (q̈ from the analysis, not differenced)."""
     t = np.asarray(times)
-    Q, q = np.asarray(analysis.forces), np.asarray(analysis.leg_lengths)
+    Q = np.asarray(analysis.forces)
+    q = np.asarray(analysis.leg_lengths) + np.asarray(platform.leg_offsets)  # readings
     if Q.ndim != 2 or Q.shape[0] != t.shape[0]:
         raise ValueError(
             f"analysis: expected one trajectory of shape ({t.shape[0]}, 6), got {Q.shape}"
@@ -221,4 +226,5 @@ def sizing_report(
         legs_clear=bool(np.all(np.asarray(analysis.legs_clear))),
         limits_given=limits_given(platform),
         drive=None if drive is None else _drive_sizing(drive, t, analysis),
+        calibrated=bool(np.any(np.asarray(platform.leg_offsets) != 0)),
     )

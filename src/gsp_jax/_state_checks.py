@@ -15,6 +15,7 @@ from ._kinematics import (
     measures_from_twist_jacobian,
 )
 from ._parametrisations import check_parametrisation, pose_size
+from ._platform import leg_readings
 from ._solve import METHODS
 
 
@@ -172,11 +173,11 @@ def warn_if_eager_and_unsafe(platform, q, J, forces) -> None:
     number of ``J``, the matrix the forces were solved with (see ``_solve.solved_matrix``)."""
     if not is_concrete(forces, platform):
         return
-    q = np.asarray(q)
+    readings = np.asarray(leg_readings(platform, q))
     low, high = np.asarray(platform.leg_min), np.asarray(platform.leg_max)
-    if np.any((q < low) | (q > high)):
+    if np.any((readings < low) | (readings > high)):
         raise ValueError(
-            f"pose outside the stroke limits: leg lengths {np.round(q, 4)} m, "
+            f"pose outside the stroke limits: leg readings {np.round(readings, 4)} m, "
             f"limits [{low.min():g}, {high.max():g}] m"
         )
     measures = measures_from_twist_jacobian(

@@ -247,7 +247,7 @@ def _read_table(path, *, degrees: bool, rates: bool) -> TrajectoryLog:
             parametrisation, names, groups = _columns(path, header, rates)
             if degrees and parametrisation == "quaternion":
                 raise ValueError(f"{path}: degrees: a quaternion log has no angles to convert")
-            data, lines = _read_rows(path, reader, header, names)
+            data, lines = read_rows(path, reader, header, names)
     except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise ValueError(f"{path}: cannot read ({err})") from None
     if len(data) < 2:
@@ -266,9 +266,9 @@ def _read_table(path, *, degrees: bool, rates: bool) -> TrajectoryLog:
     size = 3 + len(ORIENTATION_COLUMNS[parametrisation])
     poses = data[:, 1 : 1 + size]
     if parametrisation == "quaternion":
-        _check_unit(path, poses[:, 3:], lines)
+        check_unit(path, poses[:, 3:], lines)
     elif not degrees:
-        _suspect_degrees(path, poses[:, 3:], names[4 : 1 + size])
+        suspect_degrees(path, poses[:, 3:], names[4 : 1 + size])
     blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_SUFFIXES]
     if degrees:  # angles, angular rates and accelerations: degrees to radians
         blocks = [
@@ -327,7 +327,7 @@ def _columns(path: Path, header: list[str], rates: bool) -> tuple[str, list[str]
     return parametrisation, names, groups
 
 
-def _check_unit(path: Path, quaternions: np.ndarray, lines: np.ndarray) -> None:
+def check_unit(path: Path, quaternions: np.ndarray, lines: np.ndarray) -> None:
     """``ValueError`` naming the first row whose quaternion is not of unit norm."""
     error = np.abs(np.linalg.norm(quaternions, axis=1) - 1)
     if np.any(error > QUATERNION_NORM_TOLERANCE):
@@ -343,7 +343,7 @@ def _check_unit(path: Path, quaternions: np.ndarray, lines: np.ndarray) -> None:
 READ_BLOCK = 1 << 16
 
 
-def _read_rows(path: Path, reader, header, names) -> tuple[np.ndarray, np.ndarray]:
+def read_rows(path: Path, reader, header, names) -> tuple[np.ndarray, np.ndarray]:
     """The numbers of the named columns in every non-blank row, ``(rows, len(names))``, and
     each row's line in the file; converted block by block, so that memory holds floats rather
     than a million rows of strings. ``ValueError`` naming the row and column otherwise."""
@@ -381,7 +381,7 @@ def _read_rows(path: Path, reader, header, names) -> tuple[np.ndarray, np.ndarra
     return np.concatenate(blocks), np.concatenate(line_blocks)
 
 
-def _suspect_degrees(path: Path, angles: np.ndarray, names) -> None:
+def suspect_degrees(path: Path, angles: np.ndarray, names) -> None:
     """Warn when angles declared radians look like degrees: a tilt (theta, roll, pitch, rx,
     ry) beyond any real tilt (:data:`MAX_PLAUSIBLE_TILT`) or a turn about z beyond a full
     turn."""

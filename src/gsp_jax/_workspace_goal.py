@@ -46,6 +46,7 @@ def pose_margins(
         return jnp.reshape(x, (1,) * (jnp.ndim(leg_lengths) - 1) + (6,))
 
     low, high = per_leg(platform.leg_min), per_leg(platform.leg_max)
+    leg_lengths = leg_lengths + per_leg(platform.leg_offsets)  # the limits bound readings
     stroke = [(leg_lengths - low) / (high - low), (high - leg_lengths) / (high - low)]
     condition = jnp.log(condition_limit) - jnp.log(condition_number)
     joints = []

@@ -117,15 +117,35 @@ def _forces_command(args) -> int:
     return 0
 
 
+def _map_grid(args):
+    """The poses of a map's grid options (checked by ``check_workspace_options``) and its
+    axes ``(first, second, first label, second label)``."""
+    from . import coordinates_from_rotation, plane_grid, tilt_grid
+
+    to_rad = np.deg2rad if args.degrees else np.asarray
+    parametrisation = args.parametrisation
+    if args.tilt is not None:
+        grid, psi, theta = tilt_grid(
+            args.position, float(to_rad(args.tilt)), args.n, parametrisation=parametrisation
+        )
+        return grid, (
+            np.rad2deg(psi),
+            np.rad2deg(theta),
+            "tilt azimuth psi [deg]",
+            "tilt theta [deg]",
+        )
+    if args.orientation is None:  # level: the identity's coordinates
+        orientation = np.asarray(coordinates_from_rotation(np.eye(3), parametrisation))
+    elif parametrisation == "quaternion":
+        orientation = np.asarray(args.orientation, float)
+    else:
+        orientation = to_rad(np.asarray(args.orientation, float))
+    grid, x, y = plane_grid(orientation, args.x, args.y, args.z, args.n)
+    return grid, (x, y, "x [m]", "y [m]")
+
+
 def _workspace_command(args) -> int:
-    from . import (
-        coordinates_from_rotation,
-        plane_grid,
-        plotting,
-        tilt_grid,
-        workspace_map,
-        write_workspace_csv,
-    )
+    from . import plotting, workspace_map, write_workspace_csv
 
     check_workspace_options(args)
     inputs = input_files(args)
@@ -135,22 +155,8 @@ def _workspace_command(args) -> int:
             "--plot", args.plot, [*inputs, ("the -o/--output file", args.output)], plot=True
         )
     machine, model = load_command_machine(args, uses=("legs",))  # at rest: no friction, no drive
-    to_rad = np.deg2rad if args.degrees else np.asarray
     parametrisation = args.parametrisation
-    if args.tilt is not None:
-        grid, psi, theta = tilt_grid(
-            args.position, float(to_rad(args.tilt)), args.n, parametrisation=parametrisation
-        )
-        axes = (np.rad2deg(psi), np.rad2deg(theta), "tilt azimuth psi [deg]", "tilt theta [deg]")
-    else:
-        if args.orientation is None:  # level: the identity's coordinates
-            orientation = np.asarray(coordinates_from_rotation(np.eye(3), parametrisation))
-        elif parametrisation == "quaternion":
-            orientation = np.asarray(args.orientation, float)
-        else:
-            orientation = to_rad(np.asarray(args.orientation, float))
-        grid, x, y = plane_grid(orientation, args.x, args.y, args.z, args.n)
-        axes = (x, y, "x [m]", "y [m]")
+    grid, axes = _map_grid(args)
     size = grid[..., 0].size
     result = workspace_map(
         machine.platform,
@@ -190,6 +196,166 @@ def samples_per_interval(given, intervals: int, budget: int, most: int) -> int:
     if given is not None:
         return given
     return max(1, min(most, -(-budget // intervals)))
+
+
+def _calibrate_command(args) -> int:
+    from . import calibrate, load_machine, read_measurements, write_platform_json
+
+    check_option(args, "finite", "target", "instrument_guess")
+    check_output("-o/--output", args.output, input_files(args))
+    data = read_inputs(read_measurements, args.measurements, degrees=args.degrees)
+    machine = read_inputs(load_machine, args.platform)  # its sections go on to the output
+    guess = None
+    if args.instrument_guess is not None:
+        guess = np.asarray(args.instrument_guess, float)
+        guess[3:] = np.deg2rad(guess[3:]) if args.degrees else guess[3:]
+    try:
+        result = calibrate(
+            machine.platform,
+            data.poses,
+            data.readings,
+            parametrisation=data.parametrisation,
+            instrument=args.instrument,
+            instrument_guess=guess,
+            target_platform=args.target,
+        )
+    except ValueError as err:
+        raise InputError(f"{args.measurements}: {err}") from None
+    if not result.identifiable and not args.accept_unidentifiable:
+        print(result.summary, file=sys.stderr)
+        raise InputError(
+            f"{args.measurements}: these {len(data.poses)} poses leave "
+            f"{len(result.unidentifiable)} parameter combination(s) unidentified (above); "
+            "nothing written. Measure more varied poses (gsp-jax plan-calibration), or write "
+            "the partial result, those combinations held at the nominal, with "
+            "--accept-unidentifiable"
+        )
+    if not result.converged:
+        print(
+            "gsp-jax: warning: the least-squares solve did not converge; the estimate is "
+            "its last step",
+            file=sys.stderr,
+        )
+    calibrated = machine._replace(platform=result.platform, calibration=result.section())
+    out = write_platform_json(args.output, calibrated)
+    if args.json:
+        json.dump(result.to_dict() | {"output": str(out)}, sys.stdout, indent=2)
+        print()
+    else:
+        print(result.summary)
+        print(f"Calibrated platform: {out}")
+    return 0
+
+
+def _plan_calibration_command(args) -> int:
+    import jax
+
+    from . import (
+        OBSERVABILITY_INDICES,
+        PARAMETRISATIONS,
+        load_platform,
+        plan_calibration,
+        pose_size,
+        write_poses_csv,
+    )
+
+    if args.index not in OBSERVABILITY_INDICES:
+        raise InputError(
+            f"--index: expected one of {', '.join(OBSERVABILITY_INDICES)}, got {args.index!r}"
+        )
+
+    check_option(args, "count", "n", "candidates")
+    check_option(args, "positive", "translation", "rotation")
+    check_option(args, "condition", "condition")
+    check_option(args, "finite", "center")
+    choices = [p for p in PARAMETRISATIONS if p != "matrix"]
+    if args.parametrisation not in choices:
+        raise InputError(
+            f"--parametrisation: expected one of {', '.join(choices)}, got {args.parametrisation!r}"
+        )
+    size = pose_size(args.parametrisation)
+    if args.center is not None and len(args.center) != size:
+        raise InputError(
+            f"--center: a {args.parametrisation!r} pose has {size} coordinates, got "
+            f"{len(args.center)}"
+        )
+    check_output("-o/--output", args.output, input_files(args))
+    platform = read_inputs(load_platform, args.platform)
+    center, rotation = args.center, args.rotation
+    if args.degrees and center is not None and args.parametrisation != "quaternion":
+        center = [*center[:3], *np.deg2rad(center[3:])]
+    if args.degrees and rotation is not None:
+        rotation = float(np.deg2rad(rotation))
+    options = {} if rotation is None else {"rotation": rotation}
+    try:
+        plan = plan_calibration(
+            platform,
+            args.n,
+            index=args.index,
+            center=None if center is None else np.asarray(center, float),
+            translation=args.translation,
+            num_candidates=args.candidates,
+            key=jax.random.key(args.seed),
+            positions_only=args.positions_only,
+            instrument=args.instrument,
+            target_platform=args.target,
+            parametrisation=args.parametrisation,
+            condition_limit=args.condition,
+            **options,
+        )
+    except ValueError as err:
+        raise InputError(str(err)) from None
+    out = write_poses_csv(args.output, plan.poses, args.parametrisation)
+    print(plan.summary)
+    print(f"Poses: {out} (measure each, then add the measured pose and q1 .. q6)")
+    return 0
+
+
+def _tolerance_command(args) -> int:
+    from . import plotting, tolerance_map, write_tolerance_csv
+
+    check_workspace_options(args)
+    check_option(args, "non-negative", "anchor_tol", "leg_tol")
+    inputs = input_files(args)
+    check_output("-o/--output", args.output, inputs)
+    if args.plot is not None:
+        check_output(
+            "--plot", args.plot, [*inputs, ("the -o/--output file", args.output)], plot=True
+        )
+    machine, model = load_command_machine(args, uses=("legs",))
+    grid, axes = _map_grid(args)
+    options = {} if args.condition is None else {"threshold": args.condition}
+    result = tolerance_map(
+        machine.platform,
+        grid,
+        anchor_tol=args.anchor_tol,
+        leg_tol=args.leg_tol,
+        parametrisation=args.parametrisation,
+        legs=machine.legs,
+        **options,
+    )
+    out = write_tolerance_csv(args.output, grid, result, args.parametrisation)
+    print(model)
+    print(
+        f"Tolerances: anchors ±{args.anchor_tol * 1e3:g} mm per coordinate, encoders "
+        f"±{args.leg_tol * 1e6:g} µm (each uniform within its band for the RMS)"
+    )
+    print(result.summary)
+    print(f"Map: {out}")
+    if args.plot:
+        fig = plotting.plot_workspace(
+            axes[0],
+            axes[1],
+            result.worst_position_error * 1e6,
+            xlabel=axes[2],
+            ylabel=axes[3],
+            label="worst-case position error [µm]",
+            log=False,
+            mask=result.near_singular | ~result.within_stroke,
+            title="worst-case position error (blank: outside the stroke or near-singular)",
+        )
+        print(f"Plot: {plotting.save(fig, args.plot)}")
+    return 0
 
 
 def _optimise_command(args) -> int:
@@ -412,6 +578,34 @@ def _optimise_command(args) -> int:
     return 0
 
 
+def _add_grid_options(parser, points: int) -> None:
+    """The options of a map's grid: a position map (``--x --y --z``, ``--orientation``) or
+    an orientation map (``--position --tilt``)."""
+    parser.add_argument("--x", type=float, nargs=2, metavar=("MIN", "MAX"))
+    parser.add_argument("--y", type=float, nargs=2, metavar=("MIN", "MAX"))
+    parser.add_argument("--z", type=float, help="height of the position grid, m")
+    parser.add_argument(
+        "--orientation",
+        type=float,
+        nargs="+",
+        metavar="C",
+        help="orientation of a position map in --parametrisation: PSI THETA PHI for zxz, "
+        "ROLL PITCH YAW for xyz, QW QX QY QZ, ... (default: level)",
+    )
+    parser.add_argument(
+        "--parametrisation",
+        default="zxz",
+        help="of --orientation and of the poses in the output CSV: zxz (the paper's, the "
+        "default), xyz, zyx, quaternion or rotvec",
+    )
+    parser.add_argument("--position", type=float, nargs=3, metavar=("X", "Y", "Z"))
+    parser.add_argument("--tilt", type=float, help="max tilt of an orientation map at --position")
+    parser.add_argument("--degrees", action="store_true", help="angles given in degrees")
+    parser.add_argument(
+        "--n", type=int, default=points, help=f"grid points per axis (>= 2, default {points})"
+    )
+
+
 def _add_load_options(parser, wrench_help: str) -> None:
     """``--gravity`` and ``--wrench``, shared by the commands that solve for forces."""
     from . import STANDARD_GRAVITY
@@ -491,29 +685,7 @@ def main(argv=None) -> int:
     workspace.add_argument("--platform", required=True, help="platform file (.json or .toml)")
     workspace.add_argument("-o", "--output", required=True, help="output CSV")
     workspace.add_argument("--plot", help="heat map image (.png, .pdf, .svg, ...)")
-    workspace.add_argument("--x", type=float, nargs=2, metavar=("MIN", "MAX"))
-    workspace.add_argument("--y", type=float, nargs=2, metavar=("MIN", "MAX"))
-    workspace.add_argument("--z", type=float, help="height of the position grid, m")
-    workspace.add_argument(
-        "--orientation",
-        type=float,
-        nargs="+",
-        metavar="C",
-        help="orientation of a position map in --parametrisation: PSI THETA PHI for zxz, "
-        "ROLL PITCH YAW for xyz, QW QX QY QZ, ... (default: level)",
-    )
-    workspace.add_argument(
-        "--parametrisation",
-        default="zxz",
-        help="of --orientation and of the poses in the output CSV: zxz (the paper's, the "
-        "default), xyz, zyx, quaternion or rotvec",
-    )
-    workspace.add_argument("--position", type=float, nargs=3, metavar=("X", "Y", "Z"))
-    workspace.add_argument(
-        "--tilt", type=float, help="max tilt of an orientation map at --position"
-    )
-    workspace.add_argument("--degrees", action="store_true", help="angles given in degrees")
-    workspace.add_argument("--n", type=int, default=81, help="grid points per axis (>= 2)")
+    _add_grid_options(workspace, 81)
     workspace.add_argument(
         "--condition",
         type=float,
@@ -522,6 +694,146 @@ def main(argv=None) -> int:
     )
     add_section_options(workspace, ("legs",))
     workspace.set_defaults(run=_workspace_command)
+
+    calibration = commands.add_parser(
+        "calibrate",
+        help="identify the as-built anchors and leg offsets from measured poses",
+        description="Levenberg-Marquardt on the inverse-kinematic residual (full poses) or the "
+        "forward-kinematic one (positions only); writes a platform file with the identified "
+        "anchors and a 'calibration' section (leg_offsets and the standard deviations), "
+        "which 'forces', 'workspace' and the library honour: the stroke limits then bound the "
+        "readings.",
+    )
+    calibration.add_argument(
+        "measurements",
+        help="CSV with header x,y,z (m), optionally the orientation (psi,theta,phi | "
+        "roll,pitch,yaw | qw,qx,qy,qz | rx,ry,rz; none: positions only) and q1..q6, the leg "
+        "readings (m); the pose as measured in the base frame (or the instrument's)",
+    )
+    calibration.add_argument("--platform", required=True, help="the nominal platform file")
+    calibration.add_argument(
+        "-o", "--output", required=True, help="the calibrated platform file (.json)"
+    )
+    calibration.add_argument("--json", action="store_true", help="print the results as JSON")
+    calibration.add_argument("--degrees", action="store_true", help="angles in degrees")
+    calibration.add_argument(
+        "--instrument",
+        action="store_true",
+        help="also identify the instrument's frame relative to the base (6 parameters; the "
+        "base anchors' net shift and turn are then fixed at the nominal)",
+    )
+    calibration.add_argument(
+        "--instrument-guess",
+        type=float,
+        nargs=6,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="the instrument's frame in the base frame: translation (m) and rotation vector "
+        "(rad, or degrees with --degrees); the start of --instrument, else its known value",
+    )
+    calibration.add_argument(
+        "--target",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="positions only: the measured target on the plate, platform frame, m "
+        "(default 0 0 0, the plate centre)",
+    )
+    calibration.add_argument(
+        "--accept-unidentifiable",
+        action="store_true",
+        help="write the result even where the poses leave parameter combinations unseen "
+        "(held at the nominal); without it such a set is refused",
+    )
+    calibration.set_defaults(run=_calibrate_command)
+
+    plan = commands.add_parser(
+        "plan-calibration",
+        help="choose the poses to measure for a calibration (observability index)",
+    )
+    plan.add_argument("--platform", required=True, help="the nominal platform file")
+    plan.add_argument("--n", type=int, default=30, help="how many poses (default 30)")
+    plan.add_argument("-o", "--output", required=True, help="output CSV of the poses")
+    plan.add_argument(
+        "--index",
+        default="noise_amplification",
+        help="the observability index maximised: determinant (O1), inverse_condition (O2), "
+        "min_singular_value (O3), noise_amplification (O4, the default) or inverse_sum (O5)",
+    )
+    plan.add_argument(
+        "--center",
+        type=float,
+        nargs="+",
+        metavar="C",
+        help="centre pose of the candidates in --parametrisation (default: level, "
+        "mid-stroke, above the base centre)",
+    )
+    plan.add_argument(
+        "--translation",
+        type=float,
+        help="half-width of the candidates' box in x, y, z, m (default half the platform's "
+        "anchor radius)",
+    )
+    plan.add_argument(
+        "--rotation", type=float, help="half-width in each angle, rad (default 20 degrees)"
+    )
+    plan.add_argument("--candidates", type=int, default=2000, help="candidates drawn")
+    plan.add_argument("--seed", type=int, default=0, help="seed of the candidates")
+    plan.add_argument(
+        "--positions-only",
+        action="store_true",
+        help="the instrument measures positions of the target only",
+    )
+    plan.add_argument("--instrument", action="store_true", help="plan for --instrument too")
+    plan.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"))
+    plan.add_argument("--parametrisation", default="zxz", help="of --center and the CSV")
+    plan.add_argument(
+        "--degrees",
+        action="store_true",
+        help="--center's angles and --rotation in degrees (the CSV stays in radians)",
+    )
+    plan.add_argument(
+        "--condition",
+        type=float,
+        default=1000.0,
+        help="largest condition number of a candidate (default 1000)",
+    )
+    plan.set_defaults(run=_plan_calibration_command)
+
+    tolerance = commands.add_parser(
+        "tolerance",
+        help="worst-case and RMS pose error over a grid, given anchor and encoder tolerances",
+    )
+    tolerance.add_argument("--platform", required=True, help="platform file (.json or .toml)")
+    tolerance.add_argument(
+        "--anchor-tol",
+        type=float,
+        required=True,
+        help="half-width of every anchor coordinate's tolerance, m (0.05 mm: 5e-5)",
+    )
+    tolerance.add_argument(
+        "--leg-tol",
+        type=float,
+        required=True,
+        help="half-width of every encoder offset's tolerance, m (1 um: 1e-6)",
+    )
+    tolerance.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="output CSV: the pose, worst_x..worst_rz, worst_position_error, "
+        "rms_position_error, worst_rotation_error, rms_rotation_error (m, rad), "
+        "worst_force_change (N), condition_number, near_singular, within_stroke",
+    )
+    tolerance.add_argument("--plot", help="heat map of the worst-case position error")
+    _add_grid_options(tolerance, 21)
+    tolerance.add_argument(
+        "--condition",
+        type=float,
+        help="poses above this condition number are flagged near-singular and left out of "
+        "the summary (default 1000)",
+    )
+    add_section_options(tolerance, ("legs",))
+    tolerance.set_defaults(run=_tolerance_command)
 
     optimise = commands.add_parser(
         "optimise", help="move the anchors away from singularity along a trajectory (optax)"
