@@ -124,8 +124,13 @@ def test_one_orientation_leaves_each_legs_anchor_difference_unidentified(case):
 
 
 def test_positions_only_predicts_fresh_positions_at_the_noise_floor(case):
-    nominal, true, _, poses, exact = case
+    nominal, true, _, _, _ = case
+    # Positions alone see less (3 numbers a pose, through forward kinematics): planned poses.
     target = np.array([0.0, 0.0, 0.02])  # a reflector 2 cm above the plate centre
+    plan = gsp_jax.plan_calibration(
+        nominal, 40, num_candidates=600, positions_only=True, target_platform=target
+    )
+    poses, exact = plan.poses, readings_at(true, plan.poses)
     R = jax.vmap(gsp_jax.rotation_matrix)(jnp.asarray(poses[:, 3:]))
     positions = poses[:, :3] + np.asarray(R) @ target
     noise = 2 * READING_NOISE
@@ -233,3 +238,41 @@ def test_calibration_section_round_trip_and_stroke_of_readings(tmp_path):
         broken.write_text(json.dumps(data | {"calibration": bad}))
         with pytest.raises(ValueError, match=message):
             gsp_jax.load_machine(broken)
+
+
+def test_stated_pose_noise_weights_the_residuals(case):
+    """A tracker noisier than the encoders (5 µm, 30 µrad against 1 µm): stating the noise
+    weights each pose's six residuals by their covariance (pose noise moves them together),
+    which both sizes the standard deviations right and halves the estimates' error."""
+    nominal, _, delta, poses, exact = case
+    position_std, orientation_std = 5e-6, 3e-5
+
+    def draw(k):
+        rng = np.random.default_rng(200 + k)
+        noise = np.column_stack(
+            [
+                rng.normal(0, position_std, (len(poses), 3)),
+                rng.normal(0, orientation_std, (len(poses), 3)),
+            ]
+        )
+        return poses + noise, noisy(exact, 300 + k)
+
+    stated = dict(
+        reading_std=READING_NOISE, position_std=position_std, orientation_std=orientation_std
+    )
+    error = {}
+    for name, options in [("plain", {}), ("weighted", stated)]:
+        runs = [gsp_jax.calibrate(nominal, *draw(k), **options) for k in range(16)]
+        estimates = np.array([r.estimates for r in runs])
+        error[name] = np.sqrt(np.mean((estimates - delta) ** 2))
+        if name == "weighted":
+            ratio = np.std(estimates, axis=0, ddof=1) / np.mean([r.std for r in runs], axis=0)
+            assert 0.8 < np.median(ratio) < 1.25, np.median(ratio)
+            # The weighted residual's spread is the stated noise (to ~4 % with 198 dof).
+            assert all(0.85 < r.noise_ratio < 1.15 for r in runs)
+            assert "times the stated measurement noise" in runs[0].summary
+        else:
+            assert runs[0].noise_ratio is None
+    assert error["weighted"] < 0.7 * error["plain"], error
+    with pytest.raises(ValueError, match="reading_std"):
+        gsp_jax.calibrate(nominal, poses, exact, reading_std=-1.0)

@@ -11,6 +11,7 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 
 def test_notebooks_found():
     expected = {
+        "calibration.ipynb",
         "design_optimisation.ipynb",
         "jacobian_crosscheck.ipynb",
         "legs_friction_drives.ipynb",

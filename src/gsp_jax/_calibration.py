@@ -56,10 +56,15 @@ from ._parametrisations import (
 from ._platform import Platform
 from ._rotations import so3_exp
 
-#: A direction of the parameters is unidentifiable when its singular value of the
-#: identification Jacobian is below this fraction of the largest: it is then seen a million
-#: times less well than the best (its standard deviation a million times the best's).
-RANK_RTOL = 1e-6
+#: A direction of the parameters is not seen at all when its singular value of the
+#: identification Jacobian is below this fraction of the largest (numerically zero).
+RANK_RTOL = 1e-8
+#: Default of ``max_std``, as a fraction of the platform's characteristic length L: a
+#: direction whose standard deviation would exceed it (1 mm on a 0.1 m stage) is told no
+#: more by the poses than the drawing's tolerances tell; it is held at the nominal and
+#: reported with the unseen ones. Measurement noise in the poses can make a direction that
+#: the geometry leaves unseen look seen, weakly: this is what catches it.
+MAX_STD_SHARE = 0.01
 
 #: The names of the observability indices of a pose set (Sun & Hollerbach 2008's O1-O5),
 #: from the singular values s_1 >= ... >= s_n of the identification Jacobian, m residuals:
@@ -151,6 +156,26 @@ def pose_jacobians(model, theta, measured, readings, guesses, *, kind, parametri
     one = _residual_fn(kind, parametrisation)
     jac = jax.jacfwd(one, argnums=1)
     return jax.vmap(jac, in_axes=(None, None, 0, 0, 0))(model, theta, measured, readings, guesses)
+
+
+@partial(jax.jit, static_argnames=("kind", "parametrisation"))
+def whitening(model, theta, measured, readings, guesses, noise, *, kind, parametrisation):
+    """Per pose, ``W = L^-1`` with ``L L^T`` the covariance of its residuals from the noise
+    of the readings and of the measured coordinates (``noise``: the standard deviation of
+    each, ``(6 + size,)``; first order: ``C = J_q diag(σ_q²) J_q^T + J_m diag(σ_m²)
+    J_m^T``), ``(K, rows, rows)``: ``W r`` has unit covariance."""
+    one = _residual_fn(kind, parametrisation)
+    jac = jax.jacfwd(one, argnums=(2, 3))
+
+    def of_pose(measured, readings, guess):
+        J_measured, J_readings = jac(model, theta, measured, readings, guess)
+        sigma_q, sigma_m = noise[:6], noise[6:]
+        C = (J_readings * sigma_q[None, :] ** 2) @ J_readings.T
+        C = C + (J_measured * sigma_m[None, :] ** 2) @ J_measured.T
+        L = jnp.linalg.cholesky(C)
+        return jax.scipy.linalg.solve_triangular(L, jnp.eye(C.shape[0], dtype=C.dtype), lower=True)
+
+    return jax.vmap(of_pose)(measured, readings, guesses)
 
 
 def _orthonormal_complement(modes: np.ndarray, size: int) -> np.ndarray:
@@ -251,10 +276,15 @@ class CalibrationResult(NamedTuple):
         residuals_before, residuals_after: per pose, ``(K, 6)`` leg readings or ``(K, 3)``
             target positions, predicted minus measured, m, at the nominal and the estimate.
         noise_std: residual standard deviation, ``|r| / sqrt(m - rank)``, m.
+        noise_ratio: with the measurement noise stated (``reading_std``, ...), the weighted
+            residual's standard deviation: about 1 where the statement is right (above:
+            more noise than stated, or a model that does not fit); None without.
         singular_values: of the identification Jacobian in the gauge-fixed parameters, m per
             m, largest first.
-        rank: how many of them pass :data:`RANK_RTOL`: the identified combinations.
-        unidentifiable: the combinations the pose set does not see, in words.
+        rank: how many combinations are identified: singular values above
+            :data:`RANK_RTOL` of the largest whose standard deviation is at most ``max_std``.
+        unidentifiable: the combinations the pose set does not see, or sees too weakly
+            (standard deviation beyond ``max_std``), in words.
         null_directions: the same, as unit vectors over the parameters, ``(n, k)``.
         gauge: the combinations fixed by convention (see the module), in words.
         observability: the :data:`OBSERVABILITY_INDICES` of the pose set, at the estimate.
@@ -273,6 +303,7 @@ class CalibrationResult(NamedTuple):
     residuals_before: np.ndarray
     residuals_after: np.ndarray
     noise_std: float
+    noise_ratio: float | None
     singular_values: np.ndarray
     rank: int
     unidentifiable: tuple[str, ...]
@@ -322,8 +353,17 @@ class CalibrationResult(NamedTuple):
             f"{self.rms_before:.3e} m before, {self.rms_after:.3e} m after "
             f"({'converged' if self.converged else 'NOT converged'}, {self.steps} steps)",
             f"Identified {self.rank} of {len(self.singular_values)} parameter combinations; "
-            f"condition of the identification Jacobian {self._condition():.3g}",
+            f"condition of the identification Jacobian over them {self._condition():.3g}",
         ]
+        if self.noise_ratio is not None:
+            lines.append(
+                f"Residuals {self.noise_ratio:.3g} times the stated measurement noise"
+                + (
+                    " (more noise than stated, or a model that does not fit)"
+                    if self.noise_ratio > 1.5
+                    else ""
+                )
+            )
         if not self.identifiable:
             lines.append(
                 f"NOT IDENTIFIABLE from these poses ({len(self.unidentifiable)} combinations, "
@@ -387,8 +427,8 @@ class CalibrationResult(NamedTuple):
         }
 
     def _condition(self) -> float:
-        s = self.singular_values
-        return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+        """Of the identified combinations: the largest singular value over the least kept."""
+        return float(self.singular_values[0] / self.singular_values[self.rank - 1])
 
 
 def _check_data(measured, readings, parametrisation):
@@ -458,6 +498,10 @@ def calibrate(
     instrument_guess=None,
     target_platform=None,
     rank_rtol: float = RANK_RTOL,
+    max_std: float | None = None,
+    reading_std: float | None = None,
+    position_std: float | None = None,
+    orientation_std: float | None = None,
     max_steps: int = 100,
 ) -> CalibrationResult:
     """Identify the as-built anchors and leg offsets (and the instrument's frame) by
@@ -475,7 +519,19 @@ def calibrate(
             of the estimate and, without ``instrument``, its known value (default identity).
         target_platform: for positions, the target on the plate, platform frame, m (default
             the plate centre P).
-        rank_rtol: the rank test, :data:`RANK_RTOL`.
+        rank_rtol: the test of an unseen direction, :data:`RANK_RTOL`.
+        max_std: the largest standard deviation of an identified direction, m (default
+            :data:`MAX_STD_SHARE` of the characteristic length).
+        reading_std, position_std, orientation_std: the measurement noise, standard
+            deviations of each leg reading (m), of each measured position coordinate (m) and
+            of each measured orientation coordinate (rad; a quaternion's components): given
+            (any of them; the others 0), each pose's residuals are weighted by the inverse
+            square root of their covariance, so that noise in the measured poses, which
+            moves all six of a pose's residuals together, is accounted for in the estimate
+            and its standard deviations (the implicit-loop weighting of Wampler, Hollerbach
+            & Arai 1995, to first order). Without, the residuals count as independent and
+            equally noisy, which makes the standard deviations optimistic where the pose
+            noise is not small against the readings'.
         max_steps: solver step limit.
 
     Returns:
@@ -506,31 +562,43 @@ def calibrate(
         guesses = jnp.zeros((measured.shape[0], 0), dtype)
     options = dict(kind=kind, parametrisation=parametrisation)
     data = (measured, readings, guesses)
+    stds = (reading_std, position_std, orientation_std)
+    unweighted = all(x is None for x in stds)
+    weights = _weights(model, theta0, data, stds, options)
     before = np.asarray(residuals(model, theta0, *data, **options))
-    J0 = np.asarray(pose_jacobians(model, theta0, *data, **options)).reshape(-1, n) @ G
+
+    def jacobian(theta):
+        J = weights @ np.asarray(pose_jacobians(model, theta, *data, **options))
+        return J.reshape(-1, n) @ G
+
+    J0 = jacobian(theta0)
     _, s0, Vt0 = np.linalg.svd(J0, full_matrices=False)
-    rank = int(np.sum(s0 > rank_rtol * s0[0]))
     m = J0.shape[0]
-    if m <= rank:
-        raise ValueError(
-            f"measured_poses: {measured.shape[0]} poses give {m} residuals, no more than the "
-            f"{rank} parameter combinations they identify: measure more poses"
-        )
-    basis = jnp.asarray(G @ Vt0[:rank].T, dtype)  # theta = basis @ w
-    tol = float(jnp.finfo(dtype).eps) ** 0.5
-    solution = optx.least_squares(
-        _solver_residuals,
-        optx.LevenbergMarquardt(rtol=tol, atol=tol * float(length) * 1e-3),
-        jnp.zeros(rank, dtype),
-        args=(model, basis, data, kind, parametrisation),
-        max_steps=max_steps,
-        throw=False,
-    )
+    limit = MAX_STD_SHARE * float(length) if max_std is None else max_std
+    check_array("max_std", limit, (), positive=True)
+    rank = int(np.sum(s0 > rank_rtol * s0[0]))
+
+    def solve(rank):
+        _check_rank(rank, m, measured.shape[0])
+        basis = jnp.asarray(G @ Vt0[:rank].T, dtype)  # theta = basis @ w
+        solution = _solve(optx, model, basis, data, weights, kind, parametrisation, max_steps)
+        return solution, basis
+
+    def weighted(theta):
+        return np.einsum("kij,kj->ki", weights, residuals(model, theta, *data, **options))
+
+    solution, basis = solve(rank)
+    # The directions the noise leaves too uncertain: held at the nominal, solved again.
+    noise = np.sqrt(np.sum(weighted(basis @ solution.value) ** 2) / (m - rank))
+    seen = int(np.sum(noise / s0[:rank] <= limit))
+    if seen < rank:
+        rank = seen
+        solution, basis = solve(rank)
     theta = basis @ solution.value
     after = np.asarray(residuals(model, theta, *data, **options))
-    J = np.asarray(pose_jacobians(model, theta, *data, **options)).reshape(-1, n) @ G
-    _, s, Vt = np.linalg.svd(J, full_matrices=False)
-    noise_var = float(np.sum(after**2)) / (m - rank)
+    J = jacobian(theta)
+    s = np.linalg.svd(J, compute_uv=False)
+    noise_var = float(np.sum(weighted(theta) ** 2)) / (m - rank)
     # Covariance in the identified combinations, mapped back to the parameters.
     U_r = G @ Vt0[:rank].T
     _, s_r, Vt_r = np.linalg.svd(J @ Vt0[:rank].T, full_matrices=False)
@@ -557,7 +625,8 @@ def calibrate(
         instrument_frame=instrument_frame,
         residuals_before=before,
         residuals_after=after,
-        noise_std=float(np.sqrt(noise_var)),
+        noise_std=float(np.sqrt(np.sum(after**2) / (m - rank))),
+        noise_ratio=None if unweighted else float(np.sqrt(noise_var)),
         singular_values=s,
         rank=rank,
         unidentifiable=tuple(describe_direction(null[:, k], names) for k in range(null.shape[1])),
@@ -570,11 +639,59 @@ def calibrate(
     )
 
 
+def _check_rank(rank: int, m: int, poses: int) -> int:
+    if m <= rank:
+        raise ValueError(
+            f"measured_poses: {poses} poses give {m} residuals, no more than the {rank} "
+            "parameter combinations they identify: measure more poses"
+        )
+    return rank
+
+
+def _weights(model, theta, data, stds, options):
+    """The whitening of each pose's residuals (:func:`whitening`) where a noise is stated,
+    else the identity, ``(K, rows, rows)``, NumPy."""
+    measured, readings, _ = data
+    rows = 6 if options["kind"] == "pose" else 3
+    if all(x is None for x in stds):
+        return np.broadcast_to(np.eye(rows), (len(readings), rows, rows))
+    for name, value in zip(("reading_std", "position_std", "orientation_std"), stds, strict=True):
+        if value is not None:
+            check_array(name, value, ())
+            if not value >= 0:
+                raise ValueError(f"{name}: a standard deviation >= 0, got {value}")
+    reading, position, orientation = (0.0 if x is None else float(x) for x in stds)
+    noise = np.concatenate([np.full(6, reading), np.full(3, position)])
+    noise = np.concatenate([noise, np.full(measured.shape[1] - 3, orientation)])
+    W = np.asarray(whitening(model, theta, *data, jnp.asarray(noise, measured.dtype), **options))
+    if not np.all(np.isfinite(W)):
+        raise ValueError(
+            "reading_std, position_std, orientation_std: these noises leave some pose's "
+            "residuals without variance (give reading_std > 0)"
+        )
+    return W
+
+
+def _solve(optx, model, basis, data, weights, kind, parametrisation, max_steps):
+    """Levenberg–Marquardt over ``w``, ``theta = basis @ w``, from the nominal."""
+    dtype = basis.dtype
+    tol = float(jnp.finfo(dtype).eps) ** 0.5
+    return optx.least_squares(
+        _solver_residuals,
+        optx.LevenbergMarquardt(rtol=tol, atol=tol * float(model.length) * 1e-3),
+        jnp.zeros(basis.shape[1], dtype),
+        args=(model, basis, data, jnp.asarray(weights, dtype), kind, parametrisation),
+        max_steps=max_steps,
+        throw=False,
+    )
+
+
 def _solver_residuals(w, args):
     # One function for every call, so that optimistix's compiled solve is reused; the strings
     # in ``args`` are static to its filter_jit.
-    model, basis, data, kind, parametrisation = args
-    return residuals(model, basis @ w, *data, kind=kind, parametrisation=parametrisation).ravel()
+    model, basis, data, weights, kind, parametrisation = args
+    r = residuals(model, basis @ w, *data, kind=kind, parametrisation=parametrisation)
+    return jnp.einsum("kij,kj->ki", weights, r).ravel()
 
 
 def _fk_converged(model, theta, data) -> bool:

@@ -202,6 +202,7 @@ def _calibrate_command(args) -> int:
     from . import calibrate, load_machine, read_measurements, write_platform_json
 
     check_option(args, "finite", "target", "instrument_guess")
+    check_option(args, "non-negative", "reading_std", "position_std", "orientation_std")
     check_output("-o/--output", args.output, input_files(args))
     data = read_inputs(read_measurements, args.measurements, degrees=args.degrees)
     machine = read_inputs(load_machine, args.platform)  # its sections go on to the output
@@ -218,6 +219,11 @@ def _calibrate_command(args) -> int:
             instrument=args.instrument,
             instrument_guess=guess,
             target_platform=args.target,
+            reading_std=args.reading_std,
+            position_std=args.position_std,
+            orientation_std=None
+            if args.orientation_std is None
+            else float(np.deg2rad(args.orientation_std) if args.degrees else args.orientation_std),
         )
     except ValueError as err:
         raise InputError(f"{args.measurements}: {err}") from None
@@ -738,6 +744,18 @@ def main(argv=None) -> int:
         help="positions only: the measured target on the plate, platform frame, m "
         "(default 0 0 0, the plate centre)",
     )
+    for name, what in [
+        ("reading", "each leg reading, m"),
+        ("position", "each measured position coordinate, m"),
+        ("orientation", "each measured angle, rad (degrees with --degrees)"),
+    ]:
+        calibration.add_argument(
+            f"--{name}-std",
+            type=float,
+            help=f"measurement noise (standard deviation) of {what}: given, each pose's "
+            "residuals are weighted by their covariance (pose noise moves a pose's six "
+            "together), for better estimates and honest standard deviations",
+        )
     calibration.add_argument(
         "--accept-unidentifiable",
         action="store_true",
