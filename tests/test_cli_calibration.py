@@ -139,3 +139,19 @@ def test_tolerance_command_writes_the_map_and_its_plot(stage, capsys):
     assert plot.stat().st_size > 0
     assert cli.main([*argv, "--z", str(z), "--leg-tol", "-1", "-o", str(out)]) == 2
     assert "--leg-tol: must be a finite number >= 0" in capsys.readouterr().err
+    # Without grid options: level at mid-stroke, ± half the anchor radius, said on stderr.
+    argv = ["tolerance", "--platform", str(nominal_file), "--anchor-tol", "5e-5"]
+    assert cli.main([*argv, "--leg-tol", "1e-6", "--n", "3", "-o", str(out)]) == 0
+    assert f"mid-stroke height z = {z:.4g} m" in capsys.readouterr().err
+    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    half = 0.5 * float(gsp_jax.characteristic_length(gsp_jax.load_platform(nominal_file)))
+    np.testing.assert_allclose(table[[0, -1], :3], [[-half, -half, z], [half, half, z]])
+
+
+def test_plan_calibration_refuses_a_bad_index_before_any_work(stage, capsys):
+    _, nominal_file, _, _ = stage
+    argv = ["plan-calibration", "--platform", str(nominal_file), "-o", "never.csv"]
+    assert cli.main([*argv, "--index", "trace"]) == 2
+    assert "--index: expected one of determinant" in capsys.readouterr().err
+    assert cli.main([*argv, "--center", "0", "0", "0.19"]) == 2
+    assert "--center: a 'zxz' pose has 6 coordinates, got 3" in capsys.readouterr().err

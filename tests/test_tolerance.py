@@ -108,6 +108,7 @@ def test_force_change_matches_finite_differences(grid):
         return np.asarray(gsp_jax.actuator_forces(_perturbed(nominal, delta), rho, zeros, zeros))
 
     fd = (forces(e) - forces(-e)) / (2 * STEP)
+    np.testing.assert_allclose(result.force_sensitivity[0][:, j], fd, rtol=1e-5)
     assert result.worst_force_change[0] == pytest.approx(np.max(np.abs(fd)) * ANCHOR_TOL, rel=1e-5)
 
 

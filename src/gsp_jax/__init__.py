@@ -142,6 +142,7 @@ from ._sweeps import sweep as sweep
 from ._sweeps import workspace_map as workspace_map
 from ._tolerance import MonteCarloErrors as MonteCarloErrors
 from ._tolerance import ToleranceMap as ToleranceMap
+from ._tolerance import default_tolerance_grid as default_tolerance_grid
 from ._tolerance import pose_sensitivity as pose_sensitivity
 from ._tolerance import tolerance_map as tolerance_map
 from ._tolerance import tolerance_monte_carlo as tolerance_monte_carlo

@@ -79,8 +79,8 @@ def mid_stroke_pose(platform: Platform, parametrisation: Parametrisation = "zxz"
     low, high = np.asarray(platform.leg_min, float), np.asarray(platform.leg_max, float)
     if np.all(high >= 1e3):
         raise ValueError(
-            "center: the platform has no stroke limits (leg_max is the default) to place the "
-            "poses in: give the centre pose"
+            "the platform has no stroke limits (leg_max is the default) to find its "
+            "mid-stroke pose by"
         )
     level = np.asarray(coordinates_from_rotation(np.eye(3), parametrisation))
 
@@ -185,7 +185,11 @@ def plan_calibration(
         raise ValueError(
             f"index: expected one of {', '.join(OBSERVABILITY_INDICES)}, got {index!r}"
         )
-    center = mid_stroke_pose(platform, parametrisation) if center is None else center
+    if center is None:
+        try:
+            center = mid_stroke_pose(platform, parametrisation)
+        except ValueError as err:
+            raise ValueError(f"center: {err}: give the centre pose") from None
     check_array("center", center, (pose_size(parametrisation),))
     length = float(characteristic_length(platform))
     translation = TRANSLATION_SHARE * length if translation is None else translation

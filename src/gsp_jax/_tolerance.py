@@ -31,10 +31,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._calibration_plan import TRANSLATION_SHARE, mid_stroke_pose
 from ._checks import check_array, check_count
 from ._forces import actuator_forces
 from ._kinematics import (
     NEAR_SINGULAR_CONDITION,
+    characteristic_length,
     forward_kinematics,
     leg_lengths,
     leg_vectors_pose,
@@ -114,6 +116,8 @@ class ToleranceMap(NamedTuple):
             trusted (they grow without bound at the singularity).
         within_stroke: every leg reading within ``[leg_min, leg_max]``.
         sensitivity: ``S`` of every pose, ``(..., 6, 42)``.
+        force_sensitivity: the leg forces' derivative by the 36 anchor coordinates at rest,
+            N/m, ``(..., 6, 36)``.
     """
 
     worst_position: np.ndarray
@@ -127,6 +131,7 @@ class ToleranceMap(NamedTuple):
     near_singular: np.ndarray
     within_stroke: np.ndarray
     sensitivity: np.ndarray
+    force_sensitivity: np.ndarray
 
     @property
     def summary(self) -> str:
@@ -218,6 +223,16 @@ def _pose_figures(platform, poses, wrench, gravity, legs, *, parametrisation):
     return jax.vmap(one)(poses)
 
 
+def default_tolerance_grid(platform: Platform, parametrisation: Parametrisation = "zxz"):
+    """``(x_range, y_range, z)`` of a default position map for :func:`tolerance_map`
+    (:func:`gsp_jax.plane_grid`'s arguments): level at the mid-stroke height, x and y within
+    ± half the anchor radius (the calibration planner's box); ``ValueError`` for a platform
+    without stroke limits."""
+    half = TRANSLATION_SHARE * float(characteristic_length(platform))
+    z = float(mid_stroke_pose(platform, parametrisation)[2])
+    return (-half, half), (-half, half), z
+
+
 def tolerance_map(
     platform: Platform,
     poses,
@@ -260,6 +275,7 @@ def tolerance_map(
         near_singular=~(condition <= threshold),
         within_stroke=np.all((readings >= low) & (readings <= high), axis=-1),
         sensitivity=S,
+        force_sensitivity=dQ,
     )
     return ToleranceMap(*(np.reshape(x, shape + x.shape[1:]) for x in result))
 

@@ -203,6 +203,7 @@ def _calibrate_command(args) -> int:
 
     check_option(args, "finite", "target", "instrument_guess")
     check_option(args, "non-negative", "reading_std", "position_std", "orientation_std")
+    check_option(args, "positive", "max_std")
     check_output("-o/--output", args.output, input_files(args))
     data = read_inputs(read_measurements, args.measurements, degrees=args.degrees)
     machine = read_inputs(load_machine, args.platform)  # its sections go on to the output
@@ -224,6 +225,7 @@ def _calibrate_command(args) -> int:
             orientation_std=None
             if args.orientation_std is None
             else float(np.deg2rad(args.orientation_std) if args.degrees else args.orientation_std),
+            max_std=args.max_std,
         )
     except ValueError as err:
         raise InputError(f"{args.measurements}: {err}") from None
@@ -318,10 +320,29 @@ def _plan_calibration_command(args) -> int:
 
 
 def _tolerance_command(args) -> int:
-    from . import plotting, tolerance_map, write_tolerance_csv
+    from . import (
+        default_tolerance_grid,
+        load_platform,
+        plotting,
+        tolerance_map,
+        write_tolerance_csv,
+    )
 
-    check_workspace_options(args)
     check_option(args, "non-negative", "anchor_tol", "leg_tol")
+    grid_given = [args.x, args.y, args.z, args.position, args.tilt, args.orientation]
+    if all(v is None for v in grid_given):  # the default grid, from the platform
+        platform = read_inputs(load_platform, args.platform)
+        try:
+            x, y, args.z = default_tolerance_grid(platform, args.parametrisation)
+            args.x, args.y = list(x), list(y)  # as argparse gives them
+        except ValueError as err:
+            raise InputError(f"{args.platform}: {err}; or give --x --y --z") from None
+        print(
+            f"gsp-jax: grid: level, at the mid-stroke height z = {args.z:.4g} m, x and y "
+            f"within ±{args.x[1]:.3g} m (give --x --y --z for another)",
+            file=sys.stderr,
+        )
+    check_workspace_options(args)
     inputs = input_files(args)
     check_output("-o/--output", args.output, inputs)
     if args.plot is not None:
@@ -523,7 +544,9 @@ def _optimise_command(args) -> int:
     platform_file = plot_path = None
     if improved:
         # The design with the file's sections (legs, friction, drive) kept as they were.
-        design = machine._replace(platform=choice.platform)
+        # The calibration's record (its anchors' deviations) is of the old anchors: dropped;
+        # the leg offsets stay with the platform, as the stroke was judged with them.
+        design = machine._replace(platform=choice.platform, calibration=None)
         platform_file = str(write_platform_json(out / "optimised_platform.json", design))
     if improved and not args.no_plot:
         fig = plotting.plot_design_comparison(
@@ -757,6 +780,12 @@ def main(argv=None) -> int:
             "together), for better estimates and honest standard deviations",
         )
     calibration.add_argument(
+        "--max-std",
+        type=float,
+        help="largest standard deviation of an identified combination, m (default 1%% of "
+        "the platform's anchor radius): weaker ones are held at the nominal and reported",
+    )
+    calibration.add_argument(
         "--accept-unidentifiable",
         action="store_true",
         help="write the result even where the poses leave parameter combinations unseen "
@@ -843,7 +872,7 @@ def main(argv=None) -> int:
         "worst_force_change (N), condition_number, near_singular, within_stroke",
     )
     tolerance.add_argument("--plot", help="heat map of the worst-case position error")
-    _add_grid_options(tolerance, 21)
+    _add_grid_options(tolerance, 21)  # without any: level, mid-stroke, ±half the anchor radius
     tolerance.add_argument(
         "--condition",
         type=float,
