@@ -90,6 +90,17 @@ def test_calibration_recovers_the_machine_within_its_standard_deviations(case):
     assert np.sqrt(np.mean((predicted - truth) ** 2)) < 0.8 * READING_NOISE
     assert np.sqrt(np.mean((readings_at(nominal, fresh) - truth) ** 2)) > 100 * READING_NOISE
     assert "Identified 42 of 42" in result.summary
+    assert result.suspect_poses.size == 0 and "SUSPECT" not in result.summary
+
+
+def test_a_bad_reading_is_named(case):
+    nominal, _, _, poses, exact = case
+    readings = noisy(exact, 10)
+    readings[7, 2] += 1e-5  # one reading 10 µm off, ten times the noise
+    readings[20, 0] -= 5e-5  # and one 50 µm: it pulls the fit, condemning no other pose
+    result = gsp_jax.calibrate(nominal, poses, readings)
+    np.testing.assert_array_equal(result.suspect_poses, [7, 20])
+    assert "SUSPECT pose(s) 8, 21 (counted from 1)" in result.summary
 
 
 def test_reported_standard_deviations_match_the_spread_of_repeated_calibrations(case):

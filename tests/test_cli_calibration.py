@@ -9,7 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_calibration import as_built, desktop
+from test_calibration import as_built, desktop, reachable_poses
 
 import gsp_jax
 from gsp_jax import cli
@@ -155,3 +155,18 @@ def test_plan_calibration_refuses_a_bad_index_before_any_work(stage, capsys):
     assert "--index: expected one of determinant" in capsys.readouterr().err
     assert cli.main([*argv, "--center", "0", "0", "0.19"]) == 2
     assert "--center: a 'zxz' pose has 6 coordinates, got 3" in capsys.readouterr().err
+
+
+def test_calibrate_names_the_row_of_a_bad_reading(stage, capsys):
+    folder, nominal_file, true, _ = stage
+    poses = reachable_poses(gsp_jax.load_platform(nominal_file), 40, seed=1)
+    q = jax.vmap(lambda r: gsp_jax.leg_lengths(true, r))(jnp.asarray(poses))
+    readings = np.array(gsp_jax.leg_readings(true, q))
+    readings[7, 2] += 2e-5  # 20 µm off, where the CSV prints 0.1 µm
+    measurements = folder / "one_bad.csv"
+    _write_measurements(measurements, poses, readings)
+    out = folder / "one_bad.json"
+    argv = ["calibrate", str(measurements), "--platform", str(nominal_file), "-o", str(out)]
+    assert cli.main(argv) == 0
+    err = capsys.readouterr().err
+    assert f"{measurements}: row(s) 9: a residual beyond 5 standard deviations" in err

@@ -13,6 +13,7 @@ from ._buildability import layout_check as layout_check
 from ._buildability import polygon_crossings as polygon_crossings
 from ._calibration import OBSERVABILITY_INDICES as OBSERVABILITY_INDICES
 from ._calibration import RANK_RTOL as RANK_RTOL
+from ._calibration import SUSPECT_SIGMA as SUSPECT_SIGMA
 from ._calibration import CalibrationResult as CalibrationResult
 from ._calibration import calibrate as calibrate
 from ._calibration import calibration_parameter_names as calibration_parameter_names

@@ -65,6 +65,10 @@ RANK_RTOL = 1e-8
 #: reported with the unseen ones. Measurement noise in the poses can make a direction that
 #: the geometry leaves unseen look seen, weakly: this is what catches it.
 MAX_STD_SHARE = 0.01
+#: A pose is suspect when one of its (weighted, standardised) residuals is beyond this many
+#: standard deviations of a robust estimate of the noise: among 240 Gaussian residuals (40
+#: poses) one gets there with a probability of about 1e-4.
+SUSPECT_SIGMA = 5.0
 
 #: The names of the observability indices of a pose set (Sun & Hollerbach 2008's O1-O5),
 #: from the singular values s_1 >= ... >= s_n of the identification Jacobian, m residuals:
@@ -292,6 +296,10 @@ class CalibrationResult(NamedTuple):
             every forward kinematics converged).
         steps: solver steps taken.
         kind: ``"pose"`` or ``"position"``, what the instrument measured.
+        suspect_poses: the poses (indices from 0) with a residual beyond
+            :data:`SUSPECT_SIGMA` standard deviations of the noise: a mistyped reading,
+            a tracker glitch, a pose logged against the wrong readings. They are kept in the
+            fit (which they pull); remove them and calibrate again.
     """
 
     platform: Platform
@@ -313,6 +321,7 @@ class CalibrationResult(NamedTuple):
     converged: bool
     steps: int
     kind: str
+    suspect_poses: np.ndarray
 
     @property
     def identifiable(self) -> bool:
@@ -373,6 +382,13 @@ class CalibrationResult(NamedTuple):
             )
         if self.gauge:
             lines.append("Fixed by convention: " + "; ".join(self.gauge))
+        if len(self.suspect_poses):
+            shown = ", ".join(str(k + 1) for k in self.suspect_poses[:10])
+            lines.append(
+                f"SUSPECT pose(s) {shown} (counted from 1): a residual beyond {SUSPECT_SIGMA:g} "
+                "standard deviations of the others' noise; a bad measurement? remove and "
+                "calibrate again"
+            )
         lines.append(
             "Leg offsets [mm]: "
             + ", ".join(
@@ -424,6 +440,7 @@ class CalibrationResult(NamedTuple):
             "unidentifiable": list(self.unidentifiable),
             "gauge": list(self.gauge),
             "observability": self.observability,
+            "suspect_poses": self.suspect_poses.tolist(),
         }
 
     def _condition(self) -> float:
@@ -636,7 +653,44 @@ def calibrate(
         converged=bool(converged),
         steps=int(solution.stats["num_steps"]),
         kind=kind,
+        suspect_poses=suspect_poses(weighted(theta), J @ Vt0[:rank].T),
     )
+
+
+def suspect_poses(weighted_residuals: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
+    """The poses with a residual beyond :data:`SUSPECT_SIGMA` standard deviations, found one
+    at a time. Each pose's residuals ``(K, rows)`` are standardised by their block of the hat
+    matrix of ``jacobian`` ``(K * rows, n)``: ``(I - H_kk)^-1/2 r_k``, unit variance in a
+    linear model (a pose set aside is predicted by the others, ``(I + J_k A J_k^T)^-1/2``);
+    the noise comes from the median pose (its mean square over the chi-square median per
+    degree of freedom). The worst pose beyond the threshold is set aside, the (linearised) fit
+    redone without it, and the test repeated, so that one bad pose neither hides itself by
+    inflating the noise nor condemns the poses it pulls."""
+    from scipy.stats import chi2
+
+    K, rows = weighted_residuals.shape
+    J = jacobian.reshape(K, rows, -1)
+    keep = np.ones(K, bool)
+    suspects: list[int] = []
+    while keep.sum() * rows > J.shape[-1] + rows:
+        J_keep = J[keep].reshape(-1, J.shape[-1])
+        step = np.linalg.lstsq(J_keep, weighted_residuals[keep].ravel(), rcond=None)[0]
+        r = weighted_residuals - J @ step  # the fit to the kept poses, linearised
+        hat = np.einsum("kri,ij,ksj->krs", J, np.linalg.pinv(J_keep.T @ J_keep), J)
+        sign = np.where(keep, -1.0, 1.0)[:, None, None]  # fitted: I - H; predicted: I + H
+        values, vectors = np.linalg.eigh(np.eye(rows) + sign * hat)
+        inverse_root = np.einsum(
+            "kri,ki,ksi->krs", vectors, 1 / np.sqrt(np.clip(values, 1e-12, None)), vectors
+        )
+        z = np.einsum("krs,ks->kr", inverse_root, r)
+        noise = np.sqrt(np.median(np.mean(z[keep] ** 2, axis=1)) / (chi2.ppf(0.5, rows) / rows))
+        score = np.where(keep, np.max(np.abs(z), axis=1) / noise, 0.0)
+        worst = int(np.argmax(score))
+        if score[worst] <= SUSPECT_SIGMA:
+            break
+        suspects.append(worst)
+        keep[worst] = False
+    return np.asarray(sorted(suspects), int)
 
 
 def _check_rank(rank: int, m: int, poses: int) -> int:

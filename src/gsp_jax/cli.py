@@ -199,7 +199,7 @@ def samples_per_interval(given, intervals: int, budget: int, most: int) -> int:
 
 
 def _calibrate_command(args) -> int:
-    from . import calibrate, load_machine, read_measurements, write_platform_json
+    from . import SUSPECT_SIGMA, calibrate, load_machine, read_measurements, write_platform_json
 
     check_option(args, "finite", "target", "instrument_guess")
     check_option(args, "non-negative", "reading_std", "position_std", "orientation_std")
@@ -242,6 +242,14 @@ def _calibrate_command(args) -> int:
         print(
             "gsp-jax: warning: the least-squares solve did not converge; the estimate is "
             "its last step",
+            file=sys.stderr,
+        )
+    if len(result.suspect_poses):
+        rows = ", ".join(str(data.lines[k]) for k in result.suspect_poses[:10])
+        print(
+            f"gsp-jax: warning: {args.measurements}: row(s) {rows}: a residual beyond "
+            f"{SUSPECT_SIGMA:g} standard deviations of the others' noise (a bad "
+            "measurement?); it pulls the fit: remove the row and calibrate again",
             file=sys.stderr,
         )
     calibrated = machine._replace(platform=result.platform, calibration=result.section())
