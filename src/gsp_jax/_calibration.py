@@ -104,15 +104,20 @@ class CalibrationModel(NamedTuple):
     target_platform: jnp.ndarray  # (3,), m
 
 
+def corrected_platform(nominal: Platform, delta) -> Platform:
+    """``nominal`` with the corrections ``delta`` (m) of its anchors and offsets, in the
+    order of :func:`calibration_parameter_names` (those beyond 42 are ignored)."""
+    return nominal.replace(
+        base_anchors=nominal.base_anchors + delta[:18].reshape(6, 3),
+        platform_anchors=nominal.platform_anchors + delta[18:36].reshape(6, 3),
+        leg_offsets=nominal.leg_offsets + delta[36:42],
+    )
+
+
 def corrected(model: CalibrationModel, theta):
     """The platform and the instrument frame ``(t, R_world_instrument)`` of the parameters
     ``theta`` (corrections from the nominal, metres; the instrument's rotation times L)."""
-    nominal = model.nominal
-    platform = nominal.replace(
-        base_anchors=nominal.base_anchors + theta[:18].reshape(6, 3),
-        platform_anchors=nominal.platform_anchors + theta[18:36].reshape(6, 3),
-        leg_offsets=nominal.leg_offsets + theta[36:42],
-    )
+    platform = corrected_platform(model.nominal, theta)
     guess = model.instrument_guess
     if theta.shape[0] == 42:
         return platform, guess[:3], so3_exp(guess[3:])
@@ -480,11 +485,9 @@ def _orientation_fit(platform, p_world, q, R0, iterations: int = 30):
     return jax.lax.fori_loop(0, iterations, step, R0)
 
 
-def starting_poses(model, theta, measured, readings):
-    """For positions only: each pose by forward kinematics on the guess of the parameters,
-    ``(K, 12)`` (position and ``R.ravel()``), started at the measured position with the
-    orientation that best fits the readings there; ``ValueError`` naming the poses where
-    Newton does not converge."""
+@jax.jit
+def _fitted_forward_kinematics(model, theta, measured, readings):
+    # Compiled once for every calibration of a shape (a closure jitted per call was not).
     platform, t, R_world_instrument = corrected(model, theta)
     positions = t[None, :] + measured @ R_world_instrument.T
 
@@ -494,7 +497,15 @@ def starting_poses(model, theta, measured, readings):
             platform, q, jnp.concatenate([p, R.ravel()]), parametrisation="matrix"
         )
 
-    fk = jax.jit(jax.vmap(one))(positions, readings - platform.leg_offsets[None, :])
+    return jax.vmap(one)(positions, readings - platform.leg_offsets[None, :])
+
+
+def starting_poses(model, theta, measured, readings):
+    """For positions only: each pose by forward kinematics on the guess of the parameters,
+    ``(K, 12)`` (position and ``R.ravel()``), started at the measured position with the
+    orientation that best fits the readings there; ``ValueError`` naming the poses where
+    Newton does not converge."""
+    fk = _fitted_forward_kinematics(model, theta, measured, readings)
     bad = np.flatnonzero(~np.asarray(fk.converged))
     if bad.size:
         raise ValueError(

@@ -204,19 +204,26 @@ def add_section_options(parser, names=tuple(SECTION_LABELS)) -> None:
         )
 
 
-def check_workspace_options(args) -> None:
-    """The grid options: one kind of map, finite values, ranges that are ranges, an
-    orientation with as many coordinates as its parametrisation has, and radians that do not
-    look like degrees."""
-    from . import MAX_PLAUSIBLE_TILT, PARAMETRISATIONS, pose_columns
-    from ._trajectory import TILT_COORDINATES
+def check_parametrisation_option(args) -> None:
+    """``--parametrisation`` names one a CSV can hold: every one but the matrix's nine
+    entries."""
+    from . import PARAMETRISATIONS
 
-    # Every parametrisation but the matrix's nine entries.
     choices = [p for p in PARAMETRISATIONS if p != "matrix"]
     if args.parametrisation not in choices:
         raise InputError(
             f"--parametrisation: expected one of {', '.join(choices)}, got {args.parametrisation!r}"
         )
+
+
+def check_workspace_options(args) -> None:
+    """The grid options: one kind of map, finite values, ranges that are ranges, an
+    orientation with as many coordinates as its parametrisation has, and radians that do not
+    look like degrees."""
+    from . import MAX_PLAUSIBLE_TILT, pose_columns
+    from ._trajectory import TILT_COORDINATES
+
+    check_parametrisation_option(args)
     check_option(args, "grid", "n")
     check_option(args, "finite", "z", "orientation", "position")
     check_option(args, "condition", "condition")

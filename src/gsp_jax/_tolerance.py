@@ -31,6 +31,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._calibration import corrected_platform
 from ._calibration_plan import TRANSLATION_SHARE, mid_stroke_pose
 from ._checks import check_array, check_count
 from ._forces import actuator_forces
@@ -48,14 +49,6 @@ from ._legs import Legs
 from ._loads import STANDARD_GRAVITY
 from ._parametrisations import Parametrisation, coordinates_from_rotation, pose_size
 from ._platform import Platform, leg_readings
-
-
-def _perturbed(platform: Platform, delta) -> Platform:
-    return platform.replace(
-        base_anchors=platform.base_anchors + delta[:18].reshape(6, 3),
-        platform_anchors=platform.platform_anchors + delta[18:36].reshape(6, 3),
-        leg_offsets=platform.leg_offsets + delta[36:42],
-    )
 
 
 def pose_sensitivity(
@@ -76,7 +69,7 @@ def pose_sensitivity(
     q = jnp.linalg.norm(leg_vectors_pose(platform, p_world, R_world_platform), axis=-1)
 
     def psi_of(delta):
-        built = _perturbed(platform, delta)
+        built = corrected_platform(platform, delta)
         legs = leg_vectors_pose(built, p_world, R_world_platform)
         return jnp.sum(legs**2, axis=-1) - (q - delta[36:42]) ** 2
 
@@ -199,7 +192,7 @@ def _pose_figures(platform, poses, wrench, gravity, legs, *, parametrisation):
     (6, 36), the condition number and the leg readings (6,)."""
 
     def forces_of(delta, rho):
-        built = _perturbed(platform, jnp.concatenate([delta, jnp.zeros(6, delta.dtype)]))
+        built = corrected_platform(platform, jnp.concatenate([delta, jnp.zeros(6, delta.dtype)]))
         zeros = jnp.zeros_like(rho)
         return actuator_forces(
             built,
@@ -300,7 +293,7 @@ def _monte_carlo(platform, poses, deltas, *, parametrisation):
         p_nominal, R_nominal = split_pose(rho, parametrisation)
         legs = leg_vectors_pose(platform, p_nominal, R_nominal)
         readings = jnp.linalg.norm(legs, axis=-1) + platform.leg_offsets
-        built = _perturbed(platform, delta)
+        built = corrected_platform(platform, delta)
         start = jnp.concatenate([p_nominal, R_nominal.ravel()])
         fk = forward_kinematics(
             built, readings - built.leg_offsets, start, parametrisation="matrix"

@@ -22,6 +22,7 @@ from ._command_inputs import (
     check_option,
     check_out_folder,
     check_output,
+    check_parametrisation_option,
     check_workspace_goal_options,
     check_workspace_options,
     input_files,
@@ -268,7 +269,6 @@ def _plan_calibration_command(args) -> int:
 
     from . import (
         OBSERVABILITY_INDICES,
-        PARAMETRISATIONS,
         load_platform,
         plan_calibration,
         pose_size,
@@ -284,11 +284,7 @@ def _plan_calibration_command(args) -> int:
     check_option(args, "positive", "translation", "rotation")
     check_option(args, "condition", "condition")
     check_option(args, "finite", "center")
-    choices = [p for p in PARAMETRISATIONS if p != "matrix"]
-    if args.parametrisation not in choices:
-        raise InputError(
-            f"--parametrisation: expected one of {', '.join(choices)}, got {args.parametrisation!r}"
-        )
+    check_parametrisation_option(args)
     size = pose_size(args.parametrisation)
     if args.center is not None and len(args.center) != size:
         raise InputError(
