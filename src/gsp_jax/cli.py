@@ -1,4 +1,5 @@
-"""The ``gsp-jax`` command line.
+"""The ``gsp-jax`` command line: actuator forces, workspace maps, design optimisation,
+calibration and tolerance analysis of a Gough–Stewart platform described by a platform file.
 
 Exit status: 0 success, 1 failure, 2 bad usage or input (a message naming the option, file,
 row, column or key; nothing written), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
@@ -614,8 +615,14 @@ def _optimise_command(args) -> int:
 def _add_grid_options(parser, points: int) -> None:
     """The options of a map's grid: a position map (``--x --y --z``, ``--orientation``) or
     an orientation map (``--position --tilt``)."""
-    parser.add_argument("--x", type=float, nargs=2, metavar=("MIN", "MAX"))
-    parser.add_argument("--y", type=float, nargs=2, metavar=("MIN", "MAX"))
+    for axis in "xy":
+        parser.add_argument(
+            f"--{axis}",
+            type=float,
+            nargs=2,
+            metavar=("MIN", "MAX"),
+            help=f"range of P's {axis} on a position map, m, world frame",
+        )
     parser.add_argument("--z", type=float, help="height of the position grid, m")
     parser.add_argument(
         "--orientation",
@@ -623,7 +630,8 @@ def _add_grid_options(parser, points: int) -> None:
         nargs="+",
         metavar="C",
         help="orientation of a position map in --parametrisation: PSI THETA PHI for zxz, "
-        "ROLL PITCH YAW for xyz, QW QX QY QZ, ... (default: level)",
+        "ROLL PITCH YAW for xyz, QW QX QY QZ, ...; rad, or degrees with --degrees "
+        "(default: level)",
     )
     parser.add_argument(
         "--parametrisation",
@@ -631,8 +639,18 @@ def _add_grid_options(parser, points: int) -> None:
         help="of --orientation and of the poses in the output CSV: zxz (the paper's, the "
         "default), xyz, zyx, quaternion or rotvec",
     )
-    parser.add_argument("--position", type=float, nargs=3, metavar=("X", "Y", "Z"))
-    parser.add_argument("--tilt", type=float, help="max tilt of an orientation map at --position")
+    parser.add_argument(
+        "--position",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="P of an orientation map, m, world frame",
+    )
+    parser.add_argument(
+        "--tilt",
+        type=float,
+        help="max tilt of an orientation map at --position, rad (degrees with --degrees)",
+    )
     parser.add_argument("--degrees", action="store_true", help="angles given in degrees")
     parser.add_argument(
         "--n", type=int, default=points, help=f"grid points per axis (>= 2, default {points})"
@@ -643,7 +661,12 @@ def _add_load_options(parser, wrench_help: str) -> None:
     """``--gravity`` and ``--wrench``, shared by the commands that solve for forces."""
     from . import STANDARD_GRAVITY
 
-    parser.add_argument("--gravity", type=float, default=STANDARD_GRAVITY, help="m/s^2 (0: off)")
+    parser.add_argument(
+        "--gravity",
+        type=float,
+        default=STANDARD_GRAVITY,
+        help="gravitational acceleration along -z of the world frame, m/s^2 (0: off)",
+    )
     parser.add_argument(
         "--wrench",
         type=float,
@@ -653,8 +676,50 @@ def _add_load_options(parser, wrench_help: str) -> None:
     )
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="gsp-jax", description=__doc__)
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """argparse's help with each option's default appended where it has one worth saying (not
+    ``None``, not a flag's ``False``) and its help does not already give it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if (
+            action.option_strings
+            and "default" not in text
+            and default not in (None, False, argparse.SUPPRESS)
+        ):
+            shown = " ".join(map(str, default)) if isinstance(default, list) else default
+            text += f" (default: {shown})"
+        return text
+
+
+DESCRIPTION = """\
+Actuator forces, singularity maps, design optimisation, calibration and tolerance analysis
+of a Gough-Stewart platform (hexapod), on JAX. SI units throughout (m, rad, N, s) unless an
+option says otherwise; angles in degrees only with --degrees. Run 'gsp-jax COMMAND --help'
+for a command's options.
+
+Exit status: 0 success, 1 failure, 2 bad usage or input (nothing written), 130 interrupted,
+143 terminated.
+"""
+
+EPILOG = """\
+examples:
+  gsp-jax paper                                   the paper's example (section 7)
+  gsp-jax forces log.csv --platform hexapod.toml -o forces.csv --plot forces.png
+  gsp-jax workspace --platform hexapod.toml -o map.csv --x -0.1 0.1 --y -0.1 0.1 --z 0.2
+  gsp-jax optimise --platform hexapod.toml --trajectory log.csv --layout symmetric
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line's parser (also the source of the documentation's CLI reference)."""
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="gsp-jax", description=DESCRIPTION, epilog=EPILOG, formatter_class=_HelpFormatter
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument(
         "--cache-dir",
         metavar="DIR",
@@ -667,10 +732,17 @@ def main(argv=None) -> int:
         action="store_true",
         help=f"compile without the persistent cache (as does an empty ${CACHE_ENV})",
     )
-    commands = parser.add_subparsers(dest="command", required=True)
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    class commands:  # every command with the formatter, and its summary as its description
+        @staticmethod
+        def add_parser(name, **kwargs):
+            kwargs.setdefault("description", kwargs.get("help"))
+            return subparsers.add_parser(name, formatter_class=_HelpFormatter, **kwargs)
+
     paper = commands.add_parser("paper", help="reproduce the paper's example (§7)")
     paper.add_argument("--json", action="store_true", help="print the results as JSON")
-    paper.add_argument("--out", default="gsp-jax-out", help="folder for the plot")
+    paper.add_argument("--out", default="gsp-jax-out", help="folder for the plot (paper_track.png)")
     paper.add_argument("--no-plot", action="store_true", help="skip the PNG")
     paper.add_argument(
         "--legs", metavar="FILE", help="legs for the Table 3 re-run with legs (JSON/TOML object)"
@@ -697,7 +769,7 @@ def main(argv=None) -> int:
         "--plot", help="image of forces and condition number (.png, .pdf, .svg, ...)"
     )
     forces.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
-    _add_load_options(forces, "external wrench at P, world frame, N and N m")
+    _add_load_options(forces, "external wrench at P, world frame: force N, moment N m")
     add_section_options(forces)
     forces.add_argument(
         "--dense",
@@ -815,7 +887,8 @@ def main(argv=None) -> int:
         type=float,
         nargs="+",
         metavar="C",
-        help="centre pose of the candidates in --parametrisation (default: level, "
+        help="centre pose of the candidates in --parametrisation, m and rad (degrees with "
+        "--degrees) (default: level, "
         "mid-stroke, above the base centre)",
     )
     plan.add_argument(
@@ -835,7 +908,14 @@ def main(argv=None) -> int:
         help="the instrument measures positions of the target only",
     )
     plan.add_argument("--instrument", action="store_true", help="plan for --instrument too")
-    plan.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"))
+    plan.add_argument(
+        "--target",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="positions only: the measured target on the plate, platform frame, m "
+        "(default 0 0 0, the plate centre)",
+    )
     plan.add_argument("--parametrisation", default="zxz", help="of --center and the CSV")
     plan.add_argument(
         "--degrees",
@@ -890,7 +970,11 @@ def main(argv=None) -> int:
         "optimise", help="move the anchors away from singularity along a trajectory (optax)"
     )
     optimise.add_argument(
-        "--layout", default="free", choices=["free", "symmetric", "semi-regular", "cubic"]
+        "--layout",
+        default="free",
+        choices=["free", "symmetric", "semi-regular", "cubic"],
+        help="what moves: free (all 36 anchor coordinates), symmetric (two legs' anchors, "
+        "repeated at 120 degrees), semi-regular (anchor pairs on two circles) or cubic",
     )
     optimise.add_argument("--platform", help="platform file (default: the paper's platform)")
     add_section_options(optimise, ("legs", "friction"))
@@ -909,7 +993,7 @@ def main(argv=None) -> int:
         metavar="HZ",
         help="zero-phase low-pass of the CSV's poses at HZ before the spline (as for 'forces')",
     )
-    optimise.add_argument("--steps", type=int, default=300, help="optimiser steps")
+    optimise.add_argument("--steps", type=int, default=300, help="optimiser (Adam) steps")
     optimise.add_argument(
         "--starts",
         type=int,
@@ -938,7 +1022,10 @@ def main(argv=None) -> int:
         f"about {CHECK_STATES} states in all, at least 1 and at most {MAX_CHECK_SAMPLES})",
     )
     optimise.add_argument(
-        "--force-weight", type=float, default=0.1, help="weight of the peak-force term"
+        "--force-weight",
+        type=float,
+        default=0.1,
+        help="weight of the peak-force term (a smooth max of log |Q_i|, Q in N)",
     )
     optimise.add_argument(
         "--min-spacing",
@@ -946,15 +1033,24 @@ def main(argv=None) -> int:
         help="least distance between two anchors of one body, m (default: half the start's)",
     )
     optimise.add_argument(
-        "--stroke-margin", type=float, help="m (default: 1%% of the start's least stroke)"
+        "--stroke-margin",
+        type=float,
+        help="least distance of a leg reading from its stroke limits, m (default: 1%% of the "
+        "start's least stroke)",
     )
     optimise.add_argument(
         "--height-tolerance",
         type=float,
         help="anchors stay within this of their start's z range, m (default: 5%% of L)",
     )
-    optimise.add_argument("--base-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
-    optimise.add_argument("--platform-radius", type=float, nargs=2, metavar=("MIN", "MAX"))
+    for body in ("base", "platform"):
+        optimise.add_argument(
+            f"--{body}-radius",
+            type=float,
+            nargs=2,
+            metavar=("MIN", "MAX"),
+            help=f"bounds on each {body} anchor's distance from its body's z axis, m",
+        )
     workspace_goal = optimise.add_argument_group(
         "workspace goal",
         "enlarge the part of a box of poses that the design reaches with every constraint met "
@@ -991,13 +1087,19 @@ def main(argv=None) -> int:
         "near-singular threshold)",
     )
     _add_load_options(
-        optimise, "external wrench at P, world frame (default: the paper's on its track, else 0)"
+        optimise,
+        "external wrench at P, world frame: force N, moment N m (default: the paper's on its "
+        "track, else 0)",
     )
     optimise.add_argument("--json", action="store_true", help="print the results as JSON")
     optimise.add_argument("--out", default="gsp-jax-out", help="folder for the plot and platform")
     optimise.add_argument("--no-plot", action="store_true", help="skip the PNG")
     optimise.set_defaults(run=_optimise_command)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
 
     previous = on_sigterm(terminate)
     try:
