@@ -32,9 +32,9 @@ class ForceAnalysis(NamedTuple):
     Attributes:
         forces: Q in N, ``(..., 6)``.
         condition_number: homogenised condition number (see
-            :func:`gsp_jax.singularity_measures`) of the matrix the method solves with: the
-            twist Jacobian (``method="twist"``), ∂Ψ/∂ρ (``"paper"``, infinite at θ = 0 where
-            its Euler angles degenerate), ``(...)``.
+            [`singularity_measures`][gsp_jax.singularity_measures]) of the matrix the method solves
+            with: the twist Jacobian (``method="twist"``), ∂Ψ/∂ρ (``"paper"``, infinite at θ = 0
+            where its Euler angles degenerate), ``(...)``.
         near_singular: ``condition_number > threshold`` or non-finite, ``(...)``.
         within_stroke: every leg within ``[leg_min, leg_max]``, ``(...)``.
         finite: every input and force finite, ``(...)``.
@@ -43,7 +43,7 @@ class ForceAnalysis(NamedTuple):
         leg_accelerations: q̈ in m/s², ``(..., 6)``.
         power: mechanical power of each actuator ``Q_i q̇_i`` in W, ``(..., 6)``.
         base_joint_angles, platform_joint_angles: angle of each passive joint from its
-            mounting axis, rad, ``(..., 6)`` (see :mod:`gsp_jax._buildability`).
+            mounting axis, rad, ``(..., 6)`` (see `gsp_jax._buildability`).
         leg_clearance: least distance between two legs' axes, m, ``(...)``.
         joints_ok: every joint within ``Platform.base_joint_limit`` and
             ``Platform.platform_joint_limit`` (always, where the platform gives no limit),
@@ -90,8 +90,8 @@ def analyse_state(
     method: Method,
     parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
-    """:class:`ForceAnalysis` of one state given by its pose rates (``(6,)`` each for Z-X-Z,
-    a pose's size in ``parametrisation`` otherwise)."""
+    """[`ForceAnalysis`][gsp_jax.ForceAnalysis] of one state given by its pose rates (``(6,)`` each
+    for Z-X-Z, a pose's size in ``parametrisation`` otherwise)."""
     options = dict(method=method, parametrisation=parametrisation)
     solution = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
     motion, q, J, forces = solution
@@ -144,8 +144,8 @@ def analyse_batch(
     backend: Backend = "auto",
     parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
-    """:func:`analyse_state` over states ``(..., m)`` (and platforms along a leading axis if
-    ``platform_axis``), through :func:`gsp_jax._batching.map_batch`; inputs already checked."""
+    """`analyse_state` over states ``(..., m)`` (and platforms along a leading axis if
+    ``platform_axis``), through `_batching.map_batch`; inputs already checked."""
     states, shared_loads = batch_states(rho, rho_dot, rho_ddot, loads)
     return map_batch(
         _row_program(method, parametrisation),
@@ -176,11 +176,11 @@ def force_analysis(
 
     Never raises on values: a NaN, an out-of-stroke pose or a singular one comes back as the
     ``finite``, ``within_stroke`` and ``near_singular`` flags (``ok`` combines them).
-    Arguments as in :func:`gsp_jax.actuator_forces`; ``threshold`` on the homogenised
-    condition number; ``backend`` chooses the evaluator (see :mod:`gsp_jax._batching`: the
+    Arguments as in [`actuator_forces`][gsp_jax.actuator_forces]; ``threshold`` on the homogenised
+    condition number; ``backend`` chooses the evaluator (see `gsp_jax._batching`: the
     same values either way). With ``friction``, ``power`` is the actuators' (friction losses
-    included). ``parametrisation`` as in :func:`gsp_jax.actuator_forces`: the flags judge the
-    mechanism (the twist Jacobian), whatever writes the pose.
+    included). ``parametrisation`` as in [`actuator_forces`][gsp_jax.actuator_forces]: the flags
+    judge the mechanism (the twist Jacobian), whatever writes the pose.
     """
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
         platform,

@@ -1,13 +1,15 @@
-"""The eager checks of a concrete batch of states, as eager :func:`gsp_jax.actuator_forces` runs
-them on one: a state outside the stroke limits raises ``ValueError``, near-singular states warn
-:class:`NearSingularWarning`; both name the states (the first few and the count).
+"""The eager checks of a concrete batch of states, as eager
+[`actuator_forces`][gsp_jax.actuator_forces] runs them on one: a state outside the stroke limits
+raises ``ValueError``, near-singular states warn
+[`NearSingularWarning`][gsp_jax.NearSingularWarning]; both name the states (the first few and the
+count).
 
-Near-singular means what :func:`gsp_jax.force_analysis` flags: the homogenised condition number
-of the matrix the method solves with (``_solve.solved_matrix``) above the threshold. Its
-singular values keep a program off the entrywise fast path, so every state is first bracketed
-by the Frobenius condition number (``cond ≤ cond_F ≤ 6 cond``, one QR,
-``_linalg.frobenius_condition``): only the states with ``cond_F`` above the threshold get the
-singular values, and the flag is exactly force_analysis's.
+Near-singular means what [`force_analysis`][gsp_jax.force_analysis] flags: the homogenised condition
+number of the matrix the method solves with (``_solve.solved_matrix``) above the threshold. Its
+singular values keep a program off the entrywise fast path, so every state is first bracketed by the
+Frobenius condition number (``cond ≤ cond_F ≤ 6 cond``, one QR, ``_linalg.frobenius_condition``):
+only the states with ``cond_F`` above the threshold get the singular values, and the flag is exactly
+force_analysis's.
 """
 
 import os
@@ -55,7 +57,7 @@ def _solved(platform, pose, method, parametrisation):
 
 def screen(platform, q, solved) -> tuple:
     """Per state: ``(within_stroke, cond_F)`` from the leg lengths and the matrix solved with,
-    for :func:`check_batch`; part of a force program, it shares their computation."""
+    for `check_batch`; part of a force program, it shares their computation."""
     readings = leg_readings(platform, q)
     within = jnp.all((readings >= platform.leg_min) & (readings <= platform.leg_max))
     homogenised = homogenised_jacobian(solved, q, characteristic_length(platform))
@@ -125,7 +127,7 @@ def screen_batch(
     platform_batched=None,
     parametrisation: str = "zxz",
 ):
-    """:func:`screen` over a batch of poses (as in :func:`check_batch`), flat ``(n,)`` each."""
+    """`screen` over a batch of poses (as in `check_batch`), flat ``(n,)`` each."""
     if platform_batched is None:
         platform_batched = unbatched(platform)
     flat = _flat(pose, batch_shape)
@@ -153,7 +155,7 @@ def check_batch(
             m and rad), or
             ``(position, rotation)`` ``(*batch_shape, 3)`` and ``(*batch_shape, 3, 3)``.
         screened: ``(within_stroke, cond_F)`` of each state, ``batch_shape`` or flat
-            (:func:`screen` in the force program, or :func:`screen_batch`).
+            (`screen` in the force program, or `screen_batch`).
         method: the method whose solved matrix is judged (``"twist"`` or ``"paper"``).
         forces: the forces computed, ``(*batch_shape, 6)``, for the message.
     """
@@ -217,9 +219,9 @@ def _along(x, batched: bool, axis_size: int):
 def check_vmapped(
     axis_size, in_batched, args, forces, *, method: str, parametrisation: str = "zxz"
 ) -> None:
-    """:func:`check_batch` after an eager ``jax.vmap`` of a per-state force function whose
+    """`check_batch` after an eager ``jax.vmap`` of a per-state force function whose
     arguments are ``(platform, rho, ...)`` (Euler poses) or ``(platform, motion, ...)`` (a
-    :class:`gsp_jax._motion.RigidMotion`)."""
+    `_motion.RigidMotion`)."""
     platform, pose = args[0], args[1]
     platform_batched, pose_batched = in_batched[0], in_batched[1]
     if isinstance(pose, RigidMotion):

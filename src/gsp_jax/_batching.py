@@ -2,25 +2,26 @@
 faster.
 
 Every batched route of the library goes through this module: the custom vmap rule behind
-``jax.vmap(actuator_forces)`` (:func:`vmap_in_blocks`), the compiled batch calls
-(:func:`map_batch`: forces, analyses, sweeps over states and platforms), the chunked calls with
-a progress bar (:func:`map_chunks`) and the sharding over devices. It chooses the evaluator:
+``jax.vmap(actuator_forces)`` (`vmap_in_blocks`), the compiled batch calls
+(`map_batch`: forces, analyses, sweeps over states and platforms), the chunked calls with
+a progress bar (`map_chunks`) and the sharding over devices. It chooses the evaluator:
 
-* ``"vmap"``: ``jax.vmap`` of the per-state program over blocks of :data:`BLOCK` states (one
+* ``"vmap"``: ``jax.vmap`` of the per-state program over blocks of `BLOCK` states (one
   block's temporaries stay in cache, and memory is bounded);
 * ``"entrywise"``: the per-state program traced once and evaluated entry by entry over blocks of
-  :data:`ENTRYWISE_BLOCK` states (:mod:`gsp_jax._entrywise`), its derivatives those of the
+  `ENTRYWISE_BLOCK` states (`gsp_jax._entrywise`), its derivatives those of the
   vmapped blocks (a ``custom_jvp``). A program outside its subset falls back to ``"vmap"`` with
-  an :class:`EntrywiseFallbackWarning` naming the primitives, or raises under ``strict=True``;
-* ``"auto"`` (default): entrywise for batches of at least :data:`ENTRYWISE_MIN_STATES` states
+  an [`EntrywiseFallbackWarning`][gsp_jax.EntrywiseFallbackWarning] naming the primitives, or raises
+  under ``strict=True``;
+* ``"auto"`` (default): entrywise for batches of at least `ENTRYWISE_MIN_STATES` states
   where the program is in the subset, else vmap, silently (the tests check that every per-state
   force program the library ships is entrywise). The entrywise program takes longer to compile
   and runs several times faster, which a small batch does not pay back.
 
 Either way the values are vmap's, up to the order of sums.
 
-Blocks, chunks, device shards and process pieces (:mod:`gsp_jax._processes`) all cut a batch
-by one padding policy (:mod:`gsp_jax._pieces`): no filler state is ever invented.
+Blocks, chunks, device shards and process pieces (`gsp_jax._processes`) all cut a batch
+by one padding policy (`gsp_jax._pieces`): no filler state is ever invented.
 """
 
 import ctypes
@@ -70,7 +71,7 @@ def check_backend(backend) -> None:
 def in_blocks(one, batched: list, out_shapes: list, n: int, most: int) -> list:
     """``one`` (a list of arrays -> a list of arrays) on equal blocks of even size, at most
     ``most``, of the leading axis of every array in ``batched``, assembled into outputs
-    ``(n, *shape)`` for each of ``out_shapes``; blocks as in :func:`piece_rows`, by dynamic
+    ``(n, *shape)`` for each of ``out_shapes``; blocks as in `piece_rows`, by dynamic
     slices (nothing copied) rather than gathers."""
     count, size = piece_layout(n, most, even=True)
     if size > n:  # one block, larger than the batch: completed with copies of the last state
@@ -114,8 +115,8 @@ def _per_state_program(fn, in_batched, args):
 
 
 def evaluator(fn, in_batched, args, backend: Backend = "auto") -> tuple[str, frozenset]:
-    """Which evaluator :func:`map_states` uses for ``fn`` on ``args`` (``"entrywise"`` or
-    ``"vmap"``) given a batch of at least :data:`ENTRYWISE_MIN_STATES` states, and the
+    """Which evaluator `map_states` uses for ``fn`` on ``args`` (``"entrywise"`` or
+    ``"vmap"``) given a batch of at least `ENTRYWISE_MIN_STATES` states, and the
     primitives of ``fn`` outside the entrywise subset."""
     check_backend(backend)
     closed = _per_state_program(fn, in_batched, jax.tree_util.tree_map(jnp.asarray, args))[0]
@@ -208,7 +209,7 @@ def _compiled_rule(fn, treedef, flags: tuple[bool, ...], backend: str):
 @cache
 def vmap_in_blocks(fn, backend: Backend = "auto", check=None):
     """``fn`` (a per-state function of positional pytrees) such that ``jax.vmap`` maps it by
-    :func:`map_states` instead of vectorising it over the whole batch at once; its derivatives
+    `map_states` instead of vectorising it over the whole batch at once; its derivatives
     are those of ``fn`` itself (forward and reverse mode, any order). ``fn`` must be hashable
     and stable (a module-level function, or a partial kept in a module-level table): the
     wrapper and its compiled rules are cached by it.
@@ -248,7 +249,7 @@ def _flat(x, batch_shape) -> jax.Array:
 
 @partial(jax.jit, static_argnames=("fn", "platform_axis", "batch_shape", "backend", "whole"))
 def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, backend, whole):
-    """Flatten the states, map ``fn`` over them (:func:`map_states`, choosing the evaluator
+    """Flatten the states, map ``fn`` over them (`map_states`, choosing the evaluator
     for ``whole`` states), vmap over a leading platform axis if asked, and give the results
     the shape ``batch_shape``, in one compiled call (flattening and reshaping eagerly would
     copy every array).
@@ -279,7 +280,7 @@ def _unflat(x, lead: int, batch_shape: tuple):
 
 
 def _shard(states: tuple, batch_shape: tuple) -> tuple[tuple, np.ndarray]:
-    """The states flattened, cut into one piece per device (:func:`pieces_for`) and placed
+    """The states flattened, cut into one piece per device (`pieces_for`) and placed
     with ``NamedSharding(Mesh(devices, ("batch",)), PartitionSpec("batch"))``; and the
     positions whose results the states keep."""
     devices = jax.local_devices()
@@ -304,7 +305,7 @@ def map_batch(
 
     Args:
         fn: the per-state program; hashable and stable (it is a static argument of ``jit``).
-        platform: a :class:`gsp_jax.Platform`, or a batch of them along a leading axis
+        platform: a [`Platform`][gsp_jax.Platform], or a batch of them along a leading axis
             (``platform_axis=True``; results then lead with that axis).
         states: a tuple of arrays ``(*batch, k)``, the first giving the batch's shape, the
             others broadcastable to it; ``fn`` gets one row of each.
@@ -313,7 +314,7 @@ def map_batch(
 
     With several devices, the states are cut into one piece per device and sharded over them;
     with several processes (``jax.distributed``), into one piece per process first
-    (:mod:`gsp_jax._processes`).
+    (`gsp_jax._processes`).
     """
     check_backend(backend)
     batch_shape = tuple(states[0].shape[:-1])
@@ -335,7 +336,7 @@ def map_batch(
 
 
 def _on_devices(fn, platform, states, shared, batch_shape, **options):
-    """:func:`map_batch` on this process's devices."""
+    """`map_batch` on this process's devices."""
     kept = None
     if len(jax.local_devices()) > 1 and batch_shape:
         states, kept = _shard(states, batch_shape)
@@ -351,7 +352,7 @@ def _on_devices(fn, platform, states, shared, batch_shape, **options):
 
 
 def _empty(fn, platform, states, shared, batch_shape, platform_axis):
-    """What :func:`map_batch` gives for a batch with no state: arrays ``(*batch_shape, ...)``
+    """What `map_batch` gives for a batch with no state: arrays ``(*batch_shape, ...)``
     (after the platform axis, if any) of the per-state results' shapes and dtypes."""
     one = tuple(jax.ShapeDtypeStruct((1, x.shape[-1]), x.dtype) for x in states)
 
@@ -392,7 +393,7 @@ def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
     the results and one chunk's work).
 
     For batches too large for one call, or long enough to want a progress bar. Chunks follow
-    :func:`piece_rows` (the last shifted back over the one before), so every call has the same
+    `piece_rows` (the last shifted back over the one before), so every call has the same
     shape and ``call`` compiles once."""
     chunk_size = check_count("chunk_size", chunk_size)
     n = arrays[0].shape[0]

@@ -19,7 +19,7 @@ are judged from the geometry of the pose alone:
   below every platform anchor.
 
 Angles in radians, lengths in metres. The per-pose measures are written in the entrywise
-subset (:mod:`gsp_jax._entrywise`): they run inside every force analysis.
+subset (`gsp_jax._entrywise`): they run inside every force analysis.
 """
 
 from typing import NamedTuple
@@ -76,7 +76,7 @@ def _angle_between(u: Array, a: Array) -> Array:
 
 def segment_distances_sq(starts: Array, ends: Array) -> Array:
     """Squared least distance between segments ``starts[i] ends[i]`` and ``starts[j] ends[j]``
-    for each pair of :data:`LEG_PAIRS`, ``(15,)``, segments of nonzero length.
+    for each pair of `LEG_PAIRS`, ``(15,)``, segments of nonzero length.
 
     The closest points of the two lines, clamped into the segments one parameter after the
     other (Ericson, *Real-Time Collision Detection*, §5.1.9): exact for segments in any
@@ -100,7 +100,7 @@ def segment_distances_sq(starts: Array, ends: Array) -> Array:
 def pose_buildability(
     platform: Platform, p_world: Array, R_world_platform: Array
 ) -> PoseBuildability:
-    """:class:`PoseBuildability` of one pose ``(p_world, R_world_platform)``."""
+    """`PoseBuildability` of one pose ``(p_world, R_world_platform)``."""
     legs_world = leg_vectors_pose(platform, p_world, R_world_platform)
     u = legs_world / jnp.sqrt(jnp.sum(legs_world**2, axis=-1, keepdims=True))
     base = _angle_between(u, platform.base_joint_axes)
@@ -191,7 +191,7 @@ class LayoutCheck(NamedTuple):
 
 
 def layout_check(platform: Platform, home_z: float) -> LayoutCheck:
-    """:class:`LayoutCheck` of a concrete platform whose home pose puts P at height
+    """[`LayoutCheck`][gsp_jax.LayoutCheck] of a concrete platform whose home pose puts P at height
     ``home_z`` (m, world frame) with the platform level."""
     base = np.asarray(platform.base_anchors, dtype=float)
     top = np.asarray(platform.platform_anchors, dtype=float)

@@ -23,8 +23,9 @@ the as-built base anchors have no net shift or turn from the nominal ones); with
 only, a turn of the platform anchors about the target (the platform frame's orientation is
 unseen; it is the one with no net turn of the platform anchors). Beyond the gauge, a pose
 set may leave combinations unseen (every pose at one orientation: ``R B_i - A_i`` is all
-that is seen of leg i): those are reported (:attr:`CalibrationResult.unidentifiable`), held
-at the nominal, and the result says it is not fully identified.
+that is seen of leg i): those are reported
+([`unidentifiable`][gsp_jax.CalibrationResult.unidentifiable]), held at the nominal, and the result
+says it is not fully identified.
 
 Parameters are estimated in metres: the instrument's rotation is scaled by the platform's
 characteristic length L, so that the identification Jacobian's singular values, the
@@ -106,7 +107,8 @@ class CalibrationModel(NamedTuple):
 
 def corrected_platform(nominal: Platform, delta) -> Platform:
     """``nominal`` with the corrections ``delta`` (m) of its anchors and offsets, in the
-    order of :func:`calibration_parameter_names` (those beyond 42 are ignored)."""
+    order of [`calibration_parameter_names`][gsp_jax.calibration_parameter_names] (those beyond 42
+    are ignored)."""
     return nominal.replace(
         base_anchors=nominal.base_anchors + delta[:18].reshape(6, 3),
         platform_anchors=nominal.platform_anchors + delta[18:36].reshape(6, 3),
@@ -229,7 +231,8 @@ def gauge_basis(nominal: Platform, kind: str, instrument: bool, target_platform)
 
 
 def observability_indices(singular_values, num_residuals: int) -> dict[str, float]:
-    """The :data:`OBSERVABILITY_INDICES` of singular values (m residuals), as floats."""
+    """The [`OBSERVABILITY_INDICES`][gsp_jax.OBSERVABILITY_INDICES] of singular values (m
+    residuals), as floats."""
     s = np.sort(np.asarray(singular_values, float))[::-1]
     with np.errstate(divide="ignore"):
         log_s = np.log(s)
@@ -269,16 +272,17 @@ def describe_direction(vector: np.ndarray, names, share: float = 0.2) -> str:
 
 
 class CalibrationResult(NamedTuple):
-    """Result of :func:`calibrate`.
+    """Result of [`calibrate`][gsp_jax.calibrate].
 
     Attributes:
         platform: the nominal platform with the identified anchors and ``leg_offsets``.
-        parameter_names: one name per parameter (:func:`calibration_parameter_names`).
+        parameter_names: one name per parameter
+            ([`calibration_parameter_names`][gsp_jax.calibration_parameter_names]).
         estimates: each parameter's correction from the nominal, ``(n,)``: anchors and
             offsets in m, the instrument's translation in m and rotation vector in rad.
         std: their standard deviations, same units, ``(n,)``: from the Jacobian at the
             solution and the residual variance, ``sigma^2 (J^T J)^+``; 0 for what the gauge
-            or the pose set fixes (read with :attr:`unidentifiable`).
+            or the pose set fixes (read with `unidentifiable`).
         covariance: ``(n, n)``, same units.
         instrument_frame: ``(t, r)`` of the instrument in the world frame, ``(6,)`` (m, rad
             rotation vector), or None where it was not estimated.
@@ -291,20 +295,22 @@ class CalibrationResult(NamedTuple):
         singular_values: of the identification Jacobian in the gauge-fixed parameters, m per
             m, largest first.
         rank: how many combinations are identified: singular values above
-            :data:`RANK_RTOL` of the largest whose standard deviation is at most ``max_std``.
+            [`RANK_RTOL`][gsp_jax.RANK_RTOL] of the largest whose standard deviation is at most
+            ``max_std``.
         unidentifiable: the combinations the pose set does not see, or sees too weakly
             (standard deviation beyond ``max_std``), in words.
         null_directions: the same, as unit vectors over the parameters, ``(n, k)``.
         gauge: the combinations fixed by convention (see the module), in words.
-        observability: the :data:`OBSERVABILITY_INDICES` of the pose set, at the estimate.
+        observability: the [`OBSERVABILITY_INDICES`][gsp_jax.OBSERVABILITY_INDICES] of the pose set,
+            at the estimate.
         converged: the Levenberg–Marquardt solve met its tolerance (and, with positions,
             every forward kinematics converged).
         steps: solver steps taken.
         kind: ``"pose"`` or ``"position"``, what the instrument measured.
         suspect_poses: the poses (indices from 0) with a residual beyond
-            :data:`SUSPECT_SIGMA` standard deviations of the noise: a mistyped reading,
-            a tracker glitch, a pose logged against the wrong readings. They are kept in the
-            fit (which they pull); remove them and calibrate again.
+            [`SUSPECT_SIGMA`][gsp_jax.SUSPECT_SIGMA] standard deviations of the noise: a mistyped
+            reading, a tracker glitch, a pose logged against the wrong readings. They are kept in
+            the fit (which they pull); remove them and calibrate again.
     """
 
     platform: Platform
@@ -541,15 +547,15 @@ def calibrate(
             instrument's frame (the base frame unless ``instrument``), m and rad, in
             ``parametrisation``; or ``(K, 3)`` positions of the target alone.
         leg_readings: ``(K, 6)`` what each leg's encoder read at that pose, m.
-        parametrisation: of the measured orientations (see :mod:`gsp_jax._parametrisations`).
+        parametrisation: of the measured orientations (see `gsp_jax._parametrisations`).
         instrument: also estimate the instrument's frame relative to the base (6 parameters).
         instrument_guess: ``(t, r)`` of it, ``(6,)``, m and rad (rotation vector), the start
             of the estimate and, without ``instrument``, its known value (default identity).
         target_platform: for positions, the target on the plate, platform frame, m (default
             the plate centre P).
-        rank_rtol: the test of an unseen direction, :data:`RANK_RTOL`.
+        rank_rtol: the test of an unseen direction, [`RANK_RTOL`][gsp_jax.RANK_RTOL].
         max_std: the largest standard deviation of an identified direction, m (default
-            :data:`MAX_STD_SHARE` of the characteristic length).
+            `MAX_STD_SHARE` of the characteristic length).
         reading_std, position_std, orientation_std: the measurement noise, standard
             deviations of each leg reading (m), of each measured position coordinate (m) and
             of each measured orientation coordinate (rad; a quaternion's components): given
@@ -563,10 +569,10 @@ def calibrate(
         max_steps: solver step limit.
 
     Returns:
-        a :class:`CalibrationResult`. A pose set that does not see every parameter is solved
-        in the combinations it sees, the others held at the nominal and reported
-        (``identifiable`` False, ``unidentifiable`` naming them); fewer residuals than
-        identifiable combinations raise ``ValueError``.
+        a [`CalibrationResult`][gsp_jax.CalibrationResult]. A pose set that does not see every
+        parameter is solved in the combinations it sees, the others held at the nominal and reported
+        (``identifiable`` False, ``unidentifiable`` naming them); fewer residuals than identifiable
+        combinations raise ``ValueError``.
     """
     import optimistix as optx  # here, not at the top: it adds half a second to every import
 
@@ -669,14 +675,14 @@ def calibrate(
 
 
 def suspect_poses(weighted_residuals: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
-    """The poses with a residual beyond :data:`SUSPECT_SIGMA` standard deviations, found one
-    at a time. Each pose's residuals ``(K, rows)`` are standardised by their block of the hat
-    matrix of ``jacobian`` ``(K * rows, n)``: ``(I - H_kk)^-1/2 r_k``, unit variance in a
-    linear model (a pose set aside is predicted by the others, ``(I + J_k A J_k^T)^-1/2``);
-    the noise comes from the median pose (its mean square over the chi-square median per
-    degree of freedom). The worst pose beyond the threshold is set aside, the (linearised) fit
-    redone without it, and the test repeated, so that one bad pose neither hides itself by
-    inflating the noise nor condemns the poses it pulls."""
+    """The poses with a residual beyond [`SUSPECT_SIGMA`][gsp_jax.SUSPECT_SIGMA] standard
+    deviations, found one at a time. Each pose's residuals ``(K, rows)`` are standardised by their
+    block of the hat matrix of ``jacobian`` ``(K * rows, n)``: ``(I - H_kk)^-1/2 r_k``, unit
+    variance in a linear model (a pose set aside is predicted by the others, ``(I + J_k A
+    J_k^T)^-1/2``); the noise comes from the median pose (its mean square over the chi-square median
+    per degree of freedom). The worst pose beyond the threshold is set aside, the (linearised) fit
+    redone without it, and the test repeated, so that one bad pose neither hides itself by inflating
+    the noise nor condemns the poses it pulls."""
     from scipy.stats import chi2
 
     K, rows = weighted_residuals.shape
@@ -714,7 +720,7 @@ def _check_rank(rank: int, m: int, poses: int) -> int:
 
 
 def _weights(model, theta, data, stds, options):
-    """The whitening of each pose's residuals (:func:`whitening`) where a noise is stated,
+    """The whitening of each pose's residuals (`whitening`) where a noise is stated,
     else the identity, ``(K, rows, rows)``, NumPy."""
     measured, readings, _ = data
     rows = 6 if options["kind"] == "pose" else 3

@@ -20,7 +20,7 @@ READING_COLUMNS = tuple(f"q{i + 1}" for i in range(6))
 
 
 class Measurements(NamedTuple):
-    """A measurement CSV as read by :func:`read_measurements`.
+    """A measurement CSV as read by [`read_measurements`][gsp_jax.read_measurements].
 
     Attributes:
         poses: ``(K, m)``: ``x, y, z`` (m) and the orientation in ``parametrisation``
@@ -88,9 +88,9 @@ def read_measurements(path, *, degrees: bool = False) -> Measurements:
 
 
 def write_poses_csv(path, poses, parametrisation: str = "zxz") -> Path:
-    """Write poses ``(K, m)`` under their columns (:func:`gsp_jax.pose_columns`), m and rad,
-    shortest round-trip floats, atomically: the file a measurement campaign fills in (add
-    the measured pose and ``q1 .. q6``)."""
+    """Write poses ``(K, m)`` under their columns ([`pose_columns`][gsp_jax.pose_columns]), m and
+    rad, shortest round-trip floats, atomically: the file a measurement campaign fills in (add the
+    measured pose and ``q1 .. q6``)."""
     names = pose_columns(parametrisation)
     poses = np.asarray(poses, float)
     if poses.ndim != 2 or poses.shape[1] != len(names):

@@ -2,13 +2,13 @@
 
 Candidates are drawn in a box around a centre pose and kept where the machine can go (every
 leg within its stroke, every joint within its cone, the legs clear of each other, the
-condition number at most a limit: :func:`gsp_jax.workspace_map`'s ``good``). From them a set
-of ``n_poses`` is chosen to maximise an observability index of the identification Jacobian
-(:data:`gsp_jax.OBSERVABILITY_INDICES`) at the nominal machine: a greedy D-optimal start
-(each pose adding the most to ``log det`` of the information matrix ``J^T J``), then exchange
-passes (each chosen pose swapped for the candidate that raises the named index most, among
-those that raise the determinant most) until no swap helps. The information matrix is a sum
-over poses, so trying a swap costs one symmetric eigenvalue problem.
+condition number at most a limit: [`workspace_map`][gsp_jax.workspace_map]'s ``good``). From them a
+set of ``n_poses`` is chosen to maximise an observability index of the identification Jacobian
+([`OBSERVABILITY_INDICES`][gsp_jax.OBSERVABILITY_INDICES]) at the nominal machine: a greedy
+D-optimal start (each pose adding the most to ``log det`` of the information matrix ``J^T J``), then
+exchange passes (each chosen pose swapped for the candidate that raises the named index most, among
+those that raise the determinant most) until no swap helps. The information matrix is a sum over
+poses, so trying a swap costs one symmetric eigenvalue problem.
 """
 
 from typing import NamedTuple
@@ -44,12 +44,13 @@ ROTATION_HALF_WIDTH = np.deg2rad(20.0)
 
 
 class CalibrationPlan(NamedTuple):
-    """Result of :func:`plan_calibration`.
+    """Result of [`plan_calibration`][gsp_jax.plan_calibration].
 
     Attributes:
         poses: the chosen poses, ``(n_poses, m)`` in ``parametrisation``, m and rad.
         index: the name of the index maximised.
-        observability: every :data:`gsp_jax.OBSERVABILITY_INDICES` of the chosen set.
+        observability: every [`OBSERVABILITY_INDICES`][gsp_jax.OBSERVABILITY_INDICES] of the chosen
+            set.
         random_observability: the same of a random set of as many reachable candidates,
             the baseline the choice is to beat.
         candidates: how many candidates were drawn; ``reachable``: how many of them the
@@ -164,17 +165,18 @@ def plan_calibration(
     Args:
         platform: the nominal machine.
         n_poses: how many poses to measure.
-        index: one of :data:`gsp_jax.OBSERVABILITY_INDICES` (default ``noise_amplification``,
-            Nahvi & Hollerbach's O4: the parameters' error bound under measurement noise).
+        index: one of [`OBSERVABILITY_INDICES`][gsp_jax.OBSERVABILITY_INDICES] (default
+            ``noise_amplification``, Nahvi & Hollerbach's O4: the parameters' error bound under
+            measurement noise).
         center: the centre of the candidates' box, a pose in ``parametrisation`` (default
-            :func:`mid_stroke_pose`).
+            [`mid_stroke_pose`][gsp_jax.mid_stroke_pose]).
         translation: half-width of the box in x, y, z, m (default
-            :data:`TRANSLATION_SHARE` of the characteristic length).
+            `TRANSLATION_SHARE` of the characteristic length).
         rotation: half-width in each orientation coordinate, rad.
         num_candidates: how many candidates to draw.
         key: a ``jax.random`` key (default ``key(0)``).
         positions_only, instrument, target_platform: the calibration to plan for, as in
-            :func:`gsp_jax.calibrate` (an instrument measuring positions of the target only;
+            [`calibrate`][gsp_jax.calibrate] (an instrument measuring positions of the target only;
             its frame estimated too).
         parametrisation: of ``center`` and the returned poses.
         condition_limit: the candidates' largest homogenised condition number.
@@ -268,7 +270,7 @@ SHORTLIST = 64
 
 def _exchange(J, info, chosen, index, residuals, max_passes) -> np.ndarray:
     """Swap each chosen pose for the candidate that raises ``index`` most, pass after pass,
-    until no swap helps. Each swap tries the :data:`SHORTLIST` candidates that would raise
+    until no swap helps. Each swap tries the `SHORTLIST` candidates that would raise
     ``det(J^T J)`` most, ranked by ``log det(I + J_c M^-1 J_c^T)``, one small determinant
     each, rather than an eigenvalue problem of every candidate."""
     chosen = chosen.copy()

@@ -16,7 +16,7 @@ class InputError(Exception):
 
 
 class Terminated(BaseException):
-    """Raised by :func:`main`'s SIGTERM handler. A BaseException, like KeyboardInterrupt, so
+    """Raised by `main`'s SIGTERM handler. A BaseException, like KeyboardInterrupt, so
     that no ``except Exception`` swallows it while the stack unwinds through the atomic
     writers, which then remove their temporary files."""
 
@@ -332,8 +332,8 @@ def _workspace_tilt(args) -> float:
 
 def workspace_goal_poses(args, parametrisation: str):
     """The pose set of ``optimise --workspace-box`` (None without it), from
-    :func:`gsp_jax.workspace_box`: positions as given (m, world frame), the tilt in rad (in
-    degrees with ``--degrees``); the options checked by :func:`check_workspace_goal_options`."""
+    [`workspace_box`][gsp_jax.workspace_box]: positions as given (m, world frame), the tilt in rad
+    (in degrees with ``--degrees``); the options checked by `check_workspace_goal_options`."""
     from . import workspace_box
 
     if args.workspace_box is None:

@@ -4,12 +4,12 @@ installation rather than once per run.
 
 Only the ``gsp-jax`` command turns it on (an application may set JAX's configuration; the
 library never does). Where: ``--cache-dir DIR``, else the environment variable
-:data:`CACHE_ENV`, else the user's cache folder (:func:`default_cache_dir`); ``--no-cache`` or
-an empty :data:`CACHE_ENV` turns it off. A cache already configured for JAX itself
+`CACHE_ENV`, else the user's cache folder (`default_cache_dir`); ``--no-cache`` or
+an empty `CACHE_ENV` turns it off. A cache already configured for JAX itself
 (``JAX_COMPILATION_CACHE_DIR``) is left as it is.
 
 Compiling is not all a run repeats: tracing the Python functions into a program costs seconds
-too. So the command line's few large programs go through :func:`cached_call`, which keeps each
+too. So the command line's few large programs go through `cached_call`, which keeps each
 traced program (``jax.export``) beside the compiled ones and calls it in the next run without
 tracing. Its key is everything the program depends on: the library's own source, the JAX
 version, the backend, x64, the arguments' shapes, dtypes and structure, and the caller's
@@ -71,12 +71,12 @@ def use_compile_cache(folder: Path | None) -> Path | None:
     return folder
 
 
-#: Folder of the traced programs, set by :func:`use_compile_cache` (None: not kept).
+#: Folder of the traced programs, set by `use_compile_cache` (None: not kept).
 _programs: Path | None = None
 
 
 def keeping_programs() -> bool:
-    """Whether :func:`cached_call` keeps traced programs (the command line's cache is on)."""
+    """Whether `cached_call` keeps traced programs (the command line's cache is on)."""
     return _programs is not None
 
 
@@ -135,7 +135,7 @@ _loaded: dict = {}
 
 def cached_call(name: str, fn, *args, static=()):
     """``fn(*args)``, with ``fn`` traced at most once per installation while the command
-    line's cache is on (:func:`use_compile_cache`); otherwise simply ``jax.jit(fn)(*args)``.
+    line's cache is on (`use_compile_cache`); otherwise simply ``jax.jit(fn)(*args)``.
 
     Args:
         name: the program's name (its files' prefix).
@@ -178,7 +178,7 @@ def _load_or_trace(path: Path, fn, leaves, in_tree):
 
 
 def _write(path: Path, data: bytes) -> None:
-    """Atomically (:func:`gsp_jax._io.replacing`); a cache that cannot be written is only
+    """Atomically (`_io.replacing`); a cache that cannot be written is only
     slower."""
     from ._io import replacing  # here: the command line's --help should not wait for it
 

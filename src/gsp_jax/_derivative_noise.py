@@ -1,11 +1,11 @@
 """What the printed precision of a pose log does to the spline's derivatives.
 
 A pose log printed to a few decimals carries a rounding error of up to half a step in every
-row. The interpolating spline through the rows (:func:`gsp_jax.fit_spline`, natural) passes
+row. The interpolating spline through the rows ([`fit_spline`][gsp_jax.fit_spline], natural) passes
 through that error exactly, and its second derivative amplifies it by about 1/dt²: at hundreds
 of Hz a log printed to 4 decimals gives accelerations, hence inertial forces, that are mostly
-noise. :func:`derivative_noise` measures that effect for given data; the cure is
-:func:`gsp_jax.smooth_samples` (``--smooth HZ``).
+noise. [`derivative_noise`][gsp_jax.derivative_noise] measures that effect for given data; the cure
+is [`smooth_samples`][gsp_jax.smooth_samples] (``--smooth HZ``).
 """
 
 import math
@@ -79,7 +79,8 @@ class DerivativeNoise:
 
     @property
     def noisy(self) -> bool:
-        """Whether any coordinate's fraction exceeds :data:`NOISE_WARNING_FRACTION`."""
+        """Whether any coordinate's fraction exceeds
+        [`NOISE_WARNING_FRACTION`][gsp_jax.NOISE_WARNING_FRACTION]."""
         return bool(np.any(self.fraction > NOISE_WARNING_FRACTION))
 
     @property
@@ -141,15 +142,15 @@ def derivative_noise(
     on ±q/2 and independent from row to row (when the motion spans many steps), and the spline
     is linear in its data, so its derivatives' error is the spline fitted to such an error. A
     few seeded draws of it (NumPy ``default_rng(0)``) through the same natural spline
-    (:func:`gsp_jax.fit_spline`, :func:`gsp_jax.sample_spline`) give the RMS noise of rho_dot
-    and rho_ddot. A constant coordinate carries a constant error, which has no derivative: its
-    noise is 0. Only the rounding is modelled; sensor noise counts as signal here. Where the
-    motion moves less than about a step per row, the error is a staircase rather than
+    ([`fit_spline`][gsp_jax.fit_spline], [`sample_spline`][gsp_jax.sample_spline]) give the RMS
+    noise of rho_dot and rho_ddot. A constant coordinate carries a constant error, which has no
+    derivative: its noise is 0. Only the rounding is modelled; sensor noise counts as signal here.
+    Where the motion moves less than about a step per row, the error is a staircase rather than
     independent noise, and the estimate is a guide to its size only.
 
-    With ``cutoff_hz``, the noise is that left after :func:`smooth_samples` at that cutoff
-    (the filter is linear too, so the draws go through it): how far ``--smooth HZ`` helps.
-    That is the noise only; the filter's effect on the motion itself (attenuation near the
+    With ``cutoff_hz``, the noise is that left after [`smooth_samples`][gsp_jax.smooth_samples] at
+    that cutoff (the filter is linear too, so the draws go through it): how far ``--smooth HZ``
+    helps. That is the noise only; the filter's effect on the motion itself (attenuation near the
     cutoff, blur at the ends) is not included.
 
     The signal's own RMS rate and acceleration come from the spectrum of the data's first and
@@ -161,14 +162,15 @@ def derivative_noise(
     Args:
         times: ``(n,)`` strictly increasing, s.
         poses: ``(n, d)`` (``(n, 6)``: m and rad; the angles 3:6 are unwrapped first).
-        resolution: printing step, scalar or ``(d,)``; default :func:`printed_resolution` of
-            each column of ``poses`` (pass it when the values were converted after reading).
-        cutoff_hz: optional low-pass cut-off, Hz, as for :func:`smooth_samples`.
+        resolution: printing step, scalar or ``(d,)``; default
+            [`printed_resolution`][gsp_jax.printed_resolution] of each column of ``poses`` (pass it
+            when the values were converted after reading).
+        cutoff_hz: optional low-pass cut-off, Hz, as for [`smooth_samples`][gsp_jax.smooth_samples].
         order: its Butterworth order.
         columns: the columns' names for the message (default ``x .. phi`` for six columns).
 
     Returns:
-        A :class:`DerivativeNoise`; its ``message`` says the result in one line.
+        A [`DerivativeNoise`][gsp_jax.DerivativeNoise]; its ``message`` says the result in one line.
     """
     times, poses = check_samples(times, poses, size=None)
     n, d = poses.shape

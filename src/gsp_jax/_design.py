@@ -1,5 +1,5 @@
 """Gradient-based design: an optax loop over layouts, several starts side by side, on the
-objective of :mod:`gsp_jax._design_objective`."""
+objective of `gsp_jax._design_objective`."""
 
 from dataclasses import dataclass
 from functools import partial
@@ -48,15 +48,17 @@ class Optimiser:
 
 
 class DesignResult(NamedTuple):
-    """Result of :func:`optimise_design`.
+    """Result of [`optimise_design`][gsp_jax.optimise_design].
 
     Attributes:
         layout: the best final layout (lowest objective over the starts).
         platform: the template with its anchors.
-        initial: :class:`DesignTerms` of each start, leading axis ``(starts,)``.
-        final: :class:`DesignTerms` of ``layout``.
-        final_each: :class:`DesignTerms` of every final layout, leading axis ``(starts,)``.
-        history: :class:`DesignTerms` before each step, leading axes ``(steps, starts)``.
+        initial: [`DesignTerms`][gsp_jax.DesignTerms] of each start, leading axis ``(starts,)``.
+        final: [`DesignTerms`][gsp_jax.DesignTerms] of ``layout``.
+        final_each: [`DesignTerms`][gsp_jax.DesignTerms] of every final layout, leading axis
+            ``(starts,)``.
+        history: [`DesignTerms`][gsp_jax.DesignTerms] before each step, leading axes ``(steps,
+            starts)``.
         start_layouts: the initial layouts, leading axis ``(starts,)``.
         final_layouts: the final layouts, leading axis ``(starts,)``.
         best_start: index of the start that gave ``layout``.
@@ -130,7 +132,7 @@ def optimise_design(
     advances per chunk. The same ``seed`` gives the same result.
 
     Args:
-        problem: from :func:`design_problem`.
+        problem: from [`design_problem`][gsp_jax.design_problem].
         layout: the starting layout.
         objective: weights and constraints.
         optimiser: learning rate, schedule length (the number of steps) and clipping.

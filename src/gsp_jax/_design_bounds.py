@@ -67,18 +67,18 @@ def default_objective(
     base_radius: tuple[float, float] | None = None,
     platform_radius: tuple[float, float] | None = None,
 ) -> "DesignObjective":
-    """The :class:`gsp_jax.DesignObjective` of ``gsp-jax optimise``, bounded around
+    """The [`DesignObjective`][gsp_jax.DesignObjective] of ``gsp-jax optimise``, bounded around
     ``platform``, the starting design (lengths in m; None: the default, from the start).
 
     Radius bounds (each anchor's distance from its body's z axis), unless given as
     ``(low, high)``: from 0.5 times the least to 1.25 times the greatest radius of that
     body's anchors in ``platform``. Height bounds: the z range of that body's anchors in
     ``platform`` (base: world frame; platform: platform frame), widened by
-    ``height_tolerance`` on both sides (default :data:`HEIGHT_TOLERANCE_FRACTION` of the
-    characteristic length). ``min_spacing`` defaults to :data:`SPACING_FRACTION` of the
-    start's least anchor spacing, ``stroke_margin`` to :data:`STROKE_MARGIN_FRACTION` of its
+    ``height_tolerance`` on both sides (default `HEIGHT_TOLERANCE_FRACTION` of the
+    characteristic length). ``min_spacing`` defaults to `SPACING_FRACTION` of the
+    start's least anchor spacing, ``stroke_margin`` to `STROKE_MARGIN_FRACTION` of its
     least stroke. The joint limits and the leg diameter are the platform's own, kept with
-    the margins :data:`JOINT_MARGIN` and :data:`CLEARANCE_MARGIN`; the anchor polygons are
+    the margins `JOINT_MARGIN` and `CLEARANCE_MARGIN`; the anchor polygons are
     kept turning one way (``keep_polygons``) where they do so in ``platform``. The other
     fields keep the objective's defaults.
 

@@ -2,7 +2,7 @@
 
 A design problem is a template platform (mass, inertia, stroke limits), a set of states (the
 dense samples of a trajectory, static poses of a workspace, or both) and the loads on them.
-The objective of a layout (see :mod:`gsp_jax._layouts`) is differentiable end to end through
+The objective of a layout (see `gsp_jax._layouts`) is differentiable end to end through
 Ψ, the twist Jacobian, its singular values and the force solve:
 
 ``f = w_c · smax_T(log κ) + w_p · smax_T(log |Q|) + w_r · log rms(Q) + w_pen · penalties
@@ -15,13 +15,13 @@ units: ``smax_T(log κ) = log ‖κ‖_p`` with ``p = 1/T``; it exceeds the true
 ``w_c = w_p = 1`` halving the worst condition number is worth as much as halving the peak force.
 Penalties are squared, normalised violations of the stroke limits (with a margin), of a minimum
 spacing between anchors on each body, of bounds on the anchors' radii and heights, and of what
-the machine needs to be built (:mod:`gsp_jax._buildability`): the passive joints' cone limits
+the machine needs to be built (`gsp_jax._buildability`): the passive joints' cone limits
 and the legs' clearance (the template platform's ``base_joint_limit``,
 ``platform_joint_limit`` and ``leg_diameter``, with margins) at every state, and anchor
 polygons that keep turning one way around their body's axis. The last term, where the problem
 has a workspace (a set of poses held at rest), is the smooth fraction of it that the design
 reaches with every constraint met and a condition number within a bound
-(:mod:`gsp_jax._workspace_goal`): the design that maximises it has the largest good workspace,
+(`gsp_jax._workspace_goal`): the design that maximises it has the largest good workspace,
 while the states' penalties keep the trajectory itself inside every bound.
 """
 
@@ -71,10 +71,10 @@ class DesignObjective:
         peak_force_weight: weight of the smooth worst log |Q_i| (N) over states and legs.
         rms_force_weight: weight of the log RMS force over states and legs.
         condition: ``"homogenised"`` (default: dimensionless rows, see
-            :func:`gsp_jax.singularity_measures`) or ``"raw"`` (the twist Jacobian as it is).
-            The condition number is not differentiable where the extreme singular values
-            are repeated (a symmetric design at its centred home pose); the smooth maximum
-            does not change that, a generic set of states avoids it.
+            [`singularity_measures`][gsp_jax.singularity_measures]) or ``"raw"`` (the twist Jacobian
+            as it is). The condition number is not differentiable where the extreme singular values
+            are repeated (a symmetric design at its centred home pose); the smooth maximum does not
+            change that, a generic set of states avoids it.
         temperature: T of the smooth maxima, natural-log units (0.05: within 5 % of the max
             where one state dominates; ``T log N`` above it at worst).
         stroke_margin: legs are kept within ``[leg_min + margin, leg_max - margin]``, m.
@@ -97,10 +97,10 @@ class DesignObjective:
             doubling the good fraction is worth halving the worst condition number.
         workspace_condition: a workspace pose is good only with its condition number (the
             kind of ``condition``) at most this (default: the near-singular threshold of
-            :func:`gsp_jax.workspace_map`). The report's independent map judges the
+            [`workspace_map`][gsp_jax.workspace_map]). The report's independent map judges the
             homogenised condition number: with ``condition="raw"`` the two differ.
         workspace_softness: s of the smooth fraction, in margin units
-            (:mod:`gsp_jax._workspace_goal`).
+            (`gsp_jax._workspace_goal`).
     """
 
     condition_weight: float = 1.0
@@ -163,7 +163,8 @@ class DesignObjective:
 )
 @dataclass(frozen=True)
 class DesignProblem:
-    """What a layout is judged on (a pytree; build it with :func:`design_problem`).
+    """What a layout is judged on (a pytree; build it with
+    [`design_problem`][gsp_jax.design_problem]).
 
     Attributes:
         template: platform whose mass, inertia, centre of mass and stroke limits are kept.
@@ -173,8 +174,8 @@ class DesignProblem:
         gravity: m/s² along -z of the world.
         home_z: height of the platform origin at the home pose, m (used by layouts with a
             ``height``).
-        legs: :class:`gsp_jax.Legs` whose weight and inertia the forces include, or None.
-        friction: :class:`gsp_jax.JointFriction` the forces overcome, or None.
+        legs: [`Legs`][gsp_jax.Legs] whose weight and inertia the forces include, or None.
+        friction: [`JointFriction`][gsp_jax.JointFriction] the forces overcome, or None.
         workspace: ``(M, m)`` poses in ``parametrisation`` whose good fraction the workspace
             term counts (judged at rest, on the geometry alone), or None.
         parametrisation: that of the states (static: part of the pytree's structure).
@@ -213,23 +214,23 @@ def design_problem(
 
     Args:
         template: keeps its mass, inertia, centre of mass and stroke limits.
-        trajectory: a :class:`gsp_jax.Spline` of poses in ``parametrisation``, sampled
+        trajectory: a [`Spline`][gsp_jax.Spline] of poses in ``parametrisation``, sampled
             ``samples_per_interval`` times per knot interval, or at ``states`` times placed
-            by its content (:func:`gsp_jax.content_times`: half evenly in time, half where
-            the poses bend), as many for a 10-row and a 10,000-row log.
+            by its content ([`content_times`][gsp_jax.content_times]: half evenly in time, half
+            where the poses bend), as many for a 10-row and a 10,000-row log.
         poses: ``(M, m)`` poses in ``parametrisation`` held at rest, m and rad.
         external_wrench: ``(6,)``, N and N m (default 0).
         gravity: m/s².
         home_z: default: the mean height of P over the states.
-        legs, friction: as in :func:`gsp_jax.actuator_forces`: the forces of the peak- and
-            RMS-force terms then include the legs' weight and inertia and the joints'
-            friction (the condition number does not depend on them).
-        workspace: ``(M, m)`` poses in ``parametrisation`` (e.g. :func:`gsp_jax.workspace_box`)
-            for the objective's workspace term: unlike the states, they need not all be
-            reachable. For a workspace-only design give the home pose as ``poses``: the
-            states' penalties then keep it buildable.
+        legs, friction: as in [`actuator_forces`][gsp_jax.actuator_forces]: the forces of the peak-
+            and RMS-force terms then include the legs' weight and inertia and the joints' friction
+            (the condition number does not depend on them).
+        workspace: ``(M, m)`` poses in ``parametrisation`` (e.g.
+            [`workspace_box`][gsp_jax.workspace_box]) for the objective's workspace term: unlike the
+            states, they need not all be reachable. For a workspace-only design give the home pose
+            as ``poses``: the states' penalties then keep it buildable.
         parametrisation: of the trajectory's and the poses' coordinates
-            (:data:`gsp_jax.PARAMETRISATIONS`; default the paper's Z-X-Z).
+            ([`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]; default the paper's Z-X-Z).
     """
     size = pose_size(parametrisation)
     parts = []
@@ -341,7 +342,7 @@ def _pose_figures(platform, motion, q, J, kind):
 
 def _state_figures(platform, problem, kind) -> _StateFigures:
     """What the objective needs of each state, mapped over the states by
-    :func:`gsp_jax._batching.map_states`."""
+    `_batching.map_states`."""
 
     def one(platform, rho, rho_dot, rho_ddot, loads):
         motion, q, J, Q = solve_state(
@@ -358,7 +359,7 @@ def _state_figures(platform, problem, kind) -> _StateFigures:
 
 
 def _workspace_margins(platform, problem, kind, condition_limit) -> Array:
-    """The workspace poses' margins ``(M, 26)`` (:func:`gsp_jax._workspace_goal.pose_margins`),
+    """The workspace poses' margins ``(M, 26)`` (`_workspace_goal.pose_margins`),
     at rest, from the geometry alone."""
 
     def one(platform, rho):
@@ -504,10 +505,10 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
 
 
 def design_objective(layout: Layout, problem: DesignProblem, objective: DesignObjective) -> Array:
-    """The scalar objective of :func:`design_terms` (for ``jax.grad``)."""
+    """The scalar objective of [`design_terms`][gsp_jax.design_terms] (for ``jax.grad``)."""
     return design_terms(layout, problem, objective).objective
 
 
 evaluate_design = jax.jit(design_terms, static_argnums=(2,))
-evaluate_design.__doc__ = """:func:`design_terms`, compiled (one compilation per layout kind
-and problem size)."""
+evaluate_design.__doc__ = """[`design_terms`][gsp_jax.design_terms], compiled (one compilation per
+layout kind and problem size)."""

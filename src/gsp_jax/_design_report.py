@@ -23,7 +23,7 @@ def design_summary(
     """Anchors (m), worst condition number, peak force (N), stroke used, the largest joint
     angles (rad), the least leg clearance (m), the stretches (s) near-singular, beyond a joint
     limit or with legs clashing of one design along one trajectory, and (given the height
-    ``home_z`` of its home pose, m) its layout check (:func:`gsp_jax._buildability.layout_check`),
+    ``home_z`` of its home pose, m) its layout check (`_buildability.layout_check`),
     JSON-ready."""
     anchors = platform_to_dict(platform)
     layout = {} if home_z is None else layout_check(platform, home_z)._asdict()
@@ -62,14 +62,14 @@ def check_designs(
     workspace_softness: float = DEFAULT_SOFTNESS,
 ) -> tuple[dict, dict]:
     """Each named platform of ``designs`` checked along ``trajectory`` (a
-    :class:`gsp_jax.Spline` of poses in ``parametrisation``), with the ``legs`` and the
+    [`Spline`][gsp_jax.Spline] of poses in ``parametrisation``), with the ``legs`` and the
     ``friction`` where given: ``(summaries, checks)``, dicts
-    by the same names, of :func:`design_summary` and :class:`gsp_jax.TrajectoryCheck`. The
-    layouts are checked at the home pose P = (0, 0, mean height of the trajectory), level, as
-    :func:`gsp_jax.design_problem` places it. Given a ``workspace`` (poses ``(M, m)`` in
-    ``parametrisation``), the summaries also hold its good fraction by
-    :func:`gsp_jax.workspace_map` (``workspace_good_fraction``, condition number at most
-    ``workspace_condition``) and the smooth measure of it
+    by the same names, of [`design_summary`][gsp_jax.design_summary] and
+    [`TrajectoryCheck`][gsp_jax.TrajectoryCheck]. The layouts are checked at the home pose P = (0,
+    0, mean height of the trajectory), level, as [`design_problem`][gsp_jax.design_problem] places
+    it. Given a ``workspace`` (poses ``(M, m)`` in ``parametrisation``), the summaries also hold its
+    good fraction by [`workspace_map`][gsp_jax.workspace_map] (``workspace_good_fraction``,
+    condition number at most ``workspace_condition``) and the smooth measure of it
     (``workspace_smooth_good_fraction``)."""
     summaries, checks = {}, {}
     home_z = float(np.mean(np.asarray(trajectory.values)[:, 2]))
@@ -103,7 +103,8 @@ def check_designs(
 
 
 def format_design_comparison(summaries: dict, name: str, samples_per_interval: int) -> str:
-    """The text table of :func:`check_designs`' summaries, one column per design."""
+    """The text table of [`check_designs`][gsp_jax.check_designs]' summaries, one column per design.
+    """
     rows = [
         ("worst condition number", "max_condition_number", "{:>12.4g}"),
         ("peak |Q| [N]", "peak_force", "{:>12.4g}"),
@@ -135,8 +136,8 @@ ACTIVE_FRACTION = 0.01
 
 def constraint_report(design, objective, summary: dict) -> dict:
     """Each constraint of ``objective`` judged on ``design``'s own geometry and on its
-    independent check (``summary``, :func:`design_summary`), not through the optimiser's
-    penalties: ``{name: {"value", "bound", "met", "active"}}``, lengths in m."""
+    independent check (``summary``, [`design_summary`][gsp_jax.design_summary]), not through the
+    optimiser's penalties: ``{name: {"value", "bound", "met", "active"}}``, lengths in m."""
     base, plat = (np.asarray(x) for x in (design.base_anchors, design.platform_anchors))
     spacing = least_spacing(design)
     report = {
@@ -253,7 +254,7 @@ WORKSPACE_TERMS = ("log_workspace_fraction", "workspace_fraction")
 
 
 def term_changes(initial, final) -> dict:
-    """``{term: {"start", "final"}}`` of the optimiser's :class:`gsp_jax.DesignTerms`, with
+    """``{term: {"start", "final"}}`` of the optimiser's [`DesignTerms`][gsp_jax.DesignTerms], with
     the workspace terms where the problem has a workspace."""
     names = TERMS + (WORKSPACE_TERMS if np.isfinite(float(final.workspace_fraction)) else ())
     return {
@@ -274,7 +275,7 @@ def verdict(terms: dict, constraints: dict) -> tuple[bool, str]:
 
 
 def format_terms(terms: dict, constraints: dict) -> str:
-    """The text of :func:`term_changes` and :func:`constraint_report`."""
+    """The text of `term_changes` and `constraint_report`."""
     lines = ["Objective terms (optimiser's states)", f"  {'':<26}{'start':>12}{'final':>12}"]
     for name, change in terms.items():
         lines.append(f"  {name:<26}{change['start']:>12.5g}{change['final']:>12.5g}")
@@ -298,17 +299,17 @@ def _value_and_bound(name: str, c: dict) -> str:
 
 
 class DesignChoice(NamedTuple):
-    """The design :func:`choose_design` picked among the optimiser's final layouts.
+    """The design `choose_design` picked among the optimiser's final layouts.
 
     Attributes:
         platform: the chosen design (the best final layout when none passes).
         start: index of the start that gave it.
         improved: it beats the start's objective with every constraint met.
         verdict: why it is, or why not.
-        terms: :func:`term_changes` from the user's start (start 0) to it.
-        constraints: :func:`constraint_report` of it.
+        terms: `term_changes` from the user's start (start 0) to it.
+        constraints: `constraint_report` of it.
         summaries, checks: ``"before"`` (the start) and ``"after"`` (it), as
-            :func:`check_designs` gives them.
+            [`check_designs`][gsp_jax.check_designs] gives them.
         candidates_checked: how many final layouts the dense check judged.
     """
 
@@ -326,9 +327,9 @@ class DesignChoice(NamedTuple):
 def choose_design(result, problem, objective, trajectory, **check_options) -> DesignChoice:
     """The first of the optimiser's final layouts, in order of their objective, that beats
     the start's (start 0, the user's design) with every constraint met by the independent
-    dense check (:func:`check_designs` with ``check_options``) and the geometry; the best by
-    objective, with the reason, when none does. Layouts whose objective does not beat the
-    start's are not checked: they cannot be answers."""
+    dense check ([`check_designs`][gsp_jax.check_designs] with ``check_options``) and the geometry;
+    the best by objective, with the reason, when none does. Layouts whose objective does not beat
+    the start's are not checked: they cannot be answers."""
     from ._layouts import layout_platform  # the layouts import the platform, not reports
 
     def platform_of(layouts, k):

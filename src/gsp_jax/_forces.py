@@ -1,8 +1,8 @@
 """The actuator forces' entry points: one state given by pose rates, one state given as a
-twist, and a batch of states. Each checks its inputs, builds the :class:`gsp_jax._loads.Loads`
-and hands the per-state program of :mod:`gsp_jax._solve` to :mod:`gsp_jax._batching`.
+twist, and a batch of states. Each checks its inputs, builds the `_loads.Loads`
+and hands the per-state program of `gsp_jax._solve` to `gsp_jax._batching`.
 
-Conventions (as in :mod:`gsp_jax._solve`): ``Q_i`` pushes the platform along A_i -> B_i when
+Conventions (as in `gsp_jax._solve`): ``Q_i`` pushes the platform along A_i -> B_i when
 positive; gravity along -z of the world; ``external_wrench = (f_world, m_world)`` at P.
 """
 
@@ -43,7 +43,7 @@ from ._state_checks import (
 
 @cache
 def _vmappable(method: str, parametrisation: str = "zxz"):
-    """:func:`state_forces` for ``method``, mapped in blocks under ``jax.vmap``."""
+    """`state_forces` for ``method``, mapped in blocks under ``jax.vmap``."""
     options = dict(method=method, parametrisation=parametrisation)
     check = partial(check_vmapped, **options)
     return vmap_in_blocks(partial(state_forces, **options), check=check)
@@ -66,12 +66,12 @@ def actuator_forces(
 
     Single state; jit-able and differentiable in every argument, the platform included; batch
     with ``jax.vmap`` (whose rule maps this same per-state program in blocks, evaluated
-    entry by entry, see :mod:`gsp_jax._batching`; derivatives come from the plain program) or
-    :func:`actuator_forces_batch`. Called eagerly
+    entry by entry, see `gsp_jax._batching`; derivatives come from the plain program) or
+    [`actuator_forces_batch`][gsp_jax.actuator_forces_batch]. Called eagerly
     (outside ``jit``) it raises ``ValueError`` for NaN/inf inputs or a pose outside the stroke
-    limits, and warns :class:`NearSingularWarning` with the condition number at a
-    near-singular pose; an eager ``jax.vmap`` of it checks every state the same way, naming
-    the offending ones; inside ``jit`` use :func:`force_analysis` for those flags.
+    limits, and warns [`NearSingularWarning`][gsp_jax.NearSingularWarning] with the condition number
+    at a near-singular pose; an eager ``jax.vmap`` of it checks every state the same way, naming the
+    offending ones; inside ``jit`` use [`force_analysis`][gsp_jax.force_analysis] for those flags.
 
     Args:
         platform: the manipulator.
@@ -83,13 +83,13 @@ def actuator_forces(
         method: ``"twist"`` (default): one 6x6 solve with the twist Jacobian, regular at
             θ = 0. ``"paper"``: eq. (15) literally with jacfwd's ∂Ψ/∂ρ and K1; singular at
             θ = 0 where the Euler angles are.
-        friction: optional :class:`JointFriction`; Q then includes what the prismatic joints'
-            friction takes.
-        legs: optional :class:`gsp_jax.Legs` (masses and inertias); Q is then the force in
+        friction: optional [`JointFriction`][gsp_jax.JointFriction]; Q then includes what the
+            prismatic joints' friction takes.
+        legs: optional [`Legs`][gsp_jax.Legs] (masses and inertias); Q is then the force in
             each prismatic joint, the legs' own weight and inertia included.
         parametrisation: how ``rho`` and its rates write the orientation (default the
             paper's Z-X-Z; ``"xyz"`` roll-pitch-yaw, ``"zyx"``, ``"quaternion"`` (7 entries),
-            ``"rotvec"``, ``"matrix"`` (12): see :mod:`gsp_jax._parametrisations`). The rates
+            ``"rotvec"``, ``"matrix"`` (12): see `gsp_jax._parametrisations`). The rates
             are the time derivatives of those coordinates.
 
     Returns:
@@ -136,7 +136,8 @@ def actuator_forces_twist(
 ) -> Float[Array, "6"]:
     """Actuator forces Q for a motion given as a twist, no Euler angles involved.
 
-    Single state, like :func:`actuator_forces` (``jax.vmap`` maps it in blocks the same way).
+    Single state, like [`actuator_forces`][gsp_jax.actuator_forces] (``jax.vmap`` maps it in blocks
+    the same way).
 
     Args:
         platform: the manipulator.
@@ -150,7 +151,8 @@ def actuator_forces_twist(
         frame: ``"body"`` (platform frame) or ``"world"`` for the two angular inputs.
         velocity: velocity of P in the world frame, m/s (default 0). The platform's own
             inertia wrench does not depend on it; the legs' inertia and the joints' friction do.
-        external_wrench, gravity, friction, legs: as in :func:`actuator_forces`.
+        external_wrench, gravity, friction, legs: as in
+            [`actuator_forces`][gsp_jax.actuator_forces].
 
     Returns:
         Q in N, shape ``(6,)``.
@@ -194,7 +196,7 @@ def _forces_of_row(platform, states, loads, *, method, parametrisation):
 
 
 def _checked_forces_of_row(platform, states, loads, *, method, parametrisation):
-    """The forces and what :func:`check_batch` needs, from one solve."""
+    """The forces and what `check_batch` needs, from one solve."""
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
     options = dict(method=method, parametrisation=parametrisation)
     _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
@@ -221,16 +223,17 @@ def actuator_forces_batch(
     backend: Backend = "auto",
     parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "*batch 6"]:
-    """:func:`actuator_forces` over states with any leading dimensions, compiled once per
-    shape. ``external_wrench`` may be one wrench or one per state; ``backend`` chooses the
-    evaluator (:mod:`gsp_jax._batching`: the same values either way); ``parametrisation`` as
-    in :func:`actuator_forces` (``rho`` then ``(..., m)``, m entries of its pose).
+    """[`actuator_forces`][gsp_jax.actuator_forces] over states with any leading dimensions,
+    compiled once per shape. ``external_wrench`` may be one wrench or one per state; ``backend``
+    chooses the evaluator (`gsp_jax._batching`: the same values either way); ``parametrisation`` as
+    in [`actuator_forces`][gsp_jax.actuator_forces] (``rho`` then ``(..., m)``, m entries of its
+    pose).
 
-    With concrete inputs it checks the states as :func:`actuator_forces` checks one: NaN or
-    inf raises ``ValueError`` naming the argument and the rows, states outside the stroke
-    limits raise, near-singular ones (the matrix ``method`` solves with) warn
-    :class:`NearSingularWarning`, each naming the states by index and count. Use
-    :func:`force_analysis` for flags per state instead."""
+    With concrete inputs it checks the states as [`actuator_forces`][gsp_jax.actuator_forces] checks
+    one: NaN or inf raises ``ValueError`` naming the argument and the rows, states outside the
+    stroke limits raise, near-singular ones (the matrix ``method`` solves with) warn
+    [`NearSingularWarning`][gsp_jax.NearSingularWarning], each naming the states by index and count.
+    Use [`force_analysis`][gsp_jax.force_analysis] for flags per state instead."""
     rho, rho_dot, rho_ddot, wrench, gravity = batch_inputs(
         platform,
         rho,

@@ -1,6 +1,6 @@
 """Square pose grids for workspace maps: tilt maps at one position, position maps in one
 horizontal plane. Positions in m (world frame), orientations in any parametrisation
-(:mod:`gsp_jax._parametrisations`), radians."""
+(`gsp_jax._parametrisations`), radians."""
 
 import jax
 import jax.numpy as jnp
@@ -18,7 +18,8 @@ def tilt_grid(
     carries a net twist about z (at θ = 0 it is the identity).
 
     In Z-X-Z these are the angles ``(ψ, θ, -ψ)``; in another ``parametrisation`` the same
-    rotations' coordinates (principal branch, :func:`gsp_jax.coordinates_from_rotation`).
+    rotations' coordinates (principal branch,
+    [`coordinates_from_rotation`][gsp_jax.coordinates_from_rotation]).
 
     Returns ``(poses, psi, theta)``: poses ``(n, n, m)`` indexed ``[i, j]`` as ``psi[i],
     theta[j]``, and the two axes, radians.
@@ -49,7 +50,7 @@ def plane_grid(
     return poses, x, y
 
 
-#: Azimuths of the tilted orientations of :func:`workspace_box`.
+#: Azimuths of the tilted orientations of [`workspace_box`][gsp_jax.workspace_box].
 BOX_AZIMUTHS = 6
 
 
@@ -63,11 +64,11 @@ def workspace_box(
     parametrisation: Parametrisation = "zxz",
 ) -> np.ndarray:
     """A box of positions × tilts as a pose set, for the design objective's workspace term and
-    :func:`gsp_jax.workspace_map`: positions on an ``n`` per axis grid over ``x_range`` ×
+    [`workspace_map`][gsp_jax.workspace_map]: positions on an ``n`` per axis grid over ``x_range`` ×
     ``y_range`` × ``z_range`` (each ``(min, max)``, m, world frame, ends included; an axis with
     ``min == max`` has one point), each held level and, where ``max_tilt > 0`` (rad), tilted by
-    ``max_tilt`` towards :data:`BOX_AZIMUTHS` azimuths evenly spaced from 0 (no twist about z,
-    as in :func:`tilt_grid`).
+    ``max_tilt`` towards `BOX_AZIMUTHS` azimuths evenly spaced from 0 (no twist about z,
+    as in [`tilt_grid`][gsp_jax.tilt_grid]).
 
     Returns ``(n_x n_y n_z (1 + 6), m)`` poses in ``parametrisation``, the positions in the
     outer loop.

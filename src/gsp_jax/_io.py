@@ -1,20 +1,20 @@
 """Platform files (JSON or TOML) and result files (CSV, written atomically).
 
-A platform file holds one object whose keys are the :class:`Platform` field names:
+A platform file holds one object whose keys are the [`Platform`][gsp_jax.Platform] field names:
 ``base_anchors`` and ``platform_anchors`` (six ``[x, y, z]`` rows each, metres; required) and,
 optionally, ``mass`` (kg), ``inertia`` (3x3, kg m², about the centre of mass, platform frame),
 ``com`` (``[x, y, z]``, m, platform frame), ``leg_min``, ``leg_max`` (m, one number or six),
 ``base_joint_limit``, ``platform_joint_limit`` (rad, one number or six), ``base_joint_axes``
 (world frame), ``platform_joint_axes`` (platform frame) and ``leg_diameter`` (m): what the
-machine needs to be built, see :mod:`gsp_jax._buildability`.
-It may also hold the sections ``legs`` (:class:`Legs` fields), ``friction``
-(:class:`JointFriction` fields) and ``drive`` (:class:`BallScrewDrive` fields, all required),
-each an object (a TOML table) of numbers or six numbers per field, SI units. A section can
-also stand alone in its own file, one object of its fields. A ``calibration`` section
-(:class:`CalibrationSection`, written by ``gsp-jax calibrate``) holds the leg encoders'
-offsets, which the platform takes as ``Platform.leg_offsets``, and how well they and the
-anchors are known. Numbers must be numbers: a boolean
-(``true`` would read as 1), a string or a null is refused, naming the file and the key.
+machine needs to be built, see `gsp_jax._buildability`.
+It may also hold the sections ``legs`` ([`Legs`][gsp_jax.Legs] fields), ``friction``
+([`JointFriction`][gsp_jax.JointFriction] fields) and ``drive``
+([`BallScrewDrive`][gsp_jax.BallScrewDrive] fields, all required), each an object (a TOML table) of
+numbers or six numbers per field, SI units. A section can also stand alone in its own file, one
+object of its fields. A ``calibration`` section ([`CalibrationSection`][gsp_jax.CalibrationSection],
+written by ``gsp-jax calibrate``) holds the leg encoders' offsets, which the platform takes as
+``Platform.leg_offsets``, and how well they and the anchors are known. Numbers must be numbers: a
+boolean (``true`` would read as 1), a string or a null is refused, naming the file and the key.
 """
 
 import csv
@@ -43,7 +43,7 @@ FILE_FIELDS = tuple(f for f in FIELDS if f != "leg_offsets")
 
 
 class CalibrationSection(NamedTuple):
-    """The ``calibration`` section of a platform file: what :func:`gsp_jax.calibrate` found.
+    """The ``calibration`` section of a platform file: what [`calibrate`][gsp_jax.calibrate] found.
 
     Attributes:
         leg_offsets: encoder reading minus true leg length, per leg, m, ``(6,)`` (required).
@@ -252,7 +252,7 @@ def load_machine(path) -> Machine:
     missing key, or a bad value (a boolean or string for a number, wrong shape, five legs,
     non-positive-definite inertia, a negative mass, an efficiency above 1, ...). Warns, without
     refusing, when the sizes look like millimetres (an anchor beyond
-    :data:`PLAUSIBLE_ANCHOR_RADIUS` or a stroke limit beyond :data:`PLAUSIBLE_LEG_LENGTH`).
+    `PLAUSIBLE_ANCHOR_RADIUS` or a stroke limit beyond `PLAUSIBLE_LEG_LENGTH`).
     """
     path = Path(path)
     data = _read_object(path)
@@ -283,8 +283,8 @@ def load_machine(path) -> Machine:
 
 
 def load_platform(path) -> Platform:
-    """The platform of a platform file (see :func:`load_machine`, which also returns its
-    ``legs``, ``friction`` and ``drive`` sections)."""
+    """The platform of a platform file (see [`load_machine`][gsp_jax.load_machine], which also
+    returns its ``legs``, ``friction`` and ``drive`` sections)."""
     return load_machine(path).platform
 
 
@@ -318,9 +318,10 @@ def machine_to_dict(machine: Machine) -> dict:
 
 
 def write_platform_json(path, platform: Platform | Machine) -> Path:
-    """Write a platform file (JSON, the object of :func:`platform_to_dict`, or of
-    :func:`machine_to_dict` with its sections for a :class:`Machine`), atomically: an existing
-    file is replaced only by a complete one."""
+    """Write a platform file (JSON, the object of [`platform_to_dict`][gsp_jax.platform_to_dict], or
+    of [`machine_to_dict`][gsp_jax.machine_to_dict] with its sections for a
+    [`Machine`][gsp_jax.Machine]), atomically: an existing file is replaced only by a complete one.
+    """
     path = Path(path)
     data = (
         machine_to_dict(platform) if isinstance(platform, Machine) else platform_to_dict(platform)
@@ -335,7 +336,7 @@ def replacing(path: Path, newline: str | None = None, *, binary: bool = False):
     """A file that replaces ``path`` only once it is fully written: it is written beside
     ``path`` (same folder, so same file system) and renamed onto it with ``os.replace``, so a
     failure part-way, Ctrl-C included, leaves an existing file as it was and no partial file
-    behind. Text unless ``binary``; ``newline`` as for :func:`open` (``""`` for the csv
+    behind. Text unless ``binary``; ``newline`` as for `open` (``""`` for the csv
     module)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.tmp")
@@ -362,7 +363,7 @@ BUILD_COLUMNS = (
 
 
 def _build_values(analysis) -> list[np.ndarray]:
-    """The :data:`BUILD_COLUMNS` of a :class:`gsp_jax.ForceAnalysis` or a workspace map."""
+    """The `BUILD_COLUMNS` of a [`ForceAnalysis`][gsp_jax.ForceAnalysis] or a workspace map."""
     return [
         np.asarray(analysis.joints_ok).ravel().astype(int),
         np.asarray(analysis.legs_clear).ravel().astype(int),
@@ -394,7 +395,7 @@ def _write_columns(path: Path, header: list[str], columns: list[np.ndarray]) -> 
 
 def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None) -> Path:
     """Write ``t, Q1..Q6, condition_number, near_singular, within_stroke`` and the
-    :data:`BUILD_COLUMNS` (flags 0/1), one row per time; with a ``drive``, also each motor's
+    `BUILD_COLUMNS` (flags 0/1), one row per time; with a ``drive``, also each motor's
     torque ``tau1..tau6`` (N m), speed ``omega1..omega6`` (rad/s) and current ``I1..I6`` (A).
     ``within_stroke`` is every leg within its stroke limits, ``joints_ok`` every passive joint
     within its limit, ``legs_clear`` no two legs closer than ``leg_diameter``: a force at a
@@ -417,7 +418,7 @@ def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None)
     return _write_columns(Path(path), header, columns)
 
 
-#: The columns of a workspace CSV after the pose's (:func:`gsp_jax.pose_columns`).
+#: The columns of a workspace CSV after the pose's ([`pose_columns`][gsp_jax.pose_columns]).
 WORKSPACE_COLUMNS = (
     "condition_number",
     "max_abs_force",
@@ -428,12 +429,12 @@ WORKSPACE_COLUMNS = (
 
 
 def write_workspace_csv(path, poses, result) -> Path:
-    """Write a workspace map (:func:`gsp_jax.workspace_map` at ``poses``, ``(..., m)``) as the
-    pose columns of its parametrisation (``x, y, z`` in m, then ``psi, theta, phi`` in rad for
-    Z-X-Z, ``qw, qx, qy, qz`` for a quaternion, ...: :func:`gsp_jax.pose_columns`), then
-    ``condition_number``, ``max_abs_force`` (N), ``within_stroke`` and ``near_singular``
-    (0/1) and the :data:`BUILD_COLUMNS`, one row per pose in C order. Atomic: an existing file
-    is replaced only by a complete one."""
+    """Write a workspace map ([`workspace_map`][gsp_jax.workspace_map] at ``poses``, ``(..., m)``)
+    as the pose columns of its parametrisation (``x, y, z`` in m, then ``psi, theta, phi`` in rad
+    for Z-X-Z, ``qw, qx, qy, qz`` for a quaternion, ...: [`pose_columns`][gsp_jax.pose_columns]),
+    then ``condition_number``, ``max_abs_force`` (N), ``within_stroke`` and ``near_singular`` (0/1)
+    and the `BUILD_COLUMNS`, one row per pose in C order. Atomic: an existing file is replaced only
+    by a complete one."""
     names = pose_columns(result.parametrisation)
     poses = np.asarray(poses)
     if poses.shape[-1] != len(names):
@@ -466,9 +467,9 @@ TOLERANCE_COLUMNS = (
 
 
 def write_tolerance_csv(path, poses, result, parametrisation: str = "zxz") -> Path:
-    """Write a tolerance map (:func:`gsp_jax.tolerance_map` at ``poses`` ``(..., m)``) as the
-    pose columns of ``parametrisation`` and the :data:`TOLERANCE_COLUMNS`, one row per pose
-    in C order, atomically."""
+    """Write a tolerance map ([`tolerance_map`][gsp_jax.tolerance_map] at ``poses`` ``(..., m)``) as
+    the pose columns of ``parametrisation`` and the `TOLERANCE_COLUMNS`, one row per pose in C
+    order, atomically."""
     names = pose_columns(parametrisation)
     poses = np.asarray(poses)
     if poses.shape[-1] != len(names):

@@ -17,7 +17,7 @@ from ._reference_jacobians import JACOBIAN_CONVENTIONS, check_convention, refere
 
 @dataclass(frozen=True)
 class JacobianCheckReport:
-    """What :func:`check_jacobian` found over the samples.
+    """What [`check_jacobian`][gsp_jax.check_jacobian] found over the samples.
 
     Attributes:
         max_abs_error: largest ``|hand - auto|`` over all samples and entries.
@@ -33,7 +33,8 @@ class JacobianCheckReport:
         rtol, atol: the tolerances used.
         num_samples: how many samples were evaluated.
         convention: the reference convention compared with (the best match when several were
-            tried; see :data:`gsp_jax.JACOBIAN_CONVENTIONS`), None for an explicit reference.
+            tried; see [`JACOBIAN_CONVENTIONS`][gsp_jax.JACOBIAN_CONVENTIONS]), None for an explicit
+            reference.
         slip: the named slip that explains the hand Jacobian best (``"transposed"``, ...), or
             None.
         diagnosis: one line, e.g. ``"matches 'world' except entry (2, 4): sign"``.
@@ -149,12 +150,12 @@ def check_jacobian(
     Two forms:
 
     * ``check_jacobian(hand, platform, poses, convention="auto")``: ``hand(rho) -> J`` at one
-      pose (NumPy or JAX code). Against :func:`gsp_jax.reference_jacobian`'s ``convention``
-      (see :data:`gsp_jax.JACOBIAN_CONVENTIONS`), or with ``"auto"`` every convention of the
-      hand Jacobian's shape; the report's ``convention`` names the best match. The slips
-      engineers make are recognised by name: a transposed matrix, the v and ω blocks
-      swapped, ω in the other frame, ``R b_i`` written as ``b_i``, rows scaled by ``2q`` or
-      ``1/(2q)``, and signs of single entries or whole columns: ``report.diagnosis`` reads
+      pose (NumPy or JAX code). Against [`reference_jacobian`][gsp_jax.reference_jacobian]'s
+      ``convention`` (see [`JACOBIAN_CONVENTIONS`][gsp_jax.JACOBIAN_CONVENTIONS]), or with
+      ``"auto"`` every convention of the hand Jacobian's shape; the report's ``convention`` names
+      the best match. The slips engineers make are recognised by name: a transposed matrix, the v
+      and ω blocks swapped, ω in the other frame, ``R b_i`` written as ``b_i``, rows scaled by
+      ``2q`` or ``1/(2q)``, and signs of single entries or whole columns: ``report.diagnosis`` reads
       e.g. ``"matches 'world' except entry (2, 4): sign"``.
     * ``check_jacobian(hand, auto, samples)``: ``auto(x) -> J`` an explicit reference (e.g.
       ``jax.jacfwd(f)``) over any samples.
@@ -164,7 +165,7 @@ def check_jacobian(
 
     Args:
         hand_fn: ``x -> J`` for one sample.
-        reference: a :class:`gsp_jax.Platform`, or the reference function ``x -> J``.
+        reference: a [`Platform`][gsp_jax.Platform], or the reference function ``x -> J``.
         samples: poses ``(N, m)`` (or one pose ``(m,)``; m entries in ``parametrisation``),
             or for an explicit reference any ``(N, ...)``.
         convention: ``"auto"`` or one of the conventions (platform form only).
@@ -173,7 +174,7 @@ def check_jacobian(
         rtol, atol: a sample passes when ``max|hand - auto| <= atol + rtol * max|auto|``.
 
     Returns:
-        a :class:`JacobianCheckReport`; ``print`` it for a readable summary.
+        a [`JacobianCheckReport`][gsp_jax.JacobianCheckReport]; ``print`` it for a readable summary.
 
     Example, the classic hand Jacobian with one sign slip::
 

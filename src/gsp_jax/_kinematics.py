@@ -5,7 +5,7 @@ the world frame (metres) and ``R_world_platform = Rz(psi) Rx(theta) Rz(phi)`` (r
 lengths ``q`` in metres. A *twist* coordinate ``dx = (dp_world, dtheta_body)`` is a small
 translation of P in the world frame followed by a small rotation in the platform frame:
 ``p -> p + dp_world``, ``R -> R @ exp(hat(dtheta_body))``. Every function acts on one example;
-batch with :func:`jax.vmap`.
+batch with `jax.vmap`.
 """
 
 from functools import partial
@@ -65,7 +65,7 @@ def psi(
         q: leg lengths, metres, shape ``(6,)``.
         rho: pose ``(x, y, z, psi, theta, phi)``, metres and radians, shape ``(6,)``; or
             ``(x, y, z, c...)`` in another ``parametrisation`` (see
-            :mod:`gsp_jax._parametrisations`: ``"xyz"`` roll-pitch-yaw, ``"quaternion"``, ...).
+            `gsp_jax._parametrisations`: ``"xyz"`` roll-pitch-yaw, ``"quaternion"``, ...).
 
     Returns:
         ``Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i²`` in m², shape ``(6,)``.
@@ -82,7 +82,7 @@ def jacobians(
     *,
     parametrisation: Parametrisation = "zxz",
 ) -> tuple[Float[Array, "6 6"], Float[Array, "6 m"]]:
-    """``(dpsi_dq, dpsi_drho)`` of Ψ, both by :func:`jax.jacfwd`.
+    """``(dpsi_dq, dpsi_drho)`` of Ψ, both by `jax.jacfwd`.
 
     ``dpsi_dq = diag(-2 q)``: Ψ holds ``-q_i²`` (the paper prints ``diag(2 q_i)``, dropping the
     sign; its eq. (15) is right with the true derivative). ``dpsi_drho`` (one column per pose
@@ -98,7 +98,7 @@ def leg_vectors(
     platform: Platform, rho: Float[ArrayLike, " m"], *, parametrisation: Parametrisation = "zxz"
 ) -> Float[Array, "6 3"]:
     """Inverse kinematics: the leg vectors ``l_i = B_i - A_i`` in the world frame, metres
-    (``rho`` as in :func:`psi`)."""
+    (``rho`` as in [`psi`][gsp_jax.psi])."""
     return leg_vectors_pose(platform, *split_pose(rho, parametrisation))
 
 
@@ -106,7 +106,7 @@ def leg_lengths(
     platform: Platform, rho: Float[ArrayLike, " m"], *, parametrisation: Parametrisation = "zxz"
 ) -> Float[Array, "6"]:
     """Inverse kinematics: the leg lengths ``q_i = |l_i|``, metres, shape ``(6,)`` (``rho``
-    as in :func:`psi`)."""
+    as in [`psi`][gsp_jax.psi])."""
     return jnp.linalg.norm(leg_vectors(platform, rho, parametrisation=parametrisation), axis=-1)
 
 
@@ -126,7 +126,8 @@ def twist_jacobian(
 
     Row i is ``2 (l_i, r_Bi × R^T l_i)``. Regular at ``theta = 0``; singular only where the
     mechanism is. ``dpsi_drho = twist_jacobian @ blockdiag(I3, Γ1)`` (Γ1 of eq. (10)). Other
-    conventions (ω in the world frame, unit rows, ...): :func:`gsp_jax.reference_jacobian`.
+    conventions (ω in the world frame, unit rows, ...):
+    [`reference_jacobian`][gsp_jax.reference_jacobian].
 
     Returns:
         shape ``(6, 6)``: rows m², translational columns per metre, rotational per radian.
@@ -141,7 +142,7 @@ def analytic_jacobian(
 
     ``q_dot = J @ (v_world, omega_world)``: row i is ``(u_i, (R b_i) × u_i)`` with ``u_i`` the
     unit leg vector. Relation: ``twist_jacobian = diag(2q) @ J @ blockdiag(I3, R)``; it is
-    :func:`gsp_jax.reference_jacobian`'s ``"world"`` convention, there by autodiff.
+    [`reference_jacobian`][gsp_jax.reference_jacobian]'s ``"world"`` convention, there by autodiff.
     """
     p_world, R = split_pose(rho, parametrisation)
     legs_world = leg_vectors_pose(platform, p_world, R)
@@ -186,8 +187,8 @@ def _condition_and_smallest(A):
 
 @jax.jit
 def homogenised_condition(J, q, length) -> Array:
-    """``condition_number`` of :class:`SingularityMeasures` alone (one SVD rather than two):
-    what force analyses flag by."""
+    """``condition_number`` of [`SingularityMeasures`][gsp_jax.SingularityMeasures] alone (one SVD
+    rather than two): what force analyses flag by."""
     return _condition_and_smallest(homogenised_jacobian(J, q, length))[0]
 
 
@@ -211,10 +212,10 @@ def singularity_measures(
 
     Args:
         platform: the manipulator.
-        rho: pose, metres and radians, shape ``(6,)`` (or as in :func:`psi` for another
+        rho: pose, metres and radians, shape ``(6,)`` (or as in [`psi`][gsp_jax.psi] for another
             ``parametrisation``; the measures are of the mechanism, whatever it is).
         length_scale: L in metres for the homogenised measures (default: RMS radius
-            of the platform anchors, :func:`characteristic_length`).
+            of the platform anchors, [`characteristic_length`][gsp_jax.characteristic_length]).
         threshold: homogenised condition number above which the pose is flagged near-singular
             (default ``NEAR_SINGULAR_CONDITION = 1e3``: leg forces then amplify the load on the
             platform a thousandfold).
@@ -227,11 +228,11 @@ def singularity_measures(
 
 
 class ForwardKinematicsResult(NamedTuple):
-    """Result of :func:`forward_kinematics`.
+    """Result of [`forward_kinematics`][gsp_jax.forward_kinematics].
 
     Attributes:
         rho: pose ``(x, y, z, psi, theta, phi)``, metres and radians; its Euler angles are on
-            the branch nearest ``rho0`` (see :func:`gsp_jax.euler_angles`).
+            the branch nearest ``rho0`` (see [`euler_angles`][gsp_jax.euler_angles]).
         position: platform origin in the world frame, metres, shape ``(3,)``.
         rotation: ``R_world_platform``, shape ``(3, 3)`` (regular where ``rho`` is not: θ = 0).
         converged: whether ``max |leg_lengths - q| <= tol`` was reached.
@@ -290,9 +291,9 @@ def forward_kinematics(
 ) -> ForwardKinematicsResult:
     """The pose whose leg lengths are ``q``, by Newton–Raphson on Ψ from the guess ``rho0``.
 
-    Steps are taken in twist coordinates (:func:`twist_jacobian`), so θ = 0 is a regular point.
-    Differentiable in ``q`` and ``platform`` by implicit differentiation (the loop is not
-    unrolled); the derivatives of ``position`` and ``rotation`` exist wherever the mechanism is
+    Steps are taken in twist coordinates ([`twist_jacobian`][gsp_jax.twist_jacobian]), so θ = 0 is a
+    regular point. Differentiable in ``q`` and ``platform`` by implicit differentiation (the loop is
+    not unrolled); the derivatives of ``position`` and ``rotation`` exist wherever the mechanism is
     regular, those of ``rho``'s Euler angles only away from θ = 0.
 
     Args:
@@ -306,10 +307,11 @@ def forward_kinematics(
             ``1e3 · eps · max(q)`` of the dtype: ~2e-13 m per metre of leg in float64).
         max_iter: Newton step limit.
         parametrisation: how ``rho0`` and the returned ``rho`` write the orientation (see
-            :mod:`gsp_jax._parametrisations`); the solve itself never uses it.
+            `gsp_jax._parametrisations`); the solve itself never uses it.
 
     Returns:
-        a :class:`ForwardKinematicsResult`; an unreachable leg set gives ``converged = False``.
+        a [`ForwardKinematicsResult`][gsp_jax.ForwardKinematicsResult]; an unreachable leg set gives
+        ``converged = False``.
     """
     check_array("q", q, (6,), positive=True)
     check_array("rho0", rho0, (pose_size(parametrisation),))
@@ -357,7 +359,7 @@ def sample_poses(
 
     Returns:
         shape ``(num, m)``, dtype of ``center``. Not checked against stroke limits: see
-        :func:`leg_lengths`.
+        [`leg_lengths`][gsp_jax.leg_lengths].
     """
     check_array("center", center, (pose_size(parametrisation),))
     center = jnp.asarray(center)
@@ -384,7 +386,7 @@ def leg_accelerations(
     parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "6"]:
     """q̈ = (∂q/∂ρ) ρ̈ + ρ̇ᵀ (∂²q/∂ρ²) ρ̇, by nested jvp of the leg lengths, m/s² (one state;
-    batch with vmap; ``rho`` as in :func:`psi`)."""
+    batch with vmap; ``rho`` as in [`psi`][gsp_jax.psi])."""
     rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
 
     def q(r):

@@ -4,7 +4,7 @@ forward dynamics by integrating them.
 The platform's kinetic and potential energy are written once, in generalised coordinates
 ``rho = (x, y, z, psi, theta, phi)`` or the position and three orientation coordinates of
 another minimal parametrisation (roll-pitch-yaw, yaw-pitch-roll, the rotation vector; see
-:mod:`gsp_jax._parametrisations`); the mass matrix, the Coriolis, centrifugal and gravity
+`gsp_jax._parametrisations`); the mass matrix, the Coriolis, centrifugal and gravity
 terms all come from autodiff of the Lagrangian ``L = T - V``:
 
 ``M(ρ) ρ̈ + h(ρ, ρ̇) = τ``,  ``M = ∂²T/∂ρ̇²``,  ``h = (∂²L/∂ρ̇∂ρ) ρ̇ - ∂L/∂ρ``,
@@ -13,12 +13,12 @@ with the generalised forces of the actuators ``τ_Q = (∂q/∂ρ)ᵀ Q`` (virtu
 of the working wrench ``τ_H = Kᵀ (f_world, Rᵀ m_world)`` (K = K1 of (12), or
 ``blockdiag(I, Γ)`` in another parametrisation) and, optionally, of the joints' friction
 ``τ_F``. The legs are massless, as in the paper, unless ``legs`` are given (cylinder
-and piston per leg, Tsai's no-spin model, see :mod:`gsp_jax._legs`). Three coordinates cannot
+and piston per leg, Tsai's no-spin model, see `gsp_jax._legs`). Three coordinates cannot
 cover all orientations: M is singular where Γ is (Z-X-Z at θ = 0, roll-pitch-yaw at pitch =
 ±π/2, the rotation vector at a full turn), and these functions are for poses away from
-there; the virtual-work route (:func:`gsp_jax.actuator_forces`) is regular everywhere.
+there; the virtual-work route ([`actuator_forces`][gsp_jax.actuator_forces]) is regular everywhere.
 Quaternions and matrices are not minimal coordinates (M would be singular everywhere): they
-are refused; convert them with :func:`gsp_jax.convert_pose`.
+are refused; convert them with [`convert_pose`][gsp_jax.convert_pose].
 """
 
 from collections.abc import Callable
@@ -202,7 +202,7 @@ def actuator_forces_lagrange(
 ) -> Float[Array, "6"]:
     """Actuator forces Q from Lagrange's equations: ``(∂q/∂ρ)ᵀ Q = M ρ̈ + h - τ_H - τ_F``.
 
-    Same conventions as :func:`gsp_jax.actuator_forces` (Q pushing-positive, wrench
+    Same conventions as [`actuator_forces`][gsp_jax.actuator_forces] (Q pushing-positive, wrench
     ``(f_world, m_world)`` at P, ``legs`` and ``friction`` likewise; τ_F the friction's
     generalised force); a cross-check of it, not regular where Γ is singular (θ = 0 for
     Z-X-Z). ``parametrisation``: of ρ and its rates, three orientation coordinates (zxz,
@@ -233,7 +233,7 @@ def _applied_less_bias(platform, rho, rho_dot, loads: Loads, parametrisation):
 
 
 def _lagrange_state_forces(platform, rho, rho_dot, rho_ddot, loads, parametrisation):
-    """The per-state program of :func:`actuator_forces_lagrange`."""
+    """The per-state program of [`actuator_forces_lagrange`][gsp_jax.actuator_forces_lagrange]."""
     M = mass_matrix(platform, rho, loads.legs, parametrisation=parametrisation)
     tau = M @ rho_ddot - _applied_less_bias(platform, rho, rho_dot, loads, parametrisation)
     return solve(_leg_jacobian(platform, rho, parametrisation).T, tau)
@@ -287,8 +287,8 @@ def forward_dynamics(
         dt: step, s; steps: number of steps; t0: start time, s.
         external_wrench: constant working wrench ``(f_world, m_world)`` at P.
         gravity: m/s².
-        legs: optional :class:`gsp_jax.Legs`; Q is then the force in the prismatic joints.
-        friction: optional :class:`gsp_jax.JointFriction`, acting against the motion (the
+        legs: optional [`Legs`][gsp_jax.Legs]; Q is then the force in the prismatic joints.
+        friction: optional [`JointFriction`][gsp_jax.JointFriction], acting against the motion (the
             smoothed Coulomb term makes the equations stiff near zero leg speed: keep
             ``dt`` well below ``smoothing_speed`` over the legs' accelerations).
         parametrisation: the generalised coordinates: zxz (default), xyz, zyx or rotvec.

@@ -1,14 +1,14 @@
 """Parametrised anchor layouts: what a design optimiser moves.
 
 A layout is a small pytree of design parameters (NamedTuple of arrays) that
-:meth:`anchors` maps, differentiably, to the two anchor arrays of a :class:`Platform`:
+`anchors` maps, differentiably, to the two anchor arrays of a [`Platform`][gsp_jax.Platform]:
 base anchors A_i in the world frame and platform anchors B_i in the platform frame, metres.
 Layouts with a ``height`` place the base plane at world ``z = home_z - height``, where
 ``home_z`` is the height of the platform origin at the home pose (level, above the world
 origin) given by the design problem; the platform plane is the platform frame's ``z = 0``.
 
-Leg order follows :func:`semi_regular_platform`: base anchors of legs (0, 1), (2, 3), (4, 5)
-form pairs, platform anchors of legs (1, 2), (3, 4), (5, 0).
+Leg order follows [`semi_regular_platform`][gsp_jax.semi_regular_platform]: base anchors of legs (0,
+1), (2, 3), (4, 5) form pairs, platform anchors of legs (1, 2), (3, 4), (5, 0).
 """
 
 from typing import NamedTuple
@@ -198,9 +198,10 @@ def semi_regular_platform(
     platform_half_angle: float,
     **kwargs,
 ) -> Platform:
-    """A :class:`Platform` with a :class:`SemiRegularLayout`, base plane at world z = 0.
+    """A [`Platform`][gsp_jax.Platform] with a [`SemiRegularLayout`][gsp_jax.SemiRegularLayout],
+    base plane at world z = 0.
 
-    Angles in radians. Extra keyword arguments are passed to :class:`Platform`.
+    Angles in radians. Extra keyword arguments are passed to [`Platform`][gsp_jax.Platform].
     """
     layout = SemiRegularLayout(
         *(jnp.asarray(x, float) for x in (base_radius, platform_radius)),
@@ -212,7 +213,8 @@ def semi_regular_platform(
 
 
 def initial_layout(kind: str, platform: Platform, home_z) -> Layout:
-    """A starting layout of ``kind`` (a key of :data:`LAYOUTS`) taken from ``platform``.
+    """A starting layout of ``kind`` (a key of [`LAYOUTS`][gsp_jax.LAYOUTS]) taken from
+    ``platform``.
 
     ``"free"`` and ``"symmetric"`` take its anchors (legs 0 and 1 for the latter). The
     parametric kinds match its mean anchor radii and its base height below ``home_z``:

@@ -23,7 +23,7 @@ def solve(A: Array, b: Array) -> Array:
 
     Backward stable without pivoting, so every system runs the same multiply-adds: there is no
     data-dependent row choice, which keeps the code elementwise when evaluated entry by entry
-    over a batch (:mod:`gsp_jax._entrywise`). Error about ``cond(A) * eps`` relative, like
+    over a batch (`gsp_jax._entrywise`). Error about ``cond(A) * eps`` relative, like
     LAPACK's pivoted LU (tested to cond 1e8).
 
     Args:
@@ -44,7 +44,7 @@ def solve(A: Array, b: Array) -> Array:
 
 
 def solve_columns(A: Array, B: Array) -> Array:
-    """``X`` with ``A @ X = B``, ``B`` ``(n, k)``: :func:`solve` for each column (the inverse
+    """``X`` with ``A @ X = B``, ``B`` ``(n, k)``: `solve` for each column (the inverse
     for ``B = I``)."""
     return jax.vmap(solve, (None, 1), 1)(A, B)
 
@@ -72,7 +72,7 @@ def _triangularise(A: Array, b: Array | None):
 def frobenius_condition(A: Array) -> Array:
     """``‖A‖_F ‖A⁻¹‖_F`` of a square matrix: at least its 2-norm condition number and at most
     ``n`` times it, so it bounds the condition number from both sides at the cost of one QR
-    (``‖A⁻¹‖_F = ‖R⁻¹‖_F``), elementwise like :func:`solve`. Inf or NaN where ``A`` is exactly
+    (``‖A⁻¹‖_F = ‖R⁻¹‖_F``), elementwise like `solve`. Inf or NaN where ``A`` is exactly
     singular."""
     R, _ = _triangularise(A, None)
     n = A.shape[0]
@@ -147,7 +147,7 @@ def singular_values(A: Array) -> Array:
 def _descending(x: Array) -> Array:
     """``x`` (static length n) sorted largest first by an odd-even transposition network of
     ``max``/``min``: n rounds of compare-exchanges, the same for every input, so elementwise
-    (in :mod:`gsp_jax._entrywise`'s subset, unlike ``sort``). NaN propagates through the pairs
+    (in `gsp_jax._entrywise`'s subset, unlike ``sort``). NaN propagates through the pairs
     it meets instead of sorting last."""
     v = [x[i] for i in range(x.shape[0])]
     for r in range(len(v)):

@@ -1,7 +1,7 @@
 """What acts on the platform besides its actuators, as one pytree: the working wrench, gravity,
 the joints' friction and the legs' mass.
 
-Every per-state program takes one :class:`Loads` rather than its parts one by one, so that
+Every per-state program takes one [`Loads`][gsp_jax.Loads] rather than its parts one by one, so that
 adding a load touches the bundle and its readers, not every signature between them. Absent
 parts are ``None``: an empty subtree, folded away by the entrywise evaluation.
 """
@@ -25,8 +25,8 @@ class Loads(NamedTuple):
         external_wrench: working wrench ``(f_world, m_world)`` at P, N and N m, ``(6,)``, or
             None (no working wrench).
         gravity: m/s² along -z of the world (0 switches gravity off).
-        friction: :class:`gsp_jax.JointFriction`, or None.
-        legs: :class:`gsp_jax.Legs` (masses and inertias), or None (massless legs).
+        friction: [`JointFriction`][gsp_jax.JointFriction], or None.
+        legs: [`Legs`][gsp_jax.Legs] (masses and inertias), or None (massless legs).
     """
 
     external_wrench: Array | None = None
@@ -46,7 +46,7 @@ def batch_states(rho, rho_dot, rho_ddot, loads: Loads) -> tuple[tuple, Loads]:
 
 
 def state_of(states: tuple, loads: Loads):
-    """The inverse of :func:`batch_states` for one state: ``(rho, rho_dot, rho_ddot, loads)``."""
+    """The inverse of `batch_states` for one state: ``(rho, rho_dot, rho_ddot, loads)``."""
     rho, rho_dot, rho_ddot, *wrench = states
     if wrench:
         loads = loads._replace(external_wrench=wrench[0])

@@ -127,9 +127,9 @@ def _forces(platform, rho, gravity, legs):
 
 
 def _example_arrays(platform, poses, track, legs):
-    """Every array of :func:`paper_example` in one compiled program: the gravity-on and
-    gravity-off forces are one vmap over the six points and the track (gravity per row), so
-    the program holds each per-state function once."""
+    """Every array of [`paper_example`][gsp_jax.paper_example] in one compiled program: the
+    gravity-on and gravity-off forces are one vmap over the six points and the track (gravity per
+    row), so the program holds each per-state function once."""
     n = poses.shape[0]
     q = jax.vmap(leg_lengths, (None, 0))(platform, poses)
     dpsi_drho = jax.vmap(lambda qq, r: jacobians(platform, qq, r)[1])(q, poses)
@@ -155,8 +155,9 @@ def paper_example(
     that of (15) evaluated with ∂Ψ/∂q = +diag(2q) as printed (the derivative of its Ψ is
     -diag(2q)). The dense track joins the six points by straight segments in
     ``(x, y, z, psi, theta, phi)`` with the same §7f motion everywhere. Table 3 is also
-    recomputed with ``legs`` (full physics; by default :data:`ILLUSTRATIVE_LEGS`), to show
-    what the paper's massless legs leave out. Needs float64.
+    recomputed with ``legs`` (full physics; by default
+    [`ILLUSTRATIVE_LEGS`][gsp_jax.ILLUSTRATIVE_LEGS]), to show what the paper's massless legs leave
+    out. Needs float64.
     """
     platform = paper_platform()
     poses_np = np.asarray(paper_poses())

@@ -44,7 +44,8 @@ def paper_report(out_dir, *, plot: bool, legs: Legs | None = None) -> dict:
     Args:
         out_dir: folder for the track plot ``paper_track.png``, written only with ``plot``.
         plot: draw the plot (``data["plot"]`` is its path, else None).
-        legs: legs for the Table 3 re-run with legs (default: :data:`ILLUSTRATIVE_LEGS`).
+        legs: legs for the Table 3 re-run with legs (default:
+            [`ILLUSTRATIVE_LEGS`][gsp_jax.ILLUSTRATIVE_LEGS]).
     """
     r = paper_example(legs=ILLUSTRATIVE_LEGS if legs is None else legs)
     variants = {}
@@ -118,8 +119,8 @@ def _force_fmt(v):
 
 
 def format_paper_report(data: dict) -> str:
-    """The text of a :func:`paper_report` (no trailing newline): the tables side by side with
-    the paper's, their differences, and what cannot be matched and why."""
+    """The text of a [`paper_report`][gsp_jax.paper_report] (no trailing newline): the tables side
+    by side with the paper's, their differences, and what cannot be matched and why."""
     lines = ["gsp-jax paper: the example of §7, recomputed\n", "Conventions:"]
     lines += [f"  {key}: {text}" for key, text in data["conventions"].items()]
     t2 = data["table2"]

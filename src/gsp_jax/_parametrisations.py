@@ -21,9 +21,9 @@ name            ``c``  ``R_world_platform``
 ``"matrix"``    9      ``R`` itself, row by row.
 ==============  =====  ==========================================================================
 
-Angles in radians. The rate maps come from :func:`rotation_from_coordinates` by ``jax.jvp``:
-``hat(omega_body) = Rᵀ Ṙ``; nothing is derived by hand. Every function acts on one example;
-batch with :func:`jax.vmap`.
+Angles in radians. The rate maps come from
+[`rotation_from_coordinates`][gsp_jax.rotation_from_coordinates] by ``jax.jvp``: ``hat(omega_body) =
+Rᵀ Ṙ``; nothing is derived by hand. Every function acts on one example; batch with `jax.vmap`.
 """
 
 from typing import Literal
@@ -91,10 +91,11 @@ def rotation_from_coordinates(
 ) -> Float[Array, "3 3"]:
     """``R_world_platform`` of orientation coordinates (see the module's table).
 
-    >>> import jax.numpy as jnp
-    >>> R = rotation_from_coordinates(jnp.array([0.0, 0.5, 0.0]), "xyz")  # pitch 0.5 rad
-    >>> round(float(R[0, 2]), 6)  # sin(0.5)
-    0.479426
+    Examples:
+        >>> import jax.numpy as jnp
+        >>> R = rotation_from_coordinates(jnp.array([0.0, 0.5, 0.0]), "xyz")  # pitch 0.5 rad
+        >>> round(float(R[0, 2]), 6)  # sin(0.5)
+        0.479426
     """
     n = check_parametrisation(parametrisation)
     c = jnp.asarray(coordinates)
@@ -194,7 +195,7 @@ def coordinates_from_rotation(
     reference: Float[ArrayLike, " n"] | None = None,
 ) -> Float[Array, " n"]:
     """Orientation coordinates of a rotation matrix, inverse of
-    :func:`rotation_from_coordinates`.
+    [`rotation_from_coordinates`][gsp_jax.rotation_from_coordinates].
 
     Euler-type angles and quaternions have two branches: the one nearest ``reference`` (the
     coordinates of a nearby orientation, e.g. the previous sample) is returned, angles shifted
@@ -240,12 +241,13 @@ def convert_pose(
 ) -> Float[Array, " k"]:
     """A pose ``(x, y, z, c...)`` written in ``source`` rewritten in ``target`` (the position
     unchanged; ``reference``: a nearby pose in ``target``, choosing the branch, see
-    :func:`coordinates_from_rotation`).
+    [`coordinates_from_rotation`][gsp_jax.coordinates_from_rotation]).
 
-    >>> import jax.numpy as jnp
-    >>> pitch = jnp.array([0.0, 0.0, 1.0, 0.0, 0.2, 0.0])         # roll, pitch, yaw
-    >>> [round(float(x), 6) for x in convert_pose(pitch, "xyz", "zyx")]
-    [0.0, 0.0, 1.0, 0.0, 0.2, 0.0]
+    Examples:
+        >>> import jax.numpy as jnp
+        >>> pitch = jnp.array([0.0, 0.0, 1.0, 0.0, 0.2, 0.0])         # roll, pitch, yaw
+        >>> [round(float(x), 6) for x in convert_pose(pitch, "xyz", "zyx")]
+        [0.0, 0.0, 1.0, 0.0, 0.2, 0.0]
     """
     pose = jnp.asarray(pose)
     size = pose_size(source)
@@ -266,7 +268,7 @@ def body_rate_matrix(
 ) -> Float[Array, "3 n"]:
     """Γ with ``omega_body = Γ @ c_dot``: the map from coordinate rates to the platform-frame
     angular velocity (for ``"zxz"`` the paper's Γ1 of eq. (10)), from ``hat(ω) = Rᵀ Ṙ`` by
-    ``jax.jvp`` of :func:`rotation_from_coordinates`."""
+    ``jax.jvp`` of [`rotation_from_coordinates`][gsp_jax.rotation_from_coordinates]."""
     c = jnp.asarray(coordinates)
 
     def omega(c_dot):
@@ -284,8 +286,9 @@ def motion_from_pose(
 ) -> RigidMotion:
     """The twist form of a motion given by a pose and its two time derivatives in
     ``parametrisation``: ``omega = Γ ċ`` and ``epsilon = Γ c̈ + Γ̇ ċ`` (Γ of
-    :func:`body_rate_matrix`, Γ̇ by ``jax.jvp``). Z-X-Z keeps the paper's Γ1 of eq. (10),
-    :func:`gsp_jax.motion_from_euler` (the same map: the tests compare them)."""
+    [`body_rate_matrix`][gsp_jax.body_rate_matrix], Γ̇ by ``jax.jvp``). Z-X-Z keeps the paper's Γ1
+    of eq. (10), [`motion_from_euler`][gsp_jax.motion_from_euler] (the same map: the tests compare
+    them)."""
     if parametrisation == "zxz":
         return motion_from_euler(pose, pose_dot, pose_ddot)
     pose, pose_dot, pose_ddot = (jnp.asarray(x) for x in (pose, pose_dot, pose_ddot))

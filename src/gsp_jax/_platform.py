@@ -47,14 +47,14 @@ class Platform:
         base_joint_limit, platform_joint_limit: cone half-angle of each joint, rad, ``(6,)``
             (a scalar is broadcast), in ``(0, π]``: the angle between the leg (u_i from A_i
             to B_i at the base, -u_i at the platform) and the joint's axis may not exceed it.
-            Default π: no limit (see :mod:`gsp_jax._buildability`).
+            Default π: no limit (see `gsp_jax._buildability`).
         leg_diameter: least distance two legs' axes (the segments A_iB_i) may come to, m,
             ``()``; default 0: not checked.
         leg_offsets: what each leg's encoder reads beyond the leg's true length (the A_i–B_i
             distance), m, ``(6,)`` (a scalar is broadcast); default 0. A reading is
             ``q_i + leg_offsets_i``; ``leg_min`` and ``leg_max`` bound the readings, the
-            numbers the controller limits (see :func:`leg_readings`). Identified by
-            :func:`gsp_jax.calibrate`; a platform file holds it in its ``calibration``
+            numbers the controller limits (see [`leg_readings`][gsp_jax.leg_readings]). Identified
+            by [`calibrate`][gsp_jax.calibrate]; a platform file holds it in its ``calibration``
             section.
 
     Axes given as non-unit vectors are normalised; a zero axis is refused.

@@ -5,8 +5,8 @@ result.
 
 The contract is SPMD, as JAX's own: every process runs the same script and calls the library
 with the same arguments, in the same order (each builds the same grid, or reads the same file).
-The pieces follow :func:`gsp_jax._pieces.pieces_for` (equal pieces, the last shifted back),
-and the results are gathered with :func:`jax.experimental.multihost_utils.process_allgather`
+The pieces follow `_pieces.pieces_for` (equal pieces, the last shifted back),
+and the results are gathered with `jax.experimental.multihost_utils.process_allgather`
 (on CPU through the gloo collectives: ``jax.config.update("jax_cpu_collectives_implementation",
 "gloo")`` before ``jax.distributed.initialize``). Each state is computed by the same per-state
 program as in one process, and the evaluator is chosen for the whole batch (not for a

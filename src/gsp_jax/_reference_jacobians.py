@@ -1,6 +1,6 @@
 """Reference Jacobians in the conventions engineers derive by hand, every one by ``jax.jacfwd``
 of the leg-vector function (or of Ψ), none written out: what a hand Jacobian is checked
-against (:func:`gsp_jax.check_jacobian`).
+against ([`check_jacobian`][gsp_jax.check_jacobian]).
 
 ==================  ===========================================  =================================
 convention          maps                                         row i
@@ -10,7 +10,7 @@ convention          maps                                         row i
 ``"body"``          ``(v, ω_body) -> q̇``                         ``(u_i, b_i × Rᵀ u_i)``
 ``"world-psi"``     ``(v, ω_world) -> Ψ̇``                        ``2 q_i`` times ``"world"``'s
 ``"body-psi"``      ``(v, ω_body) -> Ψ̇``                         ``2 q_i`` times ``"body"``'s:
-                                                                 :func:`gsp_jax.twist_jacobian`
+                                                                 [`twist_jacobian`][gsp_jax.twist_jacobian]
 ``"pose"``          ``ρ̇ -> q̇``                                   ``∂q_i/∂ρ`` in the pose's
                                                                  parametrisation, ``(6, m)``
 ``"pose-psi"``      ``ρ̇ -> Ψ̇`` at fixed q                        ``∂Ψ_i/∂ρ``: eq. (1)'s ∂Ψ/∂ρ
@@ -21,7 +21,7 @@ convention          maps                                         row i
 ``v`` is the world-frame velocity of the platform point ``point`` (platform frame, metres;
 default its origin P), ``u_i`` the unit vector from A_i to B_i, ``b_i`` the platform anchor in
 the platform frame, ``R = R_world_platform``. Columns: m/s and rad/s; rows m/s (``"psi"``:
-m²/s). Every function acts on one pose; batch with :func:`jax.vmap`.
+m²/s). Every function acts on one pose; batch with `jax.vmap`.
 """
 
 from typing import Literal, get_args
@@ -48,7 +48,8 @@ Convention = Literal[
     "forward-body",
 ]
 
-#: The conventions of :func:`reference_jacobian`, in the order of the module's table.
+#: The conventions of [`reference_jacobian`][gsp_jax.reference_jacobian], in the order of the
+#: module's table.
 JACOBIAN_CONVENTIONS: tuple[str, ...] = get_args(Convention)
 
 
@@ -102,12 +103,13 @@ def reference_jacobian(
     Returns:
         ``(6, 6)``, or ``(6, m)`` for ``"pose"`` and ``"pose-psi"``.
 
-    >>> import gsp_jax
-    >>> platform = gsp_jax.paper_platform()
-    >>> rho = gsp_jax.paper_poses()[0]
-    >>> J = reference_jacobian(platform, rho, "world")
-    >>> bool(abs(J - gsp_jax.analytic_jacobian(platform, rho)).max() < 1e-6)
-    True
+    Examples:
+        >>> import gsp_jax
+        >>> platform = gsp_jax.paper_platform()
+        >>> rho = gsp_jax.paper_poses()[0]
+        >>> J = reference_jacobian(platform, rho, "world")
+        >>> bool(abs(J - gsp_jax.analytic_jacobian(platform, rho)).max() < 1e-6)
+        True
     """
     check_convention(convention)
     p_world, R = split_pose(rho, parametrisation)
@@ -138,8 +140,8 @@ def jacobian_rate(
     parametrisation: Parametrisation = "zxz",
     point: Float[ArrayLike, "3"] | None = None,
 ) -> Float[Array, "6 k"]:
-    """J̇, the time derivative of :func:`reference_jacobian` along a motion through ``rho``
-    with pose rates ``rho_dot`` (in ``parametrisation``), by ``jax.jvp``; it enters
+    """J̇, the time derivative of [`reference_jacobian`][gsp_jax.reference_jacobian] along a motion
+    through ``rho`` with pose rates ``rho_dot`` (in ``parametrisation``), by ``jax.jvp``; it enters
     ``q̈ = J ẋ' + J̇ x'`` for a twist ``x'``. Units: the Jacobian's per second."""
     rho, rho_dot = jnp.asarray(rho), jnp.asarray(rho_dot)
     if rho_dot.shape != rho.shape:

@@ -7,7 +7,7 @@ Conventions (used throughout the library):
   written in the platform frame to the world frame.
 * Angular velocities are *body* (platform-frame) vectors unless a name says ``_world``:
   ``R_dot = R @ hat(omega_body)``.
-* All functions act on one example; batch with :func:`jax.vmap`.
+* All functions act on one example; batch with `jax.vmap`.
 """
 
 import jax.numpy as jnp
@@ -40,9 +40,10 @@ def rotation_matrix(angles: Float[ArrayLike, "3"]) -> Float[Array, "3 3"]:
     Returns:
         ``Rz(psi) @ Rx(theta) @ Rz(phi)``, shape ``(3, 3)``; the paper's R01.
 
-    >>> import jax.numpy as jnp
-    >>> rotation_matrix(jnp.zeros(3)).tolist()
-    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    Examples:
+        >>> import jax.numpy as jnp
+        >>> rotation_matrix(jnp.zeros(3)).tolist()
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     """
     psi, theta, phi = jnp.asarray(angles)
     return _rot_z(psi) @ _rot_x(theta) @ _rot_z(phi)

@@ -74,7 +74,7 @@ class SizingReport:
         limits_given: which of ``base_joint_limit``, ``platform_joint_limit`` and
             ``leg_diameter`` the platform sets (a check it does not set passes by default,
             and the report says so).
-        drive: :class:`DriveSizing` where a drive was given, else None.
+        drive: [`DriveSizing`][gsp_jax.DriveSizing] where a drive was given, else None.
         calibrated: the platform has leg offsets: the stroke columns are readings.
     """
 
@@ -190,9 +190,9 @@ def sizing_report(
     platform: Platform, times, analysis: ForceAnalysis, drive: BallScrewDrive | None = None
 ) -> SizingReport:
     """Peak and RMS force, peak power and speed, stroke used and when the worst case happens,
-    from a :class:`gsp_jax.ForceAnalysis` of one trajectory sampled at ``times`` ``(T,)``;
-    with a ``drive``, also what its motors must deliver (:class:`DriveSizing`), exact at the
-    samples (q̈ from the analysis, not differenced)."""
+    from a [`ForceAnalysis`][gsp_jax.ForceAnalysis] of one trajectory sampled at ``times`` ``(T,)``;
+    with a ``drive``, also what its motors must deliver ([`DriveSizing`][gsp_jax.DriveSizing]),
+    exact at the samples (q̈ from the analysis, not differenced)."""
     t = np.asarray(times)
     Q = np.asarray(analysis.forces)
     q = np.asarray(analysis.leg_lengths) + np.asarray(platform.leg_offsets)  # readings

@@ -2,7 +2,7 @@
 and the rates of a pose log from its (smoothed) spline or from logged rate columns.
 
 Everything here is NumPy float64 on logged data, outside ``jit``; the spline runs in float64
-whatever JAX's default (``jax.enable_x64`` inside). :mod:`gsp_jax._derivative_noise` says when
+whatever JAX's default (``jax.enable_x64`` inside). `gsp_jax._derivative_noise` says when
 smoothing is needed.
 """
 
@@ -37,8 +37,8 @@ def smooth_samples(
 ) -> np.ndarray:
     """Zero-phase low-pass filter of logged poses at ``cutoff_hz``, before any derivative.
 
-    A Butterworth filter (:func:`scipy.signal.butter`, second-order sections) run forward and
-    backward (:func:`scipy.signal.sosfiltfilt`): zero phase, so the smoothed poses, and the
+    A Butterworth filter (`scipy.signal.butter`, second-order sections) run forward and
+    backward (`scipy.signal.sosfiltfilt`): zero phase, so the smoothed poses, and the
     forces from them, do not lag the log; Butterworth's pass band is maximally flat, so the
     motion below the cutoff keeps its amplitude. Running it twice squares the gain: the
     effective order is ``2 * order`` (8 by default) and the gain at the cutoff is 1/2 (-6 dB).
@@ -50,7 +50,7 @@ def smooth_samples(
     the first and last ~1/cutoff_hz seconds. The reflection keeps value and slope at the ends,
     not curvature, so accelerations that do not vanish at the ends still blur there.
 
-    The orientation is made continuous first (:func:`continuous_orientation`: Euler-type
+    The orientation is made continuous first (`continuous_orientation`: Euler-type
     angles unwrapped, because a jump of 2π is not motion; a quaternion's sign flips joined) and
     is returned so. A filtered quaternion is not exactly unit: the library normalises it.
 
@@ -72,7 +72,8 @@ def smooth_samples(
 
 
 def lowpass(times: np.ndarray, values: np.ndarray, cutoff_hz, order) -> np.ndarray:
-    """:func:`smooth_samples` without the unwrapping, for any number of columns."""
+    """[`smooth_samples`][gsp_jax.smooth_samples] without the unwrapping, for any number of columns.
+    """
     from scipy import signal  # here, not at import: it would be most of `import gsp_jax`
 
     order = check_count("order", order)
@@ -103,8 +104,8 @@ def lowpass(times: np.ndarray, values: np.ndarray, cutoff_hz, order) -> np.ndarr
 
 def spline_poses(times, poses, cutoff_hz, parametrisation) -> np.ndarray:
     """The poses of a checked log as a spline is fitted to them: orientation continuous
-    (:func:`continuous_orientation`), low-passed at ``cutoff_hz`` if given
-    (:func:`smooth_samples`)."""
+    (`continuous_orientation`), low-passed at ``cutoff_hz`` if given
+    ([`smooth_samples`][gsp_jax.smooth_samples])."""
     if cutoff_hz is None:
         return continuous_orientation(poses, parametrisation)
     return smooth_samples(times, poses, cutoff_hz, parametrisation=parametrisation)
@@ -115,15 +116,15 @@ def rates_from_samples(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(rho, rho_dot, rho_ddot)`` at the rows of a pose log, for the force analysis.
 
-    The poses are smoothed by :func:`smooth_samples` when ``cutoff_hz`` is given (the CLI's
-    ``--smooth HZ``), then the natural C² spline through them (:func:`gsp_jax.fit_spline`)
-    gives the rates at the rows. The angles are unwrapped in either case, since a 2π jump
-    would otherwise be a spike in the rates. Where ``velocities`` or ``accelerations`` are
-    given (logged by the controller), they are returned as given instead of the spline's:
-    not smoothed, and not checked against the poses. In another ``parametrisation`` the
-    orientation coordinates are smoothed and splined as they are, angles unwrapped where
-    they are angles (``"xyz"``, ``"zyx"``); a quaternion log's signs are made continuous
-    (``q`` and ``-q`` are one rotation) before (:func:`continuous_orientation`).
+    The poses are smoothed by [`smooth_samples`][gsp_jax.smooth_samples] when ``cutoff_hz`` is given
+    (the CLI's ``--smooth HZ``), then the natural C² spline through them
+    ([`fit_spline`][gsp_jax.fit_spline]) gives the rates at the rows. The angles are unwrapped in
+    either case, since a 2π jump would otherwise be a spike in the rates. Where ``velocities`` or
+    ``accelerations`` are given (logged by the controller), they are returned as given instead of
+    the spline's: not smoothed, and not checked against the poses. In another ``parametrisation``
+    the orientation coordinates are smoothed and splined as they are, angles unwrapped where they
+    are angles (``"xyz"``, ``"zyx"``); a quaternion log's signs are made continuous (``q`` and
+    ``-q`` are one rotation) before (`continuous_orientation`).
 
     Args:
         times: ``(n,)`` strictly increasing, s (uniformly sampled when smoothing).
@@ -170,7 +171,7 @@ def spline_rates(times, values):
 def continuous_orientation(poses: np.ndarray, parametrisation: str) -> np.ndarray:
     """A pose log ``(n, m)`` whose orientation coordinates change only with the motion:
     Euler-type angles unwrapped (a 2π jump is no turn), a quaternion's sign flips joined
-    (:func:`continuous_quaternions`); other coordinates as they are."""
+    (`continuous_quaternions`); other coordinates as they are."""
     if parametrisation in ("zxz", "xyz", "zyx"):
         return unwrap_angles(poses)
     if parametrisation == "quaternion":
@@ -257,9 +258,10 @@ def printed_resolution(values):
     1e-6 of the step plus the representation error of the value in its own float type
     (float32 values keep their printed step too). Values read from a CSV written with
     ``%.4f`` give 1e-4. A constant column gives the coarsest step its one value
-    fits (1.0 for zeros): it says nothing about the printing, and :func:`derivative_noise`
-    treats constant columns as noise-free. Values converted after reading (degrees to radians)
-    no longer show their step: pass the resolution explicitly there.
+    fits (1.0 for zeros): it says nothing about the printing, and
+    [`derivative_noise`][gsp_jax.derivative_noise] treats constant columns as noise-free. Values
+    converted after reading (degrees to radians) no longer show their step: pass the resolution
+    explicitly there.
 
     Args:
         values: ``(n,)`` or ``(n, d)``.

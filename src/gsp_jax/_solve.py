@@ -2,14 +2,14 @@
 the library computes.
 
 The virtual work of everything but the actuators is ``δA1 = F1ᵀ δx`` with ``δx = (δp_world,
-δγ_body)`` (F1 of (12), :mod:`gsp_jax._wrench`); in Euler coordinates ``δx = K1 δρ``.
+δγ_body)`` (F1 of (12), `gsp_jax._wrench`); in Euler coordinates ``δx = K1 δρ``.
 d'Alembert's principle ``δA1 + Qᵀ δq = 0`` with the constraint ``Ψ(q, ρ) = 0`` gives (15).
 With ``∂Ψ/∂ρ = J K1`` (J: the twist Jacobian) and ``∂Ψ/∂q = diag(-2q)`` it reads
 ``Q = -2q ⊙ solve(Jᵀ, F1)``: one 6x6 system, regular at θ = 0 (``method="twist"``).
 ``method="paper"`` evaluates (15) literally, with jacfwd's ∂Ψ/∂ρ and K1: singular at θ = 0,
 where the Euler angles are.
 
-A pose in another parametrisation (:mod:`gsp_jax._parametrisations`) enters through its
+A pose in another parametrisation (`gsp_jax._parametrisations`) enters through its
 motion, ``motion_from_pose``; ``"paper"`` then uses that parametrisation's ∂Ψ/∂ρ and
 ``K = blockdiag(I3, Γ)``, which needs three orientation coordinates.
 
@@ -76,7 +76,7 @@ def forces_for_motion(
 
 def rate_map(rho: Array, parametrisation: Parametrisation = "zxz") -> Array:
     """K with ``twist = K @ rho_dot``: K1 of eq. (12) for Z-X-Z, ``blockdiag(I3, Γ)`` for
-    another parametrisation (Γ by autodiff, :func:`gsp_jax.body_rate_matrix`)."""
+    another parametrisation (Γ by autodiff, [`body_rate_matrix`][gsp_jax.body_rate_matrix])."""
     if parametrisation == "zxz":
         return k1_matrix(rho[3:])
     Gamma = body_rate_matrix(rho[3:], parametrisation)
@@ -141,7 +141,7 @@ def state_forces(
     parametrisation: Parametrisation = "zxz",
 ) -> Array:
     """Q (N, ``(6,)``) at one state given by pose rates: the per-state program of
-    :func:`gsp_jax.actuator_forces`."""
+    [`actuator_forces`][gsp_jax.actuator_forces]."""
     solution = solve_state(
         platform, rho, rho_dot, rho_ddot, loads, method=method, parametrisation=parametrisation
     )
@@ -150,6 +150,6 @@ def state_forces(
 
 def twist_state_forces(platform: Platform, motion: RigidMotion, loads: Loads) -> Array:
     """Q (N, ``(6,)``) for a motion given in twist form: the per-state program of
-    :func:`gsp_jax.actuator_forces_twist`."""
+    [`actuator_forces_twist`][gsp_jax.actuator_forces_twist]."""
     q, J = legs_and_jacobian(platform, motion)
     return forces_for_motion(platform, motion, q, J, loads)

@@ -155,7 +155,7 @@ def batch_inputs(
     parametrisation="zxz",
 ):
     """Checked inputs of a batched entry point: ``(rho, rho_dot, rho_ddot, wrench, gravity)``
-    as arrays of one dtype (:func:`state_dtype`), the wrench None where absent."""
+    as arrays of one dtype (`state_dtype`), the wrench None where absent."""
     check_options(method, gravity, parametrisation)
     check_states(
         rho, rho_dot, rho_ddot, external_wrench, finite=finite, parametrisation=parametrisation

@@ -39,8 +39,8 @@ def cartesian_stiffness(
     Args:
         platform: the manipulator.
         rho: pose ``(x, y, z, psi, theta, phi)``, m and rad, shape ``(6,)``; or in another
-            ``parametrisation`` (:data:`gsp_jax.PARAMETRISATIONS`). K does not depend on it:
-            ``δx`` is a twist-like displacement, not a change of the pose coordinates.
+            ``parametrisation`` ([`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]). K does not depend
+            on it: ``δx`` is a twist-like displacement, not a change of the pose coordinates.
         leg_stiffness: ``k_i`` along each leg, N/m: a scalar or shape ``(6,)``, all > 0.
         frame: frame of the rotational part. ``"body"``: ``δθ`` and the moment about P in the
             platform frame; ``"world"``: both in the world frame.
@@ -80,8 +80,9 @@ def cartesian_compliance(
     parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "6 6"]:
     """``K⁻¹``: the displacement ``δx`` under a small wrench ``w`` is ``C @ w`` (same frames
-    and units as :func:`cartesian_stiffness`, inverted). Grows without bound towards a
-    singularity; check :func:`gsp_jax.singularity_measures` there."""
+    and units as [`cartesian_stiffness`][gsp_jax.cartesian_stiffness], inverted). Grows without
+    bound towards a singularity; check [`singularity_measures`][gsp_jax.singularity_measures] there.
+    """
     K = cartesian_stiffness(
         platform, rho, leg_stiffness, frame=frame, parametrisation=parametrisation
     )

@@ -1,7 +1,7 @@
 """Sweeps: forces and singularity margins over batches of states, trajectories, platforms and
 workspace grids.
 
-Every sweep is a force analysis through :mod:`gsp_jax._batching` (flattened, sharded over
+Every sweep is a force analysis through `gsp_jax._batching` (flattened, sharded over
 the devices, solved by one compiled kernel per shape, reshaped back; chunked with a progress
 bar where asked).
 """
@@ -49,9 +49,9 @@ def platform_sweep(
     backend: Backend = "auto",
     parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
-    """:func:`gsp_jax.force_analysis` for each platform of a batch (leading axis P, e.g. from
-    :func:`stack_platforms`) on the same states ``(..., m)`` (poses in ``parametrisation``):
-    results ``(P, ...)``."""
+    """[`force_analysis`][gsp_jax.force_analysis] for each platform of a batch (leading axis P, e.g.
+    from [`stack_platforms`][gsp_jax.stack_platforms]) on the same states ``(..., m)`` (poses in
+    ``parametrisation``): results ``(P, ...)``."""
     if platforms.base_anchors.ndim != 3:
         raise ValueError(
             "platforms: expected fields with a leading platform axis (base_anchors (P, 6, 3)), "
@@ -100,13 +100,14 @@ def sweep(
     backend: Backend = "auto",
     parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
-    """:func:`gsp_jax.force_analysis` in chunks of ``chunk_size`` states, with a progress bar.
+    """[`force_analysis`][gsp_jax.force_analysis] in chunks of ``chunk_size`` states, with a
+    progress bar.
 
     For batches too large for one call (memory) or long enough to want a progress bar. The
     chunks have equal sizes, the last one shifted back over the one before (see
-    :func:`gsp_jax._batching.map_chunks`), so the kernel compiles once. ``external_wrench`` is
+    `_batching.map_chunks`), so the kernel compiles once. ``external_wrench`` is
     one wrench for all states; ``friction``, ``legs``, ``backend`` and ``parametrisation``
-    as in :func:`gsp_jax.force_analysis`.
+    as in [`force_analysis`][gsp_jax.force_analysis].
     """
     rho, rho_dot, rho_ddot = (np.asarray(x) for x in (rho, rho_dot, rho_ddot))
     batch_shape = rho.shape[:-1]
@@ -162,12 +163,13 @@ class WorkspaceMap:
         max_abs_force: largest |Q_i| holding the platform still under gravity and the wrench, N.
         within_stroke, near_singular: flags, ``(...)``.
         base_joint_angles, platform_joint_angles, leg_clearance, joints_ok, legs_clear: as in
-            :class:`gsp_jax.ForceAnalysis`, ``(..., 6)`` for the angles, ``(...)`` otherwise.
-        condition_limit: the bound of the condition number of a good pose (:attr:`good`).
+            [`ForceAnalysis`][gsp_jax.ForceAnalysis], ``(..., 6)`` for the angles, ``(...)``
+            otherwise.
+        condition_limit: the bound of the condition number of a good pose (`good`).
         smooth_good_fraction: the design objective's smooth measure of the good fraction
-            of the grid (:func:`gsp_jax._workspace_goal.log_good_fraction`), which tends to
+            of the grid (`_workspace_goal.log_good_fraction`), which tends to
             ``good.mean()`` as its softness goes to 0; NaN: not computed.
-        parametrisation: that of the poses (:data:`gsp_jax.PARAMETRISATIONS`).
+        parametrisation: that of the poses ([`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]).
     """
 
     poses: np.ndarray
@@ -291,7 +293,7 @@ class TrajectoryCheck:
         times: the dense times, s, ``(M,)``.
         condition_number: the condition number at those times (of the twist Jacobian,
             homogenised), ``(M,)``.
-        analysis: :class:`gsp_jax.ForceAnalysis` at those times, or None where it was not
+        analysis: [`ForceAnalysis`][gsp_jax.ForceAnalysis] at those times, or None where it was not
             kept (``check_trajectory(keep_analysis=False)``: flags only, for long logs).
         near_singular_intervals: ``[t_start, t_end]`` of each near-singular stretch, s.
         out_of_stroke_intervals: the same for stretches outside the stroke limits.
@@ -381,13 +383,13 @@ def check_trajectory(
     """Forces and flags along a spline trajectory, sampled ``samples_per_interval`` times per
     knot interval, so that a singularity crossed between samples is found. ``friction``,
     ``legs`` and ``parametrisation`` (what the spline's coordinates are) as in
-    :func:`gsp_jax.actuator_forces`.
+    [`actuator_forces`][gsp_jax.actuator_forces].
 
     The dense states are sampled and analysed in chunks of ``chunk_size`` (with a progress bar
     if asked), so memory is bounded by what is kept: with ``keep_analysis=False`` only the
     condition number, the flags, the largest joint angles and the leg clearance of each dense
     state (about 36 bytes each, against 360 for
-    the whole :class:`gsp_jax.ForceAnalysis`), for logs of millions of rows."""
+    the whole [`ForceAnalysis`][gsp_jax.ForceAnalysis]), for logs of millions of rows."""
     times = np.asarray(dense_times(trajectory, samples_per_interval))
 
     def analyse(t):

@@ -2,7 +2,7 @@
 
 The controller turns a pose into leg readings with the nominal geometry (``q_nominal +
 leg_offsets``). A machine whose anchors and encoder offsets are off by ``delta`` (the 42
-parameters of :mod:`gsp_jax._calibration`: A_i, B_i, offsets) reaches the pose where its own
+parameters of `gsp_jax._calibration`: A_i, B_i, offsets) reaches the pose where its own
 legs, ``reading - (offset + delta_offset)`` long, close the loop Ψ = 0. To first order the
 pose error is ``S delta`` with ``S = -J_twist^-1 ∂Ψ/∂delta`` (the implicit function theorem
 on Ψ, as in forward kinematics' derivative): a twist ``(dp_world, dtheta_body)``, m and rad.
@@ -18,10 +18,11 @@ every encoder offset within ``±leg_tol``. From ``S``:
 - **RMS**, each parameter uniform within its tolerance (variance ``tol^2 / 3``, independent):
   ``sqrt(trace(S_p Σ S_p^T))``.
 
-The forces change too: :func:`tolerance_map` gives the worst case, over the anchor
-tolerances, of each leg's force change at rest at the commanded pose (the as-built geometry
+The forces change too: [`tolerance_map`][gsp_jax.tolerance_map] gives the worst case, over the
+anchor tolerances, of each leg's force change at rest at the commanded pose (the as-built geometry
 at the nominal pose: the pose error's own effect on the forces is second order).
-:func:`tolerance_monte_carlo` checks all of it on the full nonlinear model.
+[`tolerance_monte_carlo`][gsp_jax.tolerance_monte_carlo] checks all of it on the full nonlinear
+model.
 """
 
 from functools import partial
@@ -63,7 +64,8 @@ def pose_sensitivity(
 
     Returns:
         ``(6, 42)``: rows ``(dp_world, dtheta_body)`` (m, rad), columns the parameters of
-        :func:`gsp_jax.calibration_parameter_names` (A1.x .. B6.z, offset1..6), per metre.
+        [`calibration_parameter_names`][gsp_jax.calibration_parameter_names] (A1.x .. B6.z,
+        offset1..6), per metre.
     """
     p_world, R_world_platform = split_pose(rho, parametrisation)
     q = jnp.linalg.norm(leg_vectors_pose(platform, p_world, R_world_platform), axis=-1)
@@ -93,7 +95,8 @@ def tolerances(anchor_tol, leg_tol) -> np.ndarray:
 
 
 class ToleranceMap(NamedTuple):
-    """Result of :func:`tolerance_map`, each field over the poses' batch shape ``(...)``.
+    """Result of [`tolerance_map`][gsp_jax.tolerance_map], each field over the poses' batch shape
+    ``(...)``.
 
     Attributes:
         worst_position, worst_rotation: worst case of each coordinate of the pose error,
@@ -104,7 +107,7 @@ class ToleranceMap(NamedTuple):
         worst_force_change: the largest worst-case change of a leg's force at rest, N, over
             the anchor tolerances.
         condition_number: the homogenised condition number of the pose
-            (:func:`gsp_jax.singularity_measures`).
+            ([`singularity_measures`][gsp_jax.singularity_measures]).
         near_singular: above the threshold: the first-order errors there are not to be
             trusted (they grow without bound at the singularity).
         within_stroke: every leg reading within ``[leg_min, leg_max]``.
@@ -170,7 +173,7 @@ def _half_sphere(n: int) -> np.ndarray:
 
 def worst_length(S: np.ndarray, tol: np.ndarray, iterations: int = 20) -> np.ndarray:
     """The largest ``|S delta|`` over the corners ``delta = ±tol`` reached by ascent, for
-    ``S`` ``(..., 3, n)``: from :data:`ASCENT_STARTS` directions, the axes and the left
+    ``S`` ``(..., 3, n)``: from `ASCENT_STARTS` directions, the axes and the left
     singular vectors, each ``delta = tol sign(S^T u)``, ``u = S delta / |S delta|``, which
     never decreases ``|S delta|``; the best corner found."""
     scaled = S * tol
@@ -217,10 +220,10 @@ def _pose_figures(platform, poses, wrench, gravity, legs, *, parametrisation):
 
 
 def default_tolerance_grid(platform: Platform, parametrisation: Parametrisation = "zxz"):
-    """``(x_range, y_range, z)`` of a default position map for :func:`tolerance_map`
-    (:func:`gsp_jax.plane_grid`'s arguments): level at the mid-stroke height, x and y within
-    ± half the anchor radius (the calibration planner's box); ``ValueError`` for a platform
-    without stroke limits."""
+    """``(x_range, y_range, z)`` of a default position map for
+    [`tolerance_map`][gsp_jax.tolerance_map] ([`plane_grid`][gsp_jax.plane_grid]'s arguments): level
+    at the mid-stroke height, x and y within ± half the anchor radius (the calibration planner's
+    box); ``ValueError`` for a platform without stroke limits."""
     half = TRANSLATION_SHARE * float(characteristic_length(platform))
     z = float(mid_stroke_pose(platform, parametrisation)[2])
     return (-half, half), (-half, half), z
@@ -239,7 +242,7 @@ def tolerance_map(
     threshold: float = NEAR_SINGULAR_CONDITION,
 ) -> ToleranceMap:
     """The worst-case and RMS pose error at each commanded pose ``(..., m)`` given the
-    anchors' and encoders' tolerances (see the module and :func:`tolerances`), and the
+    anchors' and encoders' tolerances (see the module and `tolerances`), and the
     worst-case change of the leg forces at rest (gravity, ``external_wrench`` at P in the
     world frame, the ``legs``' weight). Poses whose condition number exceeds ``threshold``
     are flagged ``near_singular``."""
@@ -274,7 +277,8 @@ def tolerance_map(
 
 
 class MonteCarloErrors(NamedTuple):
-    """Result of :func:`tolerance_monte_carlo`: per sample and pose, ``(S, ...)``.
+    """Result of [`tolerance_monte_carlo`][gsp_jax.tolerance_monte_carlo]: per sample and pose,
+    ``(S, ...)``.
 
     Attributes:
         position_error: length of the position error, m.
@@ -318,7 +322,7 @@ def tolerance_monte_carlo(
     """Pose errors of ``num_samples`` machines drawn within the tolerances (every parameter
     uniform within ±its tolerance, independently), each by forward kinematics on the full
     nonlinear model from the readings the nominal controller commands at ``poses`` ``(...,
-    m)``: the check of :func:`tolerance_map`'s linear analysis."""
+    m)``: the check of [`tolerance_map`][gsp_jax.tolerance_map]'s linear analysis."""
     check_count("num_samples", num_samples)
     tol = tolerances(anchor_tol, leg_tol)
     key = jax.random.key(0) if key is None else key

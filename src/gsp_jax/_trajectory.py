@@ -1,11 +1,12 @@
 """Trajectories: C² cubic splines per pose coordinate, from waypoints or sampled data.
 
-A :class:`Spline` interpolates ``values[k]`` at ``knots[k]`` with a piecewise cubic whose first
-and second derivatives are continuous (C²). ``boundary="clamped"`` fixes the end velocities
-(default zero: rest to rest, for waypoints); ``"natural"`` sets the end accelerations to zero
-(for sampled data that starts or ends in motion). Derivatives come from the same cubic, so
-ρ, ρ̇ and ρ̈ are consistent. Everything is jnp: differentiable in the waypoints and times, and
-``evaluate_spline`` is for one time (``jax.vmap`` it, or use :func:`sample_spline`).
+A [`Spline`][gsp_jax.Spline] interpolates ``values[k]`` at ``knots[k]`` with a piecewise cubic whose
+first and second derivatives are continuous (C²). ``boundary="clamped"`` fixes the end velocities
+(default zero: rest to rest, for waypoints); ``"natural"`` sets the end accelerations to zero (for
+sampled data that starts or ends in motion). Derivatives come from the same cubic, so ρ, ρ̇ and ρ̈
+are consistent. Everything is jnp: differentiable in the waypoints and times, and
+``evaluate_spline`` is for one time (``jax.vmap`` it, or use
+[`sample_spline`][gsp_jax.sample_spline]).
 """
 
 import csv
@@ -24,7 +25,7 @@ from ._parametrisations import check_parametrisation
 from ._platform import paper_poses
 
 #: The orientation columns of a trajectory CSV, by parametrisation (see
-#: :mod:`gsp_jax._parametrisations`); a file names exactly one set.
+#: `gsp_jax._parametrisations`); a file names exactly one set.
 ORIENTATION_COLUMNS = {
     "zxz": ("psi", "theta", "phi"),
     "xyz": ("roll", "pitch", "yaw"),
@@ -43,9 +44,9 @@ _WRITTEN_COLUMNS = {
 
 def pose_columns(parametrisation: str) -> tuple[str, ...]:
     """``x, y, z`` and the orientation columns of a CSV in ``parametrisation``: the ones
-    :func:`read_trajectory` reads (:data:`ORIENTATION_COLUMNS`), or for Z-Y-X ``yaw, pitch,
-    roll`` (which it reads back as roll-pitch-yaw: the same rotation) and for a matrix
-    ``r11, r12, ..., r33`` (row by row; written, not read)."""
+    [`read_trajectory`][gsp_jax.read_trajectory] reads (`ORIENTATION_COLUMNS`), or for Z-Y-X ``yaw,
+    pitch, roll`` (which it reads back as roll-pitch-yaw: the same rotation) and for a matrix ``r11,
+    r12, ..., r33`` (row by row; written, not read)."""
     check_parametrisation(parametrisation)
     names = ORIENTATION_COLUMNS.get(parametrisation) or _WRITTEN_COLUMNS[parametrisation]
     return ("x", "y", "z", *names)
@@ -175,7 +176,7 @@ def evaluate_spline(spline: Spline, t) -> tuple[Array, Array, Array]:
 
 
 def sample_spline(spline: Spline, times) -> tuple[Array, Array, Array]:
-    """:func:`evaluate_spline` at many times ``(N,)``.
+    """[`evaluate_spline`][gsp_jax.evaluate_spline] at many times ``(N,)``.
 
     Returns:
         values, velocities and accelerations, each ``(N, d)``.
@@ -213,7 +214,7 @@ def paper_track(duration: float = 5.0, dtype=None) -> Spline:
 
 
 class TrajectoryLog(NamedTuple):
-    """A trajectory CSV as read by :func:`read_trajectory`.
+    """A trajectory CSV as read by [`read_trajectory`][gsp_jax.read_trajectory].
 
     Attributes:
         times: ``(n,)`` s.
@@ -383,8 +384,8 @@ def read_rows(path: Path, reader, header, names) -> tuple[np.ndarray, np.ndarray
 
 def suspect_degrees(path: Path, angles: np.ndarray, names) -> None:
     """Warn when angles declared radians look like degrees: a tilt (theta, roll, pitch, rx,
-    ry) beyond any real tilt (:data:`MAX_PLAUSIBLE_TILT`) or a turn about z beyond a full
-    turn."""
+    ry) beyond any real tilt ([`MAX_PLAUSIBLE_TILT`][gsp_jax.MAX_PLAUSIBLE_TILT]) or a turn about z
+    beyond a full turn."""
     peaks = np.abs(angles).max(axis=0)
     tilts = TILT_COORDINATES
     limits = np.array([MAX_PLAUSIBLE_TILT if n in tilts else 2 * np.pi for n in names])
@@ -421,12 +422,14 @@ def read_trajectory(path, *, degrees: bool = False) -> TrajectoryLog:
     file, the row (its line in the file) or the column for a missing or repeated column, a
     non-number, NaN, a row with more cells than the header names, times that do not increase
     strictly or a quaternion whose norm is not 1 (within
-    :data:`QUATERNION_NORM_TOLERANCE`). Warns when radians were declared but the angles look
-    like degrees (a tilt beyond :data:`MAX_PLAUSIBLE_TILT` or a turn beyond 2π).
+    [`QUATERNION_NORM_TOLERANCE`][gsp_jax.QUATERNION_NORM_TOLERANCE]). Warns when radians were
+    declared but the angles look like degrees (a tilt beyond
+    [`MAX_PLAUSIBLE_TILT`][gsp_jax.MAX_PLAUSIBLE_TILT] or a turn beyond 2π).
 
     Returns:
-        a :class:`TrajectoryLog`; pass its ``parametrisation`` on to
-        :func:`gsp_jax.trajectory_forces` or :func:`gsp_jax.force_analysis`.
+        a [`TrajectoryLog`][gsp_jax.TrajectoryLog]; pass its ``parametrisation`` on to
+        [`trajectory_forces`][gsp_jax.trajectory_forces] or
+        [`force_analysis`][gsp_jax.force_analysis].
     """
     return _read_table(path, degrees=degrees, rates=True)
 
@@ -446,15 +449,15 @@ def read_trajectory_csv(path, *, degrees: bool = False) -> tuple[np.ndarray, np.
 
     Angles are in radians, or degrees with ``degrees=True`` (converted to radians). Columns may
     come in any order; extra columns are ignored (the rate columns too: see
-    :func:`read_trajectory_rates`); a UTF-8 byte-order mark (Excel) is accepted. Raises
-    ``ValueError`` naming the file, the row (its line in the file) or the column for a missing
-    or repeated column, a non-number, NaN, a row with more cells than the header names, or
-    times that do not increase strictly. Warns when radians were declared but the angles look
-    like degrees: theta beyond 1.6 rad (no platform tilts that far; see
-    :data:`MAX_PLAUSIBLE_TILT`) or psi/phi beyond 2π.
+    [`read_trajectory_rates`][gsp_jax.read_trajectory_rates]); a UTF-8 byte-order mark (Excel) is
+    accepted. Raises ``ValueError`` naming the file, the row (its line in the file) or the column
+    for a missing or repeated column, a non-number, NaN, a row with more cells than the header
+    names, or times that do not increase strictly. Warns when radians were declared but the angles
+    look like degrees: theta beyond 1.6 rad (no platform tilts that far; see
+    [`MAX_PLAUSIBLE_TILT`][gsp_jax.MAX_PLAUSIBLE_TILT]) or psi/phi beyond 2π.
 
     Files in another parametrisation (``roll, pitch, yaw``, ...) raise ``ValueError``: read
-    them with :func:`read_trajectory`.
+    them with [`read_trajectory`][gsp_jax.read_trajectory].
 
     Returns:
         ``(t, poses)``: shapes ``(n,)`` and ``(n, 6)``, seconds, metres and radians.
@@ -464,8 +467,9 @@ def read_trajectory_csv(path, *, degrees: bool = False) -> tuple[np.ndarray, np.
 
 
 def read_trajectory_rates(path, *, degrees: bool = False):
-    """:func:`read_trajectory_csv` with the optional rate columns: velocities ``x_dot, y_dot,
-    z_dot, psi_dot, theta_dot, phi_dot`` and accelerations ``x_ddot, ..., phi_ddot``.
+    """[`read_trajectory_csv`][gsp_jax.read_trajectory_csv] with the optional rate columns:
+    velocities ``x_dot, y_dot, z_dot, psi_dot, theta_dot, phi_dot`` and accelerations ``x_ddot, ...,
+    phi_ddot``.
 
     Each group comes all six or none (a partial group raises ``ValueError`` naming the missing
     columns); they are the rates of the pose coordinates (Euler-angle rates, not the angular
@@ -476,7 +480,7 @@ def read_trajectory_rates(path, *, degrees: bool = False):
     Returns:
         ``(t, poses, velocities, accelerations)``: ``(n,)``, ``(n, 6)`` and ``(n, 6)`` or None
         where the file has no such columns; seconds, metres and radians. Z-X-Z files only,
-        like :func:`read_trajectory_csv`.
+        like [`read_trajectory_csv`][gsp_jax.read_trajectory_csv].
     """
     return _zxz_only(_read_table(path, degrees=degrees, rates=True), path, "read_trajectory_rates")[
         :4
@@ -486,8 +490,10 @@ def read_trajectory_rates(path, *, degrees: bool = False):
 def trajectory_from_csv(path, *, degrees: bool = False) -> Spline:
     """A natural C² spline through the samples of a trajectory CSV.
 
-    See :func:`read_trajectory_csv` for the format and the checks (Z-X-Z files; another
-    parametrisation: ``fit_spline`` of :func:`read_trajectory`'s poses, in its coordinates).
+    See [`read_trajectory_csv`][gsp_jax.read_trajectory_csv] for the format and the checks (Z-X-Z
+    files; another parametrisation: ``fit_spline`` of [`read_trajectory`][gsp_jax.read_trajectory]'s
+    poses, in its
+        coordinates).
     """
     t, poses = read_trajectory_csv(path, degrees=degrees)
     return fit_spline(t, poses, boundary="natural")

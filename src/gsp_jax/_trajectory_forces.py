@@ -31,13 +31,13 @@ class TrajectoryForces:
     Attributes:
         times: the rows' times, s, ``(T,)``.
         spline: the natural cubic spline through the rows' poses.
-        analysis: :class:`gsp_jax.ForceAnalysis` at the rows (rates from the spline).
-        check: :class:`gsp_jax.TrajectoryCheck`, sampled ``samples_per_interval`` times per
-            interval between rows (its dense analysis kept only if asked: flags and condition
+        analysis: [`ForceAnalysis`][gsp_jax.ForceAnalysis] at the rows (rates from the spline).
+        check: [`TrajectoryCheck`][gsp_jax.TrajectoryCheck], sampled ``samples_per_interval`` times
+            per interval between rows (its dense analysis kept only if asked: flags and condition
             numbers otherwise).
         samples_per_interval: that density.
         noise: what the printed precision implies for the accelerations the forces use (a
-            :class:`gsp_jax.DerivativeNoise`), or None where they were given.
+            [`DerivativeNoise`][gsp_jax.DerivativeNoise]), or None where they were given.
     """
 
     times: np.ndarray
@@ -71,10 +71,10 @@ class TrajectoryForces:
 
 
 def printed_noise(times, poses, parametrisation, cutoff_hz, printed_degrees: bool):
-    """:func:`gsp_jax.derivative_noise` of a pose log at the precision it was printed to
-    (angles' step read in degrees if ``printed_degrees``), judged on the orientation the
-    spline is fitted to: a quaternion's sign flips, joined there, would otherwise count as
-    signal and hide the noise."""
+    """[`derivative_noise`][gsp_jax.derivative_noise] of a pose log at the precision it was printed
+    to (angles' step read in degrees if ``printed_degrees``), judged on the orientation the spline
+    is fitted to: a quaternion's sign flips, joined there, would otherwise count as signal and hide
+    the noise."""
     resolution = printed_resolution(poses)
     if printed_degrees:
         resolution[3:] = np.deg2rad(printed_resolution(np.rad2deg(poses[:, 3:])))
@@ -103,20 +103,19 @@ def trajectory_forces(
 ) -> TrajectoryForces:
     """Forces at each row of a pose log (``times`` ``(T,)`` s, ``poses`` ``(T, 6)`` m and rad,
     or ``(T, m)`` in another ``parametrisation``, e.g. a CSV's, see
-    :func:`gsp_jax.read_trajectory`) and the dense check between rows.
+    [`read_trajectory`][gsp_jax.read_trajectory]) and the dense check between rows.
 
     The rates come from a natural cubic spline through the rows, after a zero-phase low-pass
-    at ``cutoff_hz`` if given (:func:`gsp_jax.smooth_samples`), or are the logged
+    at ``cutoff_hz`` if given ([`smooth_samples`][gsp_jax.smooth_samples]), or are the logged
     ``velocities`` and ``accelerations`` ``(T, 6)`` where given (used as given). Unless the
-    accelerations were given, :func:`gsp_jax.derivative_noise` judges what the printed
-    precision does to the ones the spline gives, and :attr:`TrajectoryForces.warnings` says
-    so when it is a large fraction of the signal; ``printed_degrees`` says the log printed its
-    angles in degrees (converted since), so that their printed step is read in degrees rather
-    than judged absent. The spline and the rates are in the log's own coordinates.
-    ``progress`` (default: for more than
-    :data:`PROGRESS_ROWS` rows) shows a bar. The dense check keeps its condition numbers and
-    flags, and its whole analysis only if ``keep_dense_analysis`` (memory: about 260 bytes per
-    dense state, against 10).
+    accelerations were given, [`derivative_noise`][gsp_jax.derivative_noise] judges what the printed
+    precision does to the ones the spline gives, and [`warnings`][gsp_jax.TrajectoryForces.warnings]
+    says so when it is a large fraction of the signal; ``printed_degrees`` says the log printed its
+    angles in degrees (converted since), so that their printed step is read in degrees rather than
+    judged absent. The spline and the rates are in the log's own coordinates. ``progress`` (default:
+    for more than `PROGRESS_ROWS` rows) shows a bar. The dense check keeps its condition numbers and
+    flags, and its whole analysis only if ``keep_dense_analysis`` (memory: about 260 bytes per dense
+    state, against 10).
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
     rho, rho_dot, rho_ddot = rates_from_samples(

@@ -55,6 +55,6 @@ def batch_entries(xs: list[jax.Array]) -> list[np.ndarray]:
 
 
 def stack_entries(entries: np.ndarray, size: int, dtype) -> jax.Array:
-    """The inverse of :func:`batch_entries`: ``(size, *shape)`` from entries of any kind."""
+    """The inverse of `batch_entries`: ``(size, *shape)`` from entries of any kind."""
     flat = [jnp.broadcast_to(jnp.asarray(e, dtype), (size,)) for e in entries.reshape(-1)]
     return jnp.stack(flat, axis=-1).reshape(size, *entries.shape)

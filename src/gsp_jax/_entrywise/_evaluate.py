@@ -29,9 +29,9 @@ def _conform(x: np.ndarray, aval) -> np.ndarray:
 def _memoised(name: str, fn, memo: dict, pending: list):
     """``fn`` on entries, computed once per distinct input (the same sine of the same angle is
     asked for by the rotation, Γ1 and its derivative). Results to materialise (``name`` in
-    :data:`MATERIALISED`, batched) are listed in ``pending`` by their memo keys, for
-    :func:`_materialise_pending`. The sine and cosine of one batched float64 entry are
-    computed together by :func:`sin_cos`."""
+    `MATERIALISED`, batched) are listed in ``pending`` by their memo keys, for
+    `_materialise_pending`. The sine and cosine of one batched float64 entry are
+    computed together by `sin_cos`."""
 
     def op(*xs):
         if all(is_const(x) for x in xs):

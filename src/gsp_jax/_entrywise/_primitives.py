@@ -3,7 +3,7 @@
 Elementwise primitives act entry by entry (folded where every input is a constant);
 structural ones (slices, reshapes, dot products, reductions, concatenation, padding) rearrange
 entries and build sums of products; calls (``jit``, ``custom_jvp_call``, ...) are evaluated
-inline. Anything else is :func:`unsupported`.
+inline. Anything else is `unsupported`.
 """
 
 import functools
@@ -168,7 +168,7 @@ CALLS = {
 }
 
 
-#: Primitives that :func:`evaluate` handles.
+#: Primitives that `evaluate` handles.
 PRIMITIVES = frozenset(
     [
         *ELEMENTWISE,
@@ -189,8 +189,8 @@ MATERIALISED = frozenset(["sin", "cos", "sqrt", "div"])
 
 
 def unsupported(jaxpr: jcore.Jaxpr) -> set[str]:
-    """The primitives of ``jaxpr`` (and of the calls inside it) not in :data:`PRIMITIVES`;
-    empty where :func:`evaluate` can run it."""
+    """The primitives of ``jaxpr`` (and of the calls inside it) not in `PRIMITIVES`;
+    empty where `evaluate` can run it."""
     out = set()
     for eqn in jaxpr.eqns:
         name = eqn.primitive.name

@@ -44,7 +44,7 @@ SIN_COS_LIMIT = 1e6
 
 
 def _sin_cos_reduced(x):
-    """sin and cos of float64 ``x`` with |x| <= :data:`SIN_COS_LIMIT`, within 1 ulp (tested
+    """sin and cos of float64 ``x`` with |x| <= `SIN_COS_LIMIT`, within 1 ulp (tested
     against NumPy): one reduction by π/2 and two polynomials, all multiply-adds that XLA
     vectorises (its own float64 sine and cosine are several times slower on this CPU)."""
     fn = jnp.round(x * _INV_PIO2)
@@ -75,8 +75,8 @@ def _sin_cos_reduced(x):
 
 
 def sin_cos(x):
-    """(sin x, cos x) of a batched float64 entry: :func:`_sin_cos_reduced`, unless some |x|
-    in the block exceeds :data:`SIN_COS_LIMIT` (then jnp's, for the whole block)."""
+    """(sin x, cos x) of a batched float64 entry: `_sin_cos_reduced`, unless some |x|
+    in the block exceeds `SIN_COS_LIMIT` (then jnp's, for the whole block)."""
     return lax.cond(
         jnp.any(jnp.abs(x) > SIN_COS_LIMIT),
         lambda x: (jnp.sin(x), jnp.cos(x)),
