@@ -103,8 +103,8 @@ def check_designs(
 
 
 def format_design_comparison(summaries: dict, name: str, samples_per_interval: int) -> str:
-    """The text table of [`check_designs`][gsp_jax.check_designs]' summaries, one column per design.
-    """
+    """The text table of [`check_designs`][gsp_jax.check_designs]' summaries, one column
+    per design."""
     rows = [
         ("worst condition number", "max_condition_number", "{:>12.4g}"),
         ("peak |Q| [N]", "peak_force", "{:>12.4g}"),

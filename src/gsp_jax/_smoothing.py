@@ -72,8 +72,8 @@ def smooth_samples(
 
 
 def lowpass(times: np.ndarray, values: np.ndarray, cutoff_hz, order) -> np.ndarray:
-    """[`smooth_samples`][gsp_jax.smooth_samples] without the unwrapping, for any number of columns.
-    """
+    """[`smooth_samples`][gsp_jax.smooth_samples] without the unwrapping, for any number of
+    columns."""
     from scipy import signal  # here, not at import: it would be most of `import gsp_jax`
 
     order = check_count("order", order)
