@@ -49,3 +49,16 @@ def test_text_ends_without_newline_and_names_the_plot(report):
     assert text.startswith("gsp-jax paper: the example of §7, recomputed\n\nConventions:")
     assert not text.endswith("\n") and "Plot:" not in text
     assert format_paper_report(report | {"plot": "p.png"}).endswith("\nPlot: p.png")
+
+
+def test_paper_motion_is_the_stated_motion_in_the_pose_dtype():
+    rho = gsp_jax.paper_poses()[0]
+    motion = gsp_jax.paper_motion(rho)
+    np.testing.assert_array_equal(motion.position, rho[:3])
+    np.testing.assert_allclose(motion.rotation, gsp_jax.rotation_matrix(rho[3:]), rtol=0, atol=0)
+    np.testing.assert_array_equal(motion.velocity, np.zeros(3))
+    np.testing.assert_allclose(motion.acceleration, [0.1, 0.01, 0.002], rtol=1e-15)
+    np.testing.assert_allclose(motion.omega_body, np.deg2rad([0.8, 0.16, 0.01]), rtol=1e-15)
+    np.testing.assert_allclose(motion.epsilon_body, np.deg2rad([0.15, 0.1, 0.01]), rtol=1e-15)
+    single = gsp_jax.paper_motion(rho.astype(np.float32))
+    assert {x.dtype for x in single} == {np.dtype(np.float32)}

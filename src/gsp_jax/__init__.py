@@ -103,6 +103,7 @@ from ._paper import PAPER_TABLE2 as PAPER_TABLE2
 from ._paper import PAPER_TABLE3 as PAPER_TABLE3
 from ._paper import PaperExample as PaperExample
 from ._paper import paper_example as paper_example
+from ._paper import paper_motion as paper_motion
 from ._paper_report import format_paper_report as format_paper_report
 from ._paper_report import paper_report as paper_report
 from ._parametrisations import PARAMETRISATIONS as PARAMETRISATIONS

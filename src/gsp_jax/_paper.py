@@ -19,6 +19,7 @@ from ._forces import actuator_forces_twist
 from ._kinematics import jacobians, leg_lengths, singularity_measures
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY
+from ._motion import RigidMotion
 from ._platform import paper_platform, paper_poses
 from ._rotations import rotation_matrix
 
@@ -110,16 +111,34 @@ class PaperExample:
         return change / np.abs(self.forces_full).max(axis=1)
 
 
+def paper_motion(rho) -> RigidMotion:
+    """The motion of §7f at the Z-X-Z pose ``rho`` (m, rad), the same at every track point:
+    P's acceleration in the world frame (m/s²), the plate's angular velocity and acceleration
+    in the platform frame (rad/s, rad/s², given in degrees by the paper), P at rest (the paper
+    gives no velocity; only the legs' inertia would feel one). The frames are this project's
+    reading: the paper does not state them."""
+    rho = jnp.asarray(rho)
+    dtype = rho.dtype
+    return RigidMotion(
+        position=rho[:3],
+        rotation=rotation_matrix(rho[3:]),
+        velocity=jnp.zeros(3, dtype),
+        acceleration=jnp.asarray(ACCELERATION_WORLD, dtype),
+        omega_body=jnp.asarray(OMEGA_BODY, dtype),
+        epsilon_body=jnp.asarray(EPSILON_BODY, dtype),
+    )
+
+
 def _forces(platform, rho, gravity, legs):
-    """Q for the §7f motion at one pose; P at rest (the paper gives no velocity), which only
-    the legs' inertia would feel."""
+    """Q for the §7f motion at one pose."""
+    motion = paper_motion(rho)
     return actuator_forces_twist(
         platform,
-        rho[:3],
-        rotation_matrix(rho[3:]),
-        jnp.asarray(ACCELERATION_WORLD),
-        jnp.asarray(OMEGA_BODY),
-        jnp.asarray(EPSILON_BODY),
+        motion.position,
+        motion.rotation,
+        motion.acceleration,
+        motion.omega_body,
+        motion.epsilon_body,
         external_wrench=jnp.asarray(PAPER_EXTERNAL_WRENCH),
         gravity=gravity,
         legs=legs,
