@@ -107,6 +107,13 @@ def _forces_command(args) -> int:
     print(sizing_report(platform, times, analysis, machine.drive))
     print(f"Forces: {path}")
     if args.plot:
+        drive = None  # with a drive, its torque, speed and current in panels of their own
+        if machine.drive is not None:
+            from . import drive_requirements
+
+            drive = drive_requirements(
+                machine.drive, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
+            )
         fig = plotting.plot_forces_and_condition(
             times,
             analysis.forces,
@@ -114,6 +121,7 @@ def _forces_command(args) -> int:
             condition_x=check.times,
             marks=None,
             title=f"{Path(args.trajectory).name}: actuator forces and condition number",
+            drive=drive,
         )
         print(f"Plot: {plotting.save(fig, args.plot)}")
     return 0
@@ -146,6 +154,32 @@ def _map_grid(args):
     return grid, (x, y, "x [m]", "y [m]")
 
 
+#: Greek letters of the Z-X-Z angles in a plot's title.
+_GREEK = {"psi": "ψ", "theta": "θ", "phi": "φ"}
+
+
+def _map_fixed(args) -> str:
+    """What a map's grid holds fixed, for its plot's title, in the units given: the height
+    and orientation of a position map (``z = 0.2 m, ψ = 0, θ = 0.3, φ = 0 rad fixed``), the
+    position of an orientation map."""
+    from . import coordinates_from_rotation, pose_columns
+
+    if args.tilt is not None:
+        x, y, z = args.position
+        return f"x, y, z = {x:.4g}, {y:.4g}, {z:.4g} m fixed, tilts without twist about z"
+    names = [_GREEK.get(n, n) for n in pose_columns(args.parametrisation)[3:]]
+    unit = "" if args.parametrisation == "quaternion" else " deg" if args.degrees else " rad"
+    if args.orientation is None:  # level: the identity's coordinates (zeros but a quaternion's)
+        values = np.asarray(coordinates_from_rotation(np.eye(3), args.parametrisation))
+        values = np.rad2deg(values) if unit == " deg" else values
+    else:
+        values = np.asarray(args.orientation, float)
+    coordinates = ", ".join(
+        f"{name} = {value + 0.0:.4g}" for name, value in zip(names, values, strict=True)
+    )
+    return f"z = {args.z:.4g} m, {coordinates}{unit} fixed"
+
+
 def _workspace_command(args) -> int:
     from . import plotting, workspace_map, write_workspace_csv
 
@@ -173,20 +207,22 @@ def _workspace_command(args) -> int:
     print(result.summary)
     print(f"Map: {out}")
     if args.plot:
-        fig = plotting.plot_workspace(
+        fig = plotting.plot_workspace_maps(
             axes[0],
             axes[1],
             result.condition_number,
+            result.max_abs_force,
             xlabel=axes[2],
             ylabel=axes[3],
             mask=~result.within_stroke,
-            title="condition number (blank: outside the stroke)",
+            threshold=result.condition_limit,
+            title=f"{_map_fixed(args)} (blank: outside the stroke)",
         )
         print(f"Plot: {plotting.save(fig, args.plot)}")
     return 0
 
 
-OPTIMISE_FILES = ("optimised_platform.json", "optimise.png")
+OPTIMISE_FILES = ("optimised_platform.json", "optimise.png", "optimise_history.png")
 #: Default state budgets of ``optimise``: the objective's states, placed by the trajectory's
 #: content, and the independent check's, spread over its knot intervals.
 OBJECTIVE_STATES, MAX_SAMPLES = 1000, 40
@@ -384,7 +420,8 @@ def _tolerance_command(args) -> int:
             label="worst-case position error [µm]",
             log=False,
             mask=result.near_singular | ~result.within_stroke,
-            title="worst-case position error (blank: outside the stroke or near-singular)",
+            title=f"worst-case position error\n{_map_fixed(args)}\n"
+            "(blank: outside the stroke or near-singular)",
         )
         print(f"Plot: {plotting.save(fig, args.plot)}")
     return 0
@@ -546,7 +583,7 @@ def _optimise_command(args) -> int:
     )
     terms, constraints = choice.terms, choice.constraints
     out = Path(args.out)
-    platform_file = plot_path = None
+    platform_file = plot_path = history_path = None
     if improved:
         # The design with the file's sections (legs, friction, drive) kept as they were.
         # The calibration's record (its anchors' deviations) is of the old anchors: dropped;
@@ -562,6 +599,13 @@ def _optimise_command(args) -> int:
             title=f"{args.layout} layout on {name}: before and after optimisation",
         )
         plot_path = str(plotting.save(fig, out / "optimise.png"))
+    if not args.no_plot:  # the history also when nothing beat the start: it shows why
+        fig = plotting.plot_design_history(
+            result.history,
+            chosen_start=choice.start if improved else None,
+            title=f"{args.layout} layout on {name}: the optimiser's {args.starts} start(s)",
+        )
+        history_path = str(plotting.save(fig, out / "optimise_history.png"))
     data = {
         "layout": args.layout,
         "steps": args.steps,
@@ -586,6 +630,7 @@ def _optimise_command(args) -> int:
         },
         "platform_file": platform_file,
         "plot": plot_path,
+        "history_plot": history_path,
     }
     if args.json:
         json.dump(data, sys.stdout, indent=2)
@@ -597,6 +642,8 @@ def _optimise_command(args) -> int:
             print(f"Optimised platform: {platform_file}")
         if plot_path:
             print(f"Plot: {plot_path}")
+        if history_path:
+            print(f"Optimiser history: {history_path}")
     if workspace is not None:
         good = [summaries[k]["workspace_good_fraction"] for k in ("before", "after")]
         if good[1] < good[0]:
