@@ -37,3 +37,18 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
     assert any(
         "image/png" in o.get("data", {}) for c in notebook.cells for o in c.get("outputs", [])
     )
+
+
+#: What makes a notebook's stored outputs differ run to run, or reach past the public API.
+UNREPRODUCIBLE = ("perf_counter", "time.time(", "datetime.now", "np.random.rand", "np.random.seed")
+PRIVATE = ("gsp_jax._", "from gsp_jax import _")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_uses_the_public_api_and_no_clock(path):
+    notebook = nbformat.read(path, as_version=4)
+    code = "\n".join(c.source for c in notebook.cells if c.cell_type == "code")
+    assert [p for p in PRIVATE if p in code] == []
+    assert [u for u in UNREPRODUCIBLE if u in code] == []
+    stored = [o for c in notebook.cells for o in c.get("outputs", [])]
+    assert all(o.output_type != "error" for o in stored)
