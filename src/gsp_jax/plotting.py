@@ -449,7 +449,14 @@ def plot_buildability(
             closed = np.vstack([xy, xy[:1]])
             ax_top.plot(closed[:, 0], closed[:, 1], style, color=colour, marker="o", ms=3)
             for i, (x, y) in enumerate(xy):
-                ax_top.annotate(str(i + 1), (x, y), fontsize=7, color=colour)
+                ax_top.annotate(
+                    str(i + 1),
+                    (x, y),
+                    fontsize=8,
+                    color=colour,
+                    xytext=(3, 3),
+                    textcoords="offset points",
+                )
     ax_b.set_ylabel("base joint [deg]")
     ax_p.set_ylabel("platform joint [deg]")
     ax_c.set_ylabel("leg clearance [mm]")
@@ -466,7 +473,7 @@ def plot_buildability(
         ax.grid(True, alpha=0.3)
     _legend_above(ax_b, ncols=len(design_handles), handles=design_handles)
     ax_top.set_aspect("equal")
-    ax_top.set_title("anchors from above (base -, platform :)", fontsize="small")
+    ax_top.set_title("anchors from above (solid: base, dotted: platform)", fontsize="small")
     ax_top.set_xlabel("x [m]")
     ax_top.set_ylabel("y [m]")
     ax_top.grid(True, alpha=0.3)
@@ -637,11 +644,12 @@ def plot_platform(
         closed = np.vstack([ring, ring[:1]])
         ax.plot(*closed.T, color=color, lw=2, label=name)
     for i in range(6):
-        ax.plot(*np.stack([base[i], tops[i]]).T, color="tab:orange", lw=3)
+        leg_label = "legs A_i B_i" if i == 0 else None
+        ax.plot(*np.stack([base[i], tops[i]]).T, color="tab:orange", lw=3, label=leg_label)
         ax.text(*tops[i], f" B{i + 1}", fontsize=8)
         ax.text(*base[i], f" A{i + 1}", fontsize=8)
-    for axis, color in zip(triad, ["r", "g", "b"], strict=True):
-        ax.quiver(*p_world, *axis, color=color, lw=1.5)
+    for axis, color, name in zip(triad, ["r", "g", "b"], "xyz", strict=True):
+        ax.quiver(*p_world, *axis, color=color, lw=1.5, label=f"platform {name} axis")
     pts = np.vstack([base, tops, p_world[None, :] + triad])
     lo, hi = pts.min(0), pts.max(0)
     centre, half = (lo + hi) / 2, 1.05 * (hi - lo).max() / 2  # 5 %: the arrow heads' width
