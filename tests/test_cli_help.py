@@ -44,7 +44,8 @@ def test_help_shows_defaults_once(capsys):
     with pytest.raises(SystemExit):
         main(["optimise", "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert text.count("default 4") == 1 and "(default: 4)" not in text  # --starts says it
+    assert "(default: 4)" in text and "(default 4)" not in text  # --starts, by the formatter
+    assert "seeds the extra starts (default: 0)" in text  # a default of 0 is shown too
 
 
 def test_version(capsys):

@@ -153,7 +153,7 @@ def test_design_history_legend_per_start():
     steps = np.arange(5.0)[:, None]
     history = SimpleNamespace(
         objective=2.0 + np.exp(-steps) * np.array([[1.0, 2.0, 3.0]]),
-        worst_condition=3.0 + 30 * np.exp(-steps) * np.ones((1, 3)),
+        worst_condition=3.0 + 300 * np.exp(-steps) * np.ones((1, 3)),  # 303 to 8.5
     )
     fig = plotting.plot_design_history(history, chosen_start=1, title="history")
     ax_o, ax_c = fig.axes
@@ -163,6 +163,12 @@ def test_design_history_legend_per_start():
     fig.draw_without_rendering()
     for label in _tick_labels(ax_c.yaxis):  # 3, 10, 30: not 3×10^0
         float(label)
+    assert all(float(t).is_integer() for t in ax_c.get_xticks())  # steps, not 2.5
+    narrow = SimpleNamespace(
+        objective=history.objective, worst_condition=3.0 + 0.2 * steps * np.ones((1, 3))
+    )
+    fig = plotting.plot_design_history(narrow)
+    assert fig.axes[1].get_yscale() == "linear"  # 3 to 3.8: a log axis would show two ticks
     _drawn_texts_inside(fig)
 
 

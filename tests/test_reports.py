@@ -31,6 +31,13 @@ def test_workspace_summary_counts_the_grid():
     nowhere = dataclasses.replace(result, within_stroke=~within & False)
     assert "where reachable" not in nowhere.summary
     assert "good (reachable, condition number <= 1000): 0.0% of the grid" in nowhere.summary
+    unset = dict(base_joint_limit=False, platform_joint_limit=False, leg_diameter=False)
+    unjudged = dataclasses.replace(result, limits_given=unset)
+    assert "75.0% within stroke, joint limits and leg_diameter not given (not judged)" in (
+        unjudged.summary
+    )
+    legs_only = dataclasses.replace(result, limits_given=unset | {"leg_diameter": True})
+    assert "50.0% also with the legs clear;" in legs_only.summary
 
 
 def test_trajectory_warnings_name_the_stretches():

@@ -351,7 +351,8 @@ def sample_poses(
         num: how many poses.
         center: pose ``(x, y, z, psi, theta, phi)``, metres and radians; or in another
             ``parametrisation``.
-        translation: half-width of the box in x, y, z, metres.
+        translation: half-width of the box in x, y, z, metres. The default, 0.2 m, suits a
+            machine the size of the paper's; give a fraction of a smaller machine's stroke.
         rotation: half-width of the box in each orientation coordinate, radians, for the
             three-angle parametrisations and the rotation vector; for a quaternion or a
             matrix, in each component of a rotation vector ``δ`` (platform frame) turning

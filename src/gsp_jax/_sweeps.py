@@ -15,6 +15,7 @@ import numpy as np
 
 from ._analysis import ForceAnalysis, analyse_batch, force_analysis
 from ._batching import Backend, map_chunks
+from ._buildability import limits_given
 from ._checks import check_array
 from ._friction import JointFriction
 from ._kinematics import NEAR_SINGULAR_CONDITION
@@ -170,6 +171,9 @@ class WorkspaceMap:
             of the grid (`_workspace_goal.log_good_fraction`), which tends to
             ``good.mean()`` as its softness goes to 0; NaN: not computed.
         parametrisation: that of the poses ([`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]).
+        limits_given: which of ``base_joint_limit``, ``platform_joint_limit`` and
+            ``leg_diameter`` the platform sets (a limit it does not set passes everywhere,
+            and the summary says it was not judged); None: not known, as if all were set.
     """
 
     poses: np.ndarray
@@ -185,6 +189,7 @@ class WorkspaceMap:
     condition_limit: float = NEAR_SINGULAR_CONDITION
     smooth_good_fraction: float = float("nan")
     parametrisation: Parametrisation = "zxz"
+    limits_given: dict | None = None
 
     @property
     def reachable(self) -> np.ndarray:
@@ -202,10 +207,24 @@ class WorkspaceMap:
         """How much of the grid is reachable (stroke, joints, clearance) and near-singular,
         and the ranges there."""
         reachable = self.reachable
+        given = self.limits_given or {}
+        judged = [
+            what
+            for what, names in [
+                ("within the joint limits", ("base_joint_limit", "platform_joint_limit")),
+                ("with the legs clear", ("leg_diameter",)),
+            ]
+            if self.limits_given is None or any(given.get(n) for n in names)
+        ]
+        also = (
+            f"{reachable.mean():.1%} also {' and '.join(judged)}"
+            if judged
+            else "joint limits and leg_diameter not given (not judged)"
+        )
         lines = [
             f"Workspace map: {reachable.size} poses, {self.within_stroke.mean():.1%} within "
-            f"stroke, {reachable.mean():.1%} also within the joint limits and with the legs "
-            f"clear; {(self.near_singular & reachable).mean():.1%} near-singular and reachable"
+            f"stroke, {also}; {(self.near_singular & reachable).mean():.1%} near-singular and "
+            "reachable"
         ]
         if reachable.any():
             cond = self.condition_number[reachable]
@@ -282,6 +301,7 @@ def workspace_map(
             np.exp(log_good_fraction(margins.reshape(-1, margins.shape[-1]), softness))
         ),
         parametrisation=parametrisation,
+        limits_given=limits_given(platform),
     )
 
 

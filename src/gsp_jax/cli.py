@@ -699,9 +699,7 @@ def _add_grid_options(parser, points: int) -> None:
         help="max tilt of an orientation map at --position, rad (degrees with --degrees)",
     )
     parser.add_argument("--degrees", action="store_true", help="angles given in degrees")
-    parser.add_argument(
-        "--n", type=int, default=points, help=f"grid points per axis (>= 2, default {points})"
-    )
+    parser.add_argument("--n", type=int, default=points, help="grid points per axis (>= 2)")
 
 
 def _add_load_options(parser, wrench_help: str) -> None:
@@ -719,25 +717,26 @@ def _add_load_options(parser, wrench_help: str) -> None:
         type=float,
         nargs=6,
         metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
-        help=wrench_help,
+        help=wrench_help if "default" in wrench_help else f"{wrench_help} (default: none)",
     )
 
 
-class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+class _HelpFormatter(argparse.HelpFormatter):
     """argparse's help with each option's default appended where it has one worth saying (not
     ``None``, not a flag's ``False``) and its help does not already give it."""
 
     def _get_help_string(self, action):
         text = action.help or ""
         default = action.default
-        if (
-            action.option_strings
-            and "default" not in text
-            and default not in (None, False, argparse.SUPPRESS)
-        ):
+        unset = default is None or default is False or default is argparse.SUPPRESS
+        if action.option_strings and "default" not in text and not unset:
             shown = " ".join(map(str, default)) if isinstance(default, list) else default
             text += f" (default: {shown})"
         return text
+
+
+class _TopHelpFormatter(argparse.RawDescriptionHelpFormatter, _HelpFormatter):
+    """The top-level help: its description and examples keep their line breaks."""
 
 
 DESCRIPTION = """\
@@ -764,7 +763,7 @@ def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
     parser = argparse.ArgumentParser(
-        prog="gsp-jax", description=DESCRIPTION, epilog=EPILOG, formatter_class=_HelpFormatter
+        prog="gsp-jax", description=DESCRIPTION, epilog=EPILOG, formatter_class=_TopHelpFormatter
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument(
@@ -921,7 +920,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="choose the poses to measure for a calibration (observability index)",
     )
     plan.add_argument("--platform", required=True, help="the nominal platform file")
-    plan.add_argument("--n", type=int, default=30, help="how many poses (default 30)")
+    plan.add_argument("--n", type=int, default=30, help="how many poses")
     plan.add_argument("-o", "--output", required=True, help="output CSV of the poses")
     plan.add_argument(
         "--index",
@@ -973,26 +972,30 @@ def build_parser() -> argparse.ArgumentParser:
         "--condition",
         type=float,
         default=1000.0,
-        help="largest condition number of a candidate (default 1000)",
+        help="largest condition number of a candidate",
     )
     plan.set_defaults(run=_plan_calibration_command)
 
     tolerance = commands.add_parser(
         "tolerance",
         help="worst-case and RMS pose error over a grid, given anchor and encoder tolerances",
+        description="First-order worst-case and RMS pose error, and the worst change of the "
+        "forces at rest, over a grid of commanded poses, given tolerances on the anchors and "
+        "the encoder offsets. Without --x/--y/--z or --position/--tilt the grid is level, at "
+        "mid-stroke, with x and y within half the platform's anchor radius (said on stderr).",
     )
     tolerance.add_argument("--platform", required=True, help="platform file (.json or .toml)")
     tolerance.add_argument(
         "--anchor-tol",
         type=float,
         required=True,
-        help="half-width of every anchor coordinate's tolerance, m (0.05 mm: 5e-5)",
+        help="half-width of every anchor coordinate's tolerance, m (e.g. 5e-5 for ±0.05 mm)",
     )
     tolerance.add_argument(
         "--leg-tol",
         type=float,
         required=True,
-        help="half-width of every encoder offset's tolerance, m (1 um: 1e-6)",
+        help="half-width of every encoder offset's tolerance, m (e.g. 1e-6 for ±1 µm)",
     )
     tolerance.add_argument(
         "-o",
@@ -1045,7 +1048,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--starts",
         type=int,
         default=4,
-        help="layouts optimised side by side: the start and perturbations of it (default 4)",
+        help="layouts optimised side by side: the start and perturbations of it",
     )
     optimise.add_argument("--seed", type=int, default=0, help="seeds the extra starts")
     optimise.add_argument(
@@ -1096,7 +1099,8 @@ def build_parser() -> argparse.ArgumentParser:
             type=float,
             nargs=2,
             metavar=("MIN", "MAX"),
-            help=f"bounds on each {body} anchor's distance from its body's z axis, m",
+            help=f"bounds on each {body} anchor's distance from its body's z axis, m (default: "
+            "set from the start's anchors and printed on stderr)",
         )
     workspace_goal = optimise.add_argument_group(
         "workspace goal",

@@ -340,9 +340,9 @@ def plot_design_history(
     the rest. The legend names them ``start 1`` .. ``start n`` (1-based; start 1 is the
     given layout, the others its perturbed copies).
 
-    The objective's axis is linear unless it spans decades, the
-    condition number's logarithmic (a start may begin near a singularity, at 1e8, and end
-    below 10).
+    The objective (penalties included: a jump is a constraint briefly broken) is drawn on a
+    linear axis unless it spans decades, the condition number on a logarithmic one where it
+    spans more than a decade (a start may begin near a singularity, at 1e8, and end below 10).
 
     Args:
         history: `DesignResult.history` (a [`DesignTerms`][gsp_jax.DesignTerms]),
@@ -372,11 +372,13 @@ def plot_design_history(
         ax_o.plot(step, objective[:, start], **style, label=label)
         ax_c.plot(step, condition[:, start], **style, label=label)
     note = _set_scale(ax_o, objective, _force_scale(objective))
-    finite = condition[np.isfinite(condition)]
-    if finite.size and finite.min() > 0:
+    if _condition_scale(condition) == "log":  # over less than a decade: two ticks, linear
         ax_c.set_yscale("log")
         _plain_log_ticks(ax_c.yaxis)
-    ax_o.set_ylabel("objective" + note)
+    from matplotlib.ticker import MaxNLocator
+
+    ax_c.xaxis.set_major_locator(MaxNLocator(integer=True))  # steps, not 2.5 or 7.5
+    ax_o.set_ylabel("objective (penalties included)" + note)
     ax_c.set_ylabel("worst condition number")
     ax_c.set_xlabel("optimiser step")
     for ax in (ax_o, ax_c):
