@@ -599,10 +599,10 @@ def _optimise_command(args) -> int:
             title=f"{args.layout} layout on {name}: before and after optimisation",
         )
         plot_path = str(plotting.save(fig, out / "optimise.png"))
-    if not args.no_plot:  # the history also when nothing beat the start: it shows why
+    if improved and not args.no_plot:  # a failed run writes nothing, as every command
         fig = plotting.plot_design_history(
             result.history,
-            chosen_start=choice.start if improved else None,
+            chosen_start=choice.start,
             title=f"{args.layout} layout on {name}: the optimiser's {args.starts} start(s)",
         )
         history_path = str(plotting.save(fig, out / "optimise_history.png"))
