@@ -702,6 +702,19 @@ def _add_grid_options(parser, points: int) -> None:
     parser.add_argument("--n", type=int, default=points, help="grid points per axis (>= 2)")
 
 
+def _add_target_option(parser) -> None:
+    """``--target``, the measured point on the plate, shared by ``calibrate`` and
+    ``plan-calibration``."""
+    parser.add_argument(
+        "--target",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="positions only: the measured target on the plate, platform frame, m "
+        "(default 0 0 0, the plate centre)",
+    )
+
+
 def _add_load_options(parser, wrench_help: str) -> None:
     """``--gravity`` and ``--wrench``, shared by the commands that solve for forces."""
     from . import STANDARD_GRAVITY
@@ -881,14 +894,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the instrument's frame in the base frame: translation (m) and rotation vector "
         "(rad, or degrees with --degrees); the start of --instrument, else its known value",
     )
-    calibration.add_argument(
-        "--target",
-        type=float,
-        nargs=3,
-        metavar=("X", "Y", "Z"),
-        help="positions only: the measured target on the plate, platform frame, m "
-        "(default 0 0 0, the plate centre)",
-    )
+    _add_target_option(calibration)
     for name, what in [
         ("reading", "each leg reading, m"),
         ("position", "each measured position coordinate, m"),
@@ -954,14 +960,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the instrument measures positions of the target only",
     )
     plan.add_argument("--instrument", action="store_true", help="plan for --instrument too")
-    plan.add_argument(
-        "--target",
-        type=float,
-        nargs=3,
-        metavar=("X", "Y", "Z"),
-        help="positions only: the measured target on the plate, platform frame, m "
-        "(default 0 0 0, the plate centre)",
-    )
+    _add_target_option(plan)
     plan.add_argument("--parametrisation", default="zxz", help="of --center and the CSV")
     plan.add_argument(
         "--degrees",

@@ -97,6 +97,11 @@ def _condition_scale(values) -> str:
     return "log" if v.max() > 10 * v.min() else "linear"
 
 
+def _spans_a_decade(values) -> bool:
+    """A logarithmic colour scale for ``values``: `_condition_scale`'s rule."""
+    return _condition_scale(values) == "log"
+
+
 def _plain_log_ticks(axis) -> None:
     """Label ``axis`` (a log axis) with plain numbers, 3, 20, 500, where its view lies
     within [1e-3, 1e4], and with powers of ten beyond: ``3×10⁰`` or ``2.89446×10⁰`` reads
@@ -372,9 +377,7 @@ def plot_design_history(
         ax_o.plot(step, objective[:, start], **style, label=label)
         ax_c.plot(step, condition[:, start], **style, label=label)
     note = _set_scale(ax_o, objective, _force_scale(objective))
-    if _condition_scale(condition) == "log":  # over less than a decade: two ticks, linear
-        ax_c.set_yscale("log")
-        _plain_log_ticks(ax_c.yaxis)
+    _set_scale(ax_c, condition, _condition_scale(condition))  # a decade or less: linear
     from matplotlib.ticker import MaxNLocator
 
     ax_c.xaxis.set_major_locator(MaxNLocator(integer=True))  # steps, not 2.5 or 7.5
@@ -498,14 +501,17 @@ def save(fig: Figure, path) -> Path:
     return path
 
 
-def _heat_map(fig, ax, x, y, values, *, label: str, log: bool, mask=None):
+def _heat_map(fig, ax, x, y, values, *, label: str, log, mask=None):
     """``values[i, j]`` at ``(x[i], y[j])`` on ``ax``, with its colour bar; ``mask`` (True:
-    invalid) left blank. Returns the values drawn (masked ones NaN)."""
+    invalid) left blank. ``log``: a logarithmic colour scale, True or False, or a function
+    choosing it from the values drawn. Returns those values (masked ones NaN)."""
     from matplotlib.colors import LogNorm
 
     values = np.asarray(values, float).copy()
     if mask is not None:
         values[np.asarray(mask, bool)] = np.nan
+    if callable(log):
+        log = log(values)
     finite = values[np.isfinite(values)]
     norm = (
         LogNorm(vmin=finite.min(), vmax=finite.max())
@@ -543,9 +549,8 @@ def plot_workspace(
     """
     fig = Figure(figsize=(6.5, 5), layout="constrained")
     ax = fig.subplots()
-    shown = np.where(np.asarray(mask, bool), np.nan, values) if mask is not None else values
     if log is None:
-        log = _condition_scale(shown) == "log"
+        log = _spans_a_decade
     _heat_map(fig, ax, x, y, values, label=label, log=log, mask=mask)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -584,34 +589,22 @@ def plot_workspace_maps(
     """
     fig = Figure(figsize=(11, 4.8), layout="constrained")
     ax_c, ax_q = fig.subplots(1, 2, sharey=True)
-    shown = np.asarray(condition_number, float)
-    if mask is not None:
-        shown = np.where(np.asarray(mask, bool), np.nan, shown)
     cond = _heat_map(
-        fig,
-        ax_c,
-        x,
-        y,
-        condition_number,
-        label="condition number",
-        log=_condition_scale(shown) == "log",
-        mask=mask,
+        fig, ax_c, x, y, condition_number, label="condition number", log=_spans_a_decade, mask=mask
     )
     finite = cond[np.isfinite(cond)]
     condition_title = "condition number"
     if finite.size and finite.min() < threshold < finite.max():
         ax_c.contour(np.asarray(x), np.asarray(y), cond.T, levels=[threshold], colors="tab:red")
         condition_title += f" (red line: {threshold:g})"  # a legend box would hide cells
-    forces = np.abs(np.asarray(max_force, float))
-    shown = forces if mask is None else np.where(np.asarray(mask, bool), np.nan, forces)
     _heat_map(
         fig,
         ax_q,
         x,
         y,
-        forces,
+        np.abs(np.asarray(max_force, float)),
         label="max |Q_i| [N]",
-        log=_force_scale(shown, span=MAP_LOG_SPAN) == "log",
+        log=lambda forces: _force_scale(forces, span=MAP_LOG_SPAN) == "log",
         mask=mask,
     )
     ax_c.set_title(condition_title, fontsize="medium")
