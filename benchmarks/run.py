@@ -39,8 +39,9 @@ def states(num, dtype, seed=0):
     return [x.astype(dtype) for x in (rho, rng.normal(size=(num, 6)), rng.normal(size=(num, 6)))]
 
 
-def _numpy_parts(platform, rho, rho_dot, rho_ddot):
-    """Stacked NumPy: rotation, Γ1 and its rate, the twist, F1 and the unit-row Jacobian."""
+def _numpy_motion(rho, rho_dot, rho_ddot):
+    """Stacked NumPy: the rotation R_world_platform and the body-frame angular velocity and
+    acceleration of Z-X-Z poses (through Γ1 and its rate)."""
     psi, th, ph = rho[:, 3], rho[:, 4], rho[:, 5]
     cs, ss, ct, st, cp, sp = (
         np.cos(psi),
@@ -78,6 +79,12 @@ def _numpy_parts(platform, rho, rho_dot, rho_ddot):
     )
     omega = np.einsum("nij,nj->ni", Gamma, d)
     eps = np.einsum("nij,nj->ni", Gamma, rho_ddot[:, 3:]) + np.einsum("nij,nj->ni", Gamma_dot, d)
+    return R, omega, eps
+
+
+def _numpy_parts(platform, rho, rho_dot, rho_ddot):
+    """Stacked NumPy: F1 and the unit-row Jacobian."""
+    R, omega, eps = _numpy_motion(rho, rho_dot, rho_ddot)
     m, J, c = float(platform.mass), np.asarray(platform.inertia), np.asarray(platform.com)
     a_com = rho_ddot[:, :3] + np.einsum(
         "nij,nj->ni", R, np.cross(eps, c) + np.cross(omega, np.cross(omega, c))
