@@ -59,9 +59,9 @@ def entrywise_always():
     leaves to vmap."""
     from gsp_jax import _batching
 
-    saved = _batching.ENTRYWISE_MIN_STATES
-    jax.clear_caches()  # programs traced under the other threshold
-    _batching.ENTRYWISE_MIN_STATES = 0
+    saved = _batching.ENTRYWISE_MIN_STATES, _batching.HEAVY_ENTRYWISE_MIN_STATES
+    jax.clear_caches()  # programs traced under the other thresholds
+    _batching.ENTRYWISE_MIN_STATES = _batching.HEAVY_ENTRYWISE_MIN_STATES = 0
     yield
-    _batching.ENTRYWISE_MIN_STATES = saved
+    _batching.ENTRYWISE_MIN_STATES, _batching.HEAVY_ENTRYWISE_MIN_STATES = saved
     jax.clear_caches()

@@ -128,3 +128,42 @@ def test_only_programs_a_name_can_vouch_for_are_kept():
     assert _compile_cache.stable_name(lambda x: scale * x) is None  # closes over a value
     assert _compile_cache.stable_name(partial(_analysis._analysis_of_row, 1.0)) is None
     assert _compile_cache.stable_name(partial(_analysis._analysis_of_row, method=[1])) is None
+
+
+def test_auto_evaluates_force_analyses_entrywise_only_where_it_pays(monkeypatch, tmp_path):
+    """``backend="auto"``: a force analysis, whose entrywise program compiles seconds longer
+    than its vmapped one, goes entrywise from HEAVY_ENTRYWISE_MIN_STATES states, or from
+    ENTRYWISE_MIN_STATES where the command line keeps compiled programs across runs (the
+    compilation is then paid once per installation); the forces from ENTRYWISE_MIN_STATES
+    either way. Thresholds shrunk so that 16 states cross one and not the other."""
+    import jax
+    import numpy as np
+
+    from gsp_jax import _batching, _compile_cache
+
+    monkeypatch.setattr(_batching, "ENTRYWISE_MIN_STATES", 8)
+    monkeypatch.setattr(_batching, "HEAVY_ENTRYWISE_MIN_STATES", 64)
+    assert _batching.entrywise_threshold() == 8
+    assert _batching.entrywise_threshold(compile_heavy=True) == 64
+    monkeypatch.setattr(_compile_cache, "_programs", tmp_path)
+    assert _batching.entrywise_threshold(compile_heavy=True) == 8
+    monkeypatch.setattr(_compile_cache, "_programs", None)
+
+    evaluated = []
+    evaluate = _batching._entrywise.evaluate
+    monkeypatch.setattr(
+        _batching._entrywise,
+        "evaluate",
+        lambda *a, **k: evaluated.append(1) or evaluate(*a, **k),
+    )
+    paper = gsp_jax.paper_platform()
+    rng = np.random.default_rng(0)
+    rho = np.array([0.3, -0.3, 2.5, -0.3, 0.4, 0.3]) + rng.uniform(-0.1, 0.1, (16, 6))
+    rates = (rng.normal(size=(16, 6)), rng.normal(size=(16, 6)))
+    jax.clear_caches()  # programs traced under the usual thresholds
+    analysis = gsp_jax.force_analysis(paper, rho, *rates)
+    assert evaluated == []  # vmapped
+    forces = gsp_jax.actuator_forces_batch(paper, rho, *rates)
+    assert evaluated != []  # entrywise
+    np.testing.assert_allclose(forces, analysis.forces, rtol=1e-12, atol=1e-9)
+    jax.clear_caches()

@@ -154,6 +154,7 @@ def analyse_batch(
         (shared_loads, threshold),
         platform_axis=platform_axis,
         backend=backend,
+        compile_heavy=True,
     )
 
 

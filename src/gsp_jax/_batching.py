@@ -16,7 +16,9 @@ a progress bar (`map_chunks`) and the sharding over devices. It chooses the eval
 * ``"auto"`` (default): entrywise for batches of at least `ENTRYWISE_MIN_STATES` states
   where the program is in the subset, else vmap, silently (the tests check that every per-state
   force program the library ships is entrywise). The entrywise program takes longer to compile
-  and runs several times faster, which a small batch does not pay back.
+  and runs several times faster, which a small batch does not pay back; for the force analyses,
+  whose entrywise form compiles seconds longer, the bar is `HEAVY_ENTRYWISE_MIN_STATES` except
+  where the command line keeps compiled programs across runs (`entrywise_threshold`).
 
 Either way the values are vmap's, up to the order of sums.
 
@@ -56,6 +58,12 @@ ENTRYWISE_BLOCK = 131072
 #: milliseconds at most (measured in ``benchmarks/results_float64.md``), so compilation is
 #: what a user of a small batch waits for.
 ENTRYWISE_MIN_STATES = 4096
+
+#: The same for programs whose entrywise form compiles seconds longer (``compile_heavy``: the
+#: force analyses, 3.5–4.7 s more than vmapped for about 1.8 µs saved per state, so that one
+#: call pays from about 2e6 states), unless the command line keeps compiled programs across
+#: runs (`gsp_jax._compile_cache`), which pays that compilation once per installation.
+HEAVY_ENTRYWISE_MIN_STATES = 1_000_000
 
 
 class EntrywiseFallbackWarning(UserWarning):
@@ -132,11 +140,13 @@ def map_states(
     backend: Backend = "auto",
     strict: bool = False,
     whole: int | None = None,
+    compile_heavy: bool = False,
 ):
     """``jax.vmap(fn)`` over the leading axis of the leaves of ``args`` flagged in
     ``in_batched`` (a matching pytree of bools; the others are shared), by the evaluator that
     ``backend`` chooses (see the module docstring) for a batch of ``whole`` states (default:
-    these), in blocks. Call inside ``jit``."""
+    these), in blocks; ``compile_heavy`` as in `HEAVY_ENTRYWISE_MIN_STATES`. Call inside
+    ``jit``."""
     check_backend(backend)
     closed, out_shapes, leaves, flags, call = _per_state_program(fn, in_batched, args)
     out_leaves, out_tree = jax.tree_util.tree_flatten(out_shapes)
@@ -167,7 +177,7 @@ def map_states(
         if strict:
             raise ValueError(message)
         warnings.warn(message + "; mapped with vmap instead", EntrywiseFallbackWarning, 3)
-    small = (n if whole is None else whole) < ENTRYWISE_MIN_STATES
+    small = (n if whole is None else whole) < entrywise_threshold(compile_heavy)
     if backend == "vmap" or missing or (backend == "auto" and small):
         return jax.tree_util.tree_unflatten(out_tree, vmapped(*leaves))
 
@@ -190,6 +200,15 @@ def map_states(
     fast = jax.custom_jvp(entrywise)
     fast.defjvp(lambda primals, tangents: jax.jvp(vmapped, primals, tangents))
     return jax.tree_util.tree_unflatten(out_tree, fast(*leaves))
+
+
+def entrywise_threshold(compile_heavy: bool = False) -> int:
+    """The least batch ``backend="auto"`` evaluates entrywise (`ENTRYWISE_MIN_STATES`, or
+    `HEAVY_ENTRYWISE_MIN_STATES` for a ``compile_heavy`` program outside the command line's
+    kept programs)."""
+    if compile_heavy and not _compile_cache.keeping_programs():
+        return max(ENTRYWISE_MIN_STATES, HEAVY_ENTRYWISE_MIN_STATES)
+    return ENTRYWISE_MIN_STATES
 
 
 @cache
@@ -247,8 +266,13 @@ def _flat(x, batch_shape) -> jax.Array:
     return jnp.broadcast_to(x, (*batch_shape, x.shape[-1])).reshape(-1, x.shape[-1])
 
 
-@partial(jax.jit, static_argnames=("fn", "platform_axis", "batch_shape", "backend", "whole"))
-def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, backend, whole):
+@partial(
+    jax.jit,
+    static_argnames=("fn", "platform_axis", "batch_shape", "backend", "whole", "compile_heavy"),
+)
+def _kernel(
+    fn, platform, states, shared, kept, *, platform_axis, batch_shape, backend, whole, compile_heavy
+):
     """Flatten the states, map ``fn`` over them (`map_states`, choosing the evaluator
     for ``whole`` states), vmap over a leading platform axis if asked, and give the results
     the shape ``batch_shape``, in one compiled call (flattening and reshaping eagerly would
@@ -261,7 +285,8 @@ def _kernel(fn, platform, states, shared, kept, *, platform_axis, batch_shape, b
 
     def over_states(pl):
         in_batched = (unbatched(pl), tuple(True for _ in states), unbatched(shared))
-        return map_states(fn, in_batched, (pl, states, shared), backend=backend, whole=whole)
+        options = dict(backend=backend, whole=whole, compile_heavy=compile_heavy)
+        return map_states(fn, in_batched, (pl, states, shared), **options)
 
     out = jax.vmap(over_states)(platform) if platform_axis else over_states(platform)
     lead = 1 if platform_axis else 0
@@ -300,6 +325,7 @@ def map_batch(
     *,
     platform_axis: bool = False,
     backend: Backend = "auto",
+    compile_heavy: bool = False,
 ):
     """``fn(platform, state, shared)`` for every state of a batch, compiled once per shape.
 
@@ -311,6 +337,8 @@ def map_batch(
             others broadcastable to it; ``fn`` gets one row of each.
         shared: a pytree shared by every state.
         backend: the evaluator (see the module docstring).
+        compile_heavy: ``fn``'s entrywise form compiles seconds longer than its vmapped one
+            (see `HEAVY_ENTRYWISE_MIN_STATES`).
 
     With several devices, the states are cut into one piece per device and sharded over them;
     with several processes (``jax.distributed``), into one piece per process first
@@ -322,6 +350,7 @@ def map_batch(
         return _empty(fn, platform, states, shared, batch_shape, platform_axis)
     n = int(np.prod(batch_shape, dtype=int))
     options = dict(platform_axis=platform_axis, backend=backend, whole=n)
+    options["compile_heavy"] = compile_heavy
     if not _processes.split_between_processes(batch_shape, platform, states, shared):
         return _on_devices(fn, platform, states, shared, batch_shape, **options)
     rows, kept = _processes.process_rows(n)
