@@ -271,7 +271,17 @@ def _flat(x, batch_shape) -> jax.Array:
     static_argnames=("fn", "platform_axis", "batch_shape", "backend", "whole", "compile_heavy"),
 )
 def _kernel(
-    fn, platform, states, shared, kept, *, platform_axis, batch_shape, backend, whole, compile_heavy
+    fn,
+    platform,
+    states,
+    shared,
+    kept,
+    *,
+    platform_axis,
+    batch_shape,
+    backend,
+    whole,
+    compile_heavy=False,
 ):
     """Flatten the states, map ``fn`` over them (`map_states`, choosing the evaluator
     for ``whole`` states), vmap over a leading platform axis if asked, and give the results
