@@ -359,8 +359,9 @@ def map_batch(
     if 0 in batch_shape:  # no state: the results' structure, empty
         return _empty(fn, platform, states, shared, batch_shape, platform_axis)
     n = int(np.prod(batch_shape, dtype=int))
-    options = dict(platform_axis=platform_axis, backend=backend, whole=n)
-    options["compile_heavy"] = compile_heavy
+    options = dict(
+        platform_axis=platform_axis, backend=backend, whole=n, compile_heavy=compile_heavy
+    )
     if not _processes.split_between_processes(batch_shape, platform, states, shared):
         return _on_devices(fn, platform, states, shared, batch_shape, **options)
     rows, kept = _processes.process_rows(n)
