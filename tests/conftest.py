@@ -21,7 +21,9 @@ else:
     _OWNS_CACHE = False
 os.environ["GSP_JAX_CACHE_DIR"] = os.environ["GSP_JAX_TEST_CACHE"]
 jax.config.update("jax_compilation_cache_dir", os.environ["GSP_JAX_TEST_CACHE"])
-jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
+# Every program, however quick to compile: the eager op-by-op ones (about 11,000 compiles in
+# a run, a fifth of its compile time) are otherwise compiled again after each module's clear.
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 jax.config.update("jax_enable_x64", True)
