@@ -3,11 +3,12 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
+import optax
 import pytest
 from jax.test_util import check_grads
 
 import gsp_jax
-from gsp_jax import PAPER_EXTERNAL_WRENCH
+from gsp_jax import PAPER_EXTERNAL_WRENCH, _design
 
 #: Relative agreement of the optimiser's own figures with a fresh evaluation: the same
 #: arithmetic on a platform rebuilt from its file, so rounding only.
@@ -270,6 +271,13 @@ def test_multi_start_is_reproducible_from_a_seed():
         )
 
     a, b, c = run(1), run(1), run(2)
+    # Another learning rate and schedule: the same compiled step (its numbers are arguments).
+    compiled = _design._run_steps._cache_size()
+    other = gsp_jax.Optimiser(learning_rate=0.003, steps=30, final_fraction=0.2, clip_norm=0.5)
+    d = gsp_jax.optimise_design(problem, layout, optimiser=other, num_starts=3, seed=1, chunk=10)
+    assert _design._run_steps._cache_size() == compiled
+    assert d.history.objective.shape == (30, 3)
+    assert not np.allclose(d.final_layouts.base_pair, a.final_layouts.base_pair)
     for x, y in zip(a.final_layouts, b.final_layouts, strict=True):
         np.testing.assert_array_equal(x, y)
     assert not np.allclose(a.start_layouts.base_pair[1], c.start_layouts.base_pair[1])
@@ -281,6 +289,51 @@ def test_multi_start_is_reproducible_from_a_seed():
         ).objective
     )
     assert np.all(a.history.objective[-1] < a.history.objective[0])
+
+
+def test_optimiser_is_optax_cosine_decayed_adam_with_clipping():
+    """Its update, steps past the end of the schedule and a skipped non-finite gradient
+    included, against the same chain built from optax's own cosine_decay_schedule."""
+    numbers = dict(learning_rate=0.02, steps=7, final_fraction=0.1, clip_norm=0.5)
+    ours = gsp_jax.Optimiser(**numbers).transformation()
+    schedule = optax.cosine_decay_schedule(0.02, 7, alpha=0.1)
+    chain = optax.chain(optax.clip_by_global_norm(0.5), optax.adam(schedule))
+    reference = optax.apply_if_finite(chain, 10)
+    params = {"a": jnp.array([0.3, -0.2]), "b": jnp.asarray(1.5)}
+
+    @jax.jit
+    def run(params):
+        def step(carry, k):
+            (p, state_ours), (q, state_ref) = carry
+            gradient = {"a": jnp.array([jnp.sin(k), 2.0]) * k, "b": jnp.cos(k)}
+            gradient = jax.tree.map(lambda g: jnp.where(k == 4.0, jnp.nan, g), gradient)
+            u, state_ours = ours.update(gradient, state_ours, p)
+            v, state_ref = reference.update(gradient, state_ref, q)
+            return (
+                (optax.apply_updates(p, u), state_ours),
+                (optax.apply_updates(q, v), state_ref),
+            ), (
+                u,
+                v,
+            )
+
+        carry = ((params, ours.init(params)), (params, reference.init(params)))
+        return jax.lax.scan(step, carry, jnp.arange(12.0))[1]
+
+    with jax.numpy_dtype_promotion("standard"):
+        u, v = run(params)
+    for x, y in zip(jax.tree.leaves(u), jax.tree.leaves(v), strict=True):
+        np.testing.assert_allclose(x, y, rtol=1e-15, atol=0)
+    assert np.all(u["b"][4] == 0)  # the NaN step skipped
+    for bad, match in [
+        (dict(steps=0), "steps"),
+        (dict(steps=2.5), "steps"),
+        (dict(learning_rate=0.0), "learning_rate"),
+        (dict(final_fraction=1.5), "final_fraction"),
+        (dict(clip_norm=-1.0), "clip_norm"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            gsp_jax.Optimiser(**bad)
 
 
 @pytest.mark.parametrize("kind", ["semi-regular", "cubic"])

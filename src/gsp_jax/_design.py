@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optax
 from tqdm import tqdm
 
@@ -26,6 +27,9 @@ class Optimiser:
     """The optax update: global-norm gradient clipping, then Adam with a cosine-decayed
     learning rate; non-finite updates are skipped (``optax.apply_if_finite``).
 
+    [`optimise_design`][gsp_jax.optimise_design] passes these numbers to its compiled step as
+    arguments, not as constants: one compiled step serves every learning rate and schedule.
+
     Attributes:
         learning_rate: initial step, in the layout's units (m, rad).
         steps: length of the schedule.
@@ -38,13 +42,36 @@ class Optimiser:
     final_fraction: float = 0.05
     clip_norm: float = 1.0
 
+    def __post_init__(self):
+        if not self.learning_rate > 0:
+            raise ValueError(f"learning_rate: must be > 0, got {self.learning_rate}")
+        whole = isinstance(self.steps, int | np.integer) and not isinstance(self.steps, bool)
+        if not whole or self.steps < 1:
+            raise ValueError(f"steps: a whole number >= 1, got {self.steps}")
+        if not 0 <= self.final_fraction <= 1:
+            raise ValueError(f"final_fraction: a fraction in [0, 1], got {self.final_fraction}")
+        if not self.clip_norm > 0:
+            raise ValueError(f"clip_norm: must be > 0, got {self.clip_norm}")
+
     def transformation(self) -> optax.GradientTransformation:
-        schedule = optax.cosine_decay_schedule(
-            self.learning_rate, self.steps, alpha=self.final_fraction
-        )
-        return optax.apply_if_finite(
-            optax.chain(optax.clip_by_global_norm(self.clip_norm), optax.adam(schedule)), 10
-        )
+        return _transformation(*self._numbers())
+
+    def _numbers(self) -> tuple:
+        return self.learning_rate, self.steps, self.final_fraction, self.clip_norm
+
+
+def _transformation(learning_rate, steps, final_fraction, clip_norm):
+    """`Optimiser`'s update from numbers that may be traced. The schedule is
+    ``optax.cosine_decay_schedule``'s formula, written here because optax checks its length
+    in Python, which a traced length cannot pass."""
+
+    def schedule(count):
+        count = jnp.minimum(count, steps)
+        cosine = 0.5 * (1 + jnp.cos(jnp.pi * count / steps))
+        return learning_rate * ((1 - final_fraction) * cosine + final_fraction)
+
+    adam = optax.adam(schedule)
+    return optax.apply_if_finite(optax.chain(optax.clip_by_global_norm(clip_norm), adam), 10)
 
 
 class DesignResult(NamedTuple):
@@ -75,11 +102,11 @@ class DesignResult(NamedTuple):
     best_start: int
 
 
-@partial(jax.jit, static_argnames=("objective", "optimiser", "num_steps"))
-def _run_steps(layouts, opt_state, problem, length_scale, *, objective, optimiser, num_steps):
+@partial(jax.jit, static_argnames=("objective", "num_steps"))
+def _run_steps(layouts, opt_state, problem, length_scale, numbers, *, objective, num_steps):
     """``num_steps`` optimiser steps on a batch of layouts (vmapped), under one scan; the
-    layouts' lengths are in units of ``length_scale`` (m)."""
-    update = optimiser.transformation().update
+    layouts' lengths are in units of ``length_scale`` (m); ``numbers``: `Optimiser`'s, traced."""
+    update = _transformation(*numbers).update
 
     def one_step(layout, state):
         def f(lay):
@@ -156,6 +183,10 @@ def optimise_design(
     starts = scale_lengths(scaled, length_scale)
     with jax.numpy_dtype_promotion("standard"):
         opt_state = jax.vmap(optimiser.transformation().init)(scaled)
+    # The optimiser's numbers in the layouts' dtype (a float64 clip norm would promote a
+    # float32 layout's updates).
+    dtype = jnp.result_type(*jax.tree_util.tree_leaves(scaled))
+    numbers = tuple(jnp.asarray(x, dtype) for x in optimiser._numbers())
     # Equal chunks, so the scanned step compiles once: the largest divisor of steps <= chunk.
     chunk = max(d for d in range(1, min(chunk, optimiser.steps) + 1) if optimiser.steps % d == 0)
     layouts, history = scaled, []
@@ -172,8 +203,8 @@ def optimise_design(
                     opt_state,
                     problem,
                     length_scale,
+                    numbers,
                     objective=objective,
-                    optimiser=optimiser,
                     num_steps=num,
                 )
             history.append(terms)
