@@ -8,7 +8,7 @@ import pytest
 from jax.test_util import check_grads
 
 import gsp_jax
-from gsp_jax import PAPER_EXTERNAL_WRENCH, _design
+from gsp_jax import PAPER_EXTERNAL_WRENCH, _design, _design_objective
 
 #: Relative agreement of the optimiser's own figures with a fresh evaluation: the same
 #: arithmetic on a platform rebuilt from its file, so rounding only.
@@ -271,10 +271,14 @@ def test_multi_start_is_reproducible_from_a_seed():
         )
 
     a, b, c = run(1), run(1), run(2)
-    # Another learning rate and schedule: the same compiled step (its numbers are arguments).
+    # Another learning rate, schedule and objective weights: the same compiled step (their
+    # numbers are arguments).
     compiled = _design._run_steps._cache_size()
     other = gsp_jax.Optimiser(learning_rate=0.003, steps=30, final_fraction=0.2, clip_norm=0.5)
-    d = gsp_jax.optimise_design(problem, layout, optimiser=other, num_starts=3, seed=1, chunk=10)
+    weights = gsp_jax.DesignObjective(condition_weight=0.5, penalty_weight=50.0, temperature=0.1)
+    d = gsp_jax.optimise_design(
+        problem, layout, weights, optimiser=other, num_starts=3, seed=1, chunk=10
+    )
     assert _design._run_steps._cache_size() == compiled
     assert d.history.objective.shape == (30, 3)
     assert not np.allclose(d.final_layouts.base_pair, a.final_layouts.base_pair)
@@ -289,6 +293,43 @@ def test_multi_start_is_reproducible_from_a_seed():
         ).objective
     )
     assert np.all(a.history.objective[-1] < a.history.objective[0])
+
+
+def test_objectives_differing_only_in_numbers_share_one_program():
+    """The objective's numbers are arguments of the compiled evaluation: a second objective
+    of the same shape compiles nothing, and gives what a program with its numbers as
+    constants gives."""
+    platform = gsp_jax.semi_regular_platform(
+        1.8, 1.0, 0.25, 0.35, mass=20.0, leg_min=0.8, leg_max=1.8
+    )
+    problem = _small_problem(platform)
+    layout = gsp_jax.SymmetricLayout.from_platform(platform)
+    a = gsp_jax.DesignObjective(peak_force_weight=0.1, base_radius=(1.0, 3.0), min_spacing=0.05)
+    b = gsp_jax.DesignObjective(
+        condition_weight=2.0,
+        peak_force_weight=0.3,
+        rms_force_weight=0.05,
+        temperature=0.1,
+        stroke_margin=0.3,
+        min_spacing=0.5,
+        base_radius=(1.9, 2.0),
+        penalty_weight=10.0,
+        joint_margin=0.1,
+        clearance_margin=0.2,
+    )
+    terms_a = gsp_jax.evaluate_design(layout, problem, a)
+    compiled = _design_objective._evaluate._cache_size()
+    terms_b = gsp_jax.evaluate_design(layout, problem, b)
+    assert _design_objective._evaluate._cache_size() == compiled
+    constants = jax.jit(gsp_jax.design_terms, static_argnums=2)(layout, problem, b)
+    for got, expected in zip(terms_b, constants, strict=True):
+        np.testing.assert_allclose(got, expected, rtol=1e-13)
+    # b's temperature, weights and bounds were used, not a's nor the shape's defaults.
+    assert terms_b.smooth_log_condition != terms_a.smooth_log_condition
+    assert terms_b.penalty > 10 * terms_a.penalty
+    parts = (terms_b.smooth_log_condition, terms_b.smooth_log_peak_force, terms_b.log_rms_force)
+    total = 2.0 * parts[0] + 0.3 * parts[1] + 0.05 * parts[2] + 10.0 * terms_b.penalty
+    np.testing.assert_allclose(terms_b.objective, total, rtol=1e-14)
 
 
 def test_optimiser_is_optax_cosine_decayed_adam_with_clipping():

@@ -15,8 +15,9 @@ from ._design_objective import (
     DesignObjective,
     DesignProblem,
     DesignTerms,
-    design_terms,
     evaluate_design,
+    split_objective,
+    terms_from_numbers,
 )
 from ._layouts import Layout, layout_platform, scale_lengths
 from ._platform import Platform
@@ -103,14 +104,19 @@ class DesignResult(NamedTuple):
 
 
 @partial(jax.jit, static_argnames=("objective", "num_steps"))
-def _run_steps(layouts, opt_state, problem, length_scale, numbers, *, objective, num_steps):
+def _run_steps(
+    layouts, opt_state, problem, length_scale, numbers, objective_numbers, *, objective, num_steps
+):
     """``num_steps`` optimiser steps on a batch of layouts (vmapped), under one scan; the
-    layouts' lengths are in units of ``length_scale`` (m); ``numbers``: `Optimiser`'s, traced."""
+    layouts' lengths are in units of ``length_scale`` (m). Traced: ``numbers``, `Optimiser`'s,
+    and ``objective_numbers``, those of the objective whose shape ``objective`` is
+    (`split_objective`)."""
     update = _transformation(*numbers).update
 
     def one_step(layout, state):
         def f(lay):
-            terms = design_terms(scale_lengths(lay, length_scale), problem, objective)
+            lay = scale_lengths(lay, length_scale)
+            terms = terms_from_numbers(lay, problem, objective, objective_numbers)
             return terms.objective, terms
 
         (_, terms), grads = jax.value_and_grad(f, has_aux=True)(layout)
@@ -187,6 +193,7 @@ def optimise_design(
     # float32 layout's updates).
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(scaled))
     numbers = tuple(jnp.asarray(x, dtype) for x in optimiser._numbers())
+    shape, objective_numbers = split_objective(objective)
     # Equal chunks, so the scanned step compiles once: the largest divisor of steps <= chunk.
     chunk = max(d for d in range(1, min(chunk, optimiser.steps) + 1) if optimiser.steps % d == 0)
     layouts, history = scaled, []
@@ -204,7 +211,8 @@ def optimise_design(
                     problem,
                     length_scale,
                     numbers,
-                    objective=objective,
+                    objective_numbers,
+                    objective=shape,
                     num_steps=num,
                 )
             history.append(terms)

@@ -25,7 +25,7 @@ reaches with every constraint met and a condition number within a bound
 while the states' penalties keep the trajectory itself inside every bound.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import partial
 from typing import Literal, NamedTuple
 
@@ -143,6 +143,37 @@ class DesignObjective:
             bounds = getattr(self, name)
             if bounds is not None and not (len(bounds) == 2 and bounds[0] < bounds[1]):
                 raise ValueError(f"{name}: expected (low, high) with low < high, got {bounds}")
+
+
+#: `DesignObjective`'s fields that shape its program; the others are numbers.
+_SHAPING = ("condition", "keep_polygons")
+_BOUNDS = ("base_radius", "platform_radius", "base_height", "platform_height")
+
+
+def split_objective(objective: DesignObjective) -> tuple[DesignObjective, dict]:
+    """``objective``'s shape and its numbers: compiled programs take the numbers as
+    arguments and the shape as a static one, so that one program serves objectives that
+    differ only in numbers (the command line's, bounded around each platform, included).
+
+    The shape is a `DesignObjective` whose numbers are the defaults, keeping what changes
+    the program: the condition kind, the polygon term, which bounds are set and whether the
+    spacing term is on (``min_spacing > 0``). The numbers: ``{field: value}`` for every
+    other field, a bound as its ``(low, high)`` pair or None."""
+    defaults = DesignObjective()
+    numbers, shape = {}, {}
+    for field in fields(objective):
+        value = getattr(objective, field.name)
+        if field.name in _SHAPING:
+            shape[field.name] = value
+            continue
+        numbers[field.name] = value
+        if field.name in _BOUNDS:
+            shape[field.name] = None if value is None else (0.0, 1.0)
+        elif field.name == "min_spacing":
+            shape[field.name] = 1.0 if value > 0 else 0.0
+        else:
+            shape[field.name] = getattr(defaults, field.name)
+    return DesignObjective(**shape), numbers
 
 
 @partial(
@@ -415,26 +446,33 @@ def _turn_violation(points: Array) -> Array:
     return jnp.sum(jax.nn.relu(-sense * cross / norms) ** 2)
 
 
-def _size_violation(platform: Platform, objective: "DesignObjective") -> Array:
+def _size_violation(platform: Platform, numbers: dict) -> Array:
     def radius(points):
         return jnp.sqrt(points[:, 0] ** 2 + points[:, 1] ** 2 + jnp.finfo(points.dtype).tiny)
 
     base, plat = platform.base_anchors, platform.platform_anchors
     return (
-        _bound_violation(radius(base), objective.base_radius)
-        + _bound_violation(radius(plat), objective.platform_radius)
-        + _bound_violation(base[:, 2], objective.base_height)
-        + _bound_violation(plat[:, 2], objective.platform_height)
+        _bound_violation(radius(base), numbers["base_radius"])
+        + _bound_violation(radius(plat), numbers["platform_radius"])
+        + _bound_violation(base[:, 2], numbers["base_height"])
+        + _bound_violation(plat[:, 2], numbers["platform_height"])
     )
 
 
 def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObjective) -> DesignTerms:
     """The objective of ``layout`` on ``problem`` with all its parts (jit-able, differentiable
     in the layout and the problem's arrays)."""
+    return terms_from_numbers(layout, problem, *split_objective(objective))
+
+
+def terms_from_numbers(layout, problem, objective: DesignObjective, numbers: dict) -> DesignTerms:
+    """`design_terms` of ``objective``'s shape (`split_objective`) and ``numbers`` (floats,
+    or arrays traced by a compiled caller)."""
+    n = numbers
     platform = layout_platform(layout, problem.template, problem.home_z)
     figures = _state_figures(platform, problem, objective.condition)
     log_cond, Q, q = figures.log_condition, figures.forces, figures.leg_lengths
-    T = objective.temperature
+    T = n["temperature"]
     tiny = jnp.finfo(Q.dtype).tiny
     log_abs_Q = 0.5 * jnp.log(Q**2 + tiny)
     smooth_cond = smooth_max(log_cond, T)
@@ -444,25 +482,23 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
     low, high = platform.leg_min[None, :], platform.leg_max[None, :]
     q = leg_readings(platform, q)  # the limits bound the encoders' readings
     span = high - low
-    margin = objective.stroke_margin
+    margin = n["stroke_margin"]
     outside = jax.nn.relu(low + margin - q) + jax.nn.relu(q - high + margin)
     stroke = jnp.sum((outside / span) ** 2)
-    d_min = objective.min_spacing
+    d_min = n["min_spacing"]
     base_d2 = pair_distances_sq(platform.base_anchors)
     plat_d2 = pair_distances_sq(platform.platform_anchors)
     spacing = jnp.zeros((), Q.dtype)
-    if d_min > 0:
+    if objective.min_spacing > 0:
         spacing = jnp.sum(jax.nn.relu(1 - base_d2 / d_min**2) ** 2) + jnp.sum(
             jax.nn.relu(1 - plat_d2 / d_min**2) ** 2
         )
-    size = _size_violation(platform, objective)
+    size = _size_violation(platform, n)
     joints = _joint_violation(
-        figures.cos_base, platform.base_joint_limit, objective.joint_margin
-    ) + _joint_violation(
-        figures.cos_platform, platform.platform_joint_limit, objective.joint_margin
-    )
+        figures.cos_base, platform.base_joint_limit, n["joint_margin"]
+    ) + _joint_violation(figures.cos_platform, platform.platform_joint_limit, n["joint_margin"])
     clearance = _clearance_violation(
-        figures.leg_distances_sq, platform.leg_diameter, objective.clearance_margin
+        figures.leg_distances_sq, platform.leg_diameter, n["clearance_margin"]
     )
     turns = jnp.zeros((), Q.dtype)
     if objective.keep_polygons:
@@ -471,16 +507,16 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
     log_fraction, fraction = jnp.zeros((), Q.dtype), jnp.full((), jnp.nan, Q.dtype)
     if problem.workspace is not None:
         margins = _workspace_margins(
-            platform, problem, objective.condition, objective.workspace_condition
+            platform, problem, objective.condition, n["workspace_condition"]
         )
-        log_fraction = log_good_fraction(margins, objective.workspace_softness)
+        log_fraction = log_good_fraction(margins, n["workspace_softness"])
         fraction = jnp.mean(good_poses(margins).astype(Q.dtype))
     total = (
-        objective.condition_weight * smooth_cond
-        + objective.peak_force_weight * smooth_force
-        + objective.rms_force_weight * log_rms
-        + objective.penalty_weight * penalty
-        - objective.workspace_weight * log_fraction
+        n["condition_weight"] * smooth_cond
+        + n["peak_force_weight"] * smooth_force
+        + n["rms_force_weight"] * log_rms
+        + n["penalty_weight"] * penalty
+        - n["workspace_weight"] * log_fraction
     )
     return DesignTerms(
         objective=total,
@@ -509,6 +545,14 @@ def design_objective(layout: Layout, problem: DesignProblem, objective: DesignOb
     return design_terms(layout, problem, objective).objective
 
 
-evaluate_design = jax.jit(design_terms, static_argnums=(2,))
-evaluate_design.__doc__ = """[`design_terms`][gsp_jax.design_terms], compiled (one compilation per
-layout kind and problem size)."""
+def evaluate_design(
+    layout: Layout, problem: DesignProblem, objective: DesignObjective
+) -> DesignTerms:
+    """[`design_terms`][gsp_jax.design_terms], compiled: once per layout kind, problem size
+    and objective shape (its numbers are arguments of the program, `split_objective`)."""
+    return _evaluate(layout, problem, *split_objective(objective))
+
+
+@partial(jax.jit, static_argnums=(2,))
+def _evaluate(layout, problem, shape, numbers):
+    return terms_from_numbers(layout, problem, shape, numbers)
