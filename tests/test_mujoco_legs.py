@@ -209,7 +209,11 @@ def _rotations(quaternions):
 
 def _forces_along_plan(platform, legs):
     def forces(t):
-        r, rd, rdd = _trajectory(t), jax.jacfwd(_trajectory)(t), jax.hessian(_trajectory)(t)
+        r, rd, rdd = (
+            _trajectory(t),
+            jax.jacfwd(_trajectory)(t),
+            jax.jacfwd(jax.jacfwd(_trajectory))(t),
+        )
         return gsp_jax.actuator_forces(platform, r, rd, rdd, legs=legs)
 
     return forces

@@ -151,7 +151,9 @@ def _states(height, times):
         def pose(t):
             return convert_pose(_track(t, height), "zxz", parametrisation)
 
-        return tuple(jax.vmap(f)(times) for f in (pose, jax.jacfwd(pose), jax.hessian(pose)))
+        return tuple(
+            jax.vmap(f)(times) for f in (pose, jax.jacfwd(pose), jax.jacfwd(jax.jacfwd(pose)))
+        )
 
     return {parametrisation: along(parametrisation) for parametrisation in PARAMETRISATIONS}
 

@@ -246,13 +246,14 @@ def _through_level(t):
 @partial(jax.jit, static_argnums=(0, 2))
 def _states(parametrisation, times, order=2):
     """:func:`_through_level` in ``parametrisation`` at ``times`` with its derivatives up to
-    ``order`` (compiled: op by op, the hessian's vmap costs seconds)."""
+    ``order`` (compiled: op by op, a second derivative costs seconds)."""
 
     def pose(t):
         return convert_pose(_through_level(t), "xyz", parametrisation)
 
     return tuple(
-        jax.vmap(f)(times) for f in (pose, jax.jacfwd(pose), jax.hessian(pose))[: order + 1]
+        jax.vmap(f)(times)
+        for f in (pose, jax.jacfwd(pose), jax.jacfwd(jax.jacfwd(pose)))[: order + 1]
     )
 
 
@@ -318,7 +319,7 @@ def test_forward_dynamics_in_roll_pitch_yaw_through_the_level_pose():
 
 
 def _motion_functions():
-    return _through_level, jax.jacfwd(_through_level), jax.hessian(_through_level)
+    return _through_level, jax.jacfwd(_through_level), jax.jacfwd(jax.jacfwd(_through_level))
 
 
 def _write_log(path, times, poses, names):
