@@ -107,3 +107,33 @@ def test_bad_input(paper):
         gsp_jax.forward_dynamics(paper, jnp.zeros(5), jnp.zeros(6), _no_forces, dt=1e-3, steps=5)
     with pytest.raises(ValueError, match="rho_ddot"):
         gsp_jax.actuator_forces_lagrange(paper, jnp.zeros(6), jnp.zeros(6), jnp.full(6, jnp.nan))
+
+
+def test_forward_dynamics_is_differentiable_in_the_start_and_the_platform():
+    """The end pose's derivative along a direction in the initial pose rates and the
+    platform's mass at once (forward mode: its reverse mode compiles for about 11 s), against
+    central differences of the integrator itself."""
+    platform = random_platform(5)
+    rho0 = jnp.array([0.1, 0.2, 2.0, 0.3, 0.6, -0.2])
+
+    def end(rho_dot0, mass):
+        moved = platform.replace(mass=mass)
+        _, rho, _ = gsp_jax.forward_dynamics(
+            moved, rho0, rho_dot0, _constant_push, dt=2e-3, steps=25
+        )
+        return rho[-1]
+
+    start = (jnp.array([0.05, -0.1, 0.2, 0.8, -0.4, 1.0]), platform.mass)
+    direction = (jnp.array([0.3, -0.2, 0.1, 0.5, 0.4, -0.6]), 0.2 * platform.mass)
+    _, forward = jax.jvp(end, start, direction)
+    h = 1e-5
+    plus, minus = ([x + s * h * d for x, d in zip(start, direction, strict=True)] for s in (1, -1))
+    central = (end(*plus) - end(*minus)) / (2 * h)
+    np.testing.assert_allclose(forward, central, rtol=1e-7, atol=1e-10)
+    mass_h = h * direction[1]
+    mass_share = (end(start[0], start[1] + mass_h) - end(start[0], start[1] - mass_h)) / (2 * h)
+    assert np.max(np.abs(mass_share)) > 1e-4  # the mass's share is not vacuous
+
+
+def _constant_push(t):
+    return jnp.full(6, 50.0, t.dtype)

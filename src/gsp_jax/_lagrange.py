@@ -317,16 +317,25 @@ def _integrate(platform, rho0, rho_dot0, forces, dt, steps, t0, loads, parametri
         rho, rho_dot = state
         return rho_dot, _acceleration(platform, rho, rho_dot, forces(t), loads, parametrisation)
 
-    def step(carry, k):
+    # RK4's four stages as a loop over (c_i, b_i): k_i = f(t + c_i dt, y + c_i dt k_(i-1)),
+    # y + dt/6 sum b_i k_i, with one copy of the dynamics in the program rather than four
+    # (a quarter of the compilation; the same arithmetic in the same order).
+    stages = jnp.array([[0.0, 1.0], [0.5, 2.0], [0.5, 2.0], [1.0, 1.0]], rho0.dtype)
+
+    def step(y, k):
         t = t0 + k * dt
-        y = carry
-        k1 = deriv(t, y)
-        k2 = deriv(t + dt / 2, jax.tree_util.tree_map(lambda a, b: a + dt / 2 * b, y, k1))
-        k3 = deriv(t + dt / 2, jax.tree_util.tree_map(lambda a, b: a + dt / 2 * b, y, k2))
-        k4 = deriv(t + dt, jax.tree_util.tree_map(lambda a, b: a + dt * b, y, k3))
-        y = jax.tree_util.tree_map(
-            lambda a, b1, b2, b3, b4: a + dt / 6 * (b1 + 2 * b2 + 2 * b3 + b4), y, k1, k2, k3, k4
-        )
+
+        def stage(carry, cb):
+            previous, total = carry
+            c, b = cb[0], cb[1]
+            k_i = deriv(
+                t + c * dt, jax.tree_util.tree_map(lambda a, g: a + c * dt * g, y, previous)
+            )
+            return (k_i, jax.tree_util.tree_map(lambda s, g: s + b * g, total, k_i)), None
+
+        zero = jax.tree_util.tree_map(jnp.zeros_like, y)
+        (_, total), _ = jax.lax.scan(stage, (zero, zero), stages)
+        y = jax.tree_util.tree_map(lambda a, s: a + dt / 6 * s, y, total)
         return y, y
 
     ks = jnp.arange(steps, dtype=rho0.dtype)
