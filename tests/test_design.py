@@ -136,13 +136,12 @@ def test_objective_gradients(kind):
         platform_radius=(0.5, 1.5),
         stroke_margin=0.02,
     )
-    terms = gsp_jax.evaluate_design(layout, problem, objective)
-    assert np.isfinite(terms.objective)
 
     @jax.jit
     def f(lay):
         return gsp_jax.design_objective(lay, problem, objective)
 
+    assert np.isfinite(f(layout))  # the program check_grads compiles anyway
     # eps 1e-6: the squared-hinge penalties are C1 only, so differences converge as O(eps).
     check_grads(f, (layout,), order=1, modes=("fwd", "rev"), atol=1e-5, rtol=1e-5, eps=1e-6)
 
@@ -153,9 +152,12 @@ def test_objective_gradient_near_singularity(paper):
     problem = gsp_jax.design_problem(paper, poses=gsp_jax.paper_poses()[3:4] + 1e-4)
     objective = gsp_jax.DesignObjective(min_spacing=0.0)
     layout = gsp_jax.FreeLayout.from_platform(paper)
-    terms = gsp_jax.evaluate_design(layout, problem, objective)
-    assert terms.worst_condition > 1e4
-    f = jax.jit(lambda lay: gsp_jax.design_objective(lay, problem, objective))
+    terms = jax.jit(lambda lay: gsp_jax.design_terms(lay, problem, objective))
+
+    def f(lay):
+        return terms(lay).objective
+
+    assert terms(layout).worst_condition > 1e4
     grad = jax.grad(f)(layout)
     direction = jax.tree_util.tree_map(
         lambda x: jax.random.normal(jax.random.key(3), x.shape, x.dtype), layout

@@ -103,20 +103,20 @@ class DesignResult(NamedTuple):
     best_start: int
 
 
-@partial(jax.jit, static_argnames=("objective", "num_steps"))
+@partial(jax.jit, static_argnames=("shape", "num_steps"))
 def _run_steps(
-    layouts, opt_state, problem, length_scale, numbers, objective_numbers, *, objective, num_steps
+    layouts, opt_state, problem, length_scale, numbers, objective_numbers, *, shape, num_steps
 ):
     """``num_steps`` optimiser steps on a batch of layouts (vmapped), under one scan; the
     layouts' lengths are in units of ``length_scale`` (m). Traced: ``numbers``, `Optimiser`'s,
-    and ``objective_numbers``, those of the objective whose shape ``objective`` is
+    and ``objective_numbers``, those of the objective whose ``shape`` is static
     (`split_objective`)."""
     update = _transformation(*numbers).update
 
     def one_step(layout, state):
         def f(lay):
             lay = scale_lengths(lay, length_scale)
-            terms = terms_from_numbers(lay, problem, objective, objective_numbers)
+            terms = terms_from_numbers(lay, problem, shape, objective_numbers)
             return terms.objective, terms
 
         (_, terms), grads = jax.value_and_grad(f, has_aux=True)(layout)
@@ -212,7 +212,7 @@ def optimise_design(
                     length_scale,
                     numbers,
                     objective_numbers,
-                    objective=shape,
+                    shape=shape,
                     num_steps=num,
                 )
             history.append(terms)

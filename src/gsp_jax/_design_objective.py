@@ -465,12 +465,12 @@ def design_terms(layout: Layout, problem: DesignProblem, objective: DesignObject
     return terms_from_numbers(layout, problem, *split_objective(objective))
 
 
-def terms_from_numbers(layout, problem, objective: DesignObjective, numbers: dict) -> DesignTerms:
-    """`design_terms` of ``objective``'s shape (`split_objective`) and ``numbers`` (floats,
-    or arrays traced by a compiled caller)."""
+def terms_from_numbers(layout, problem, shape: DesignObjective, numbers: dict) -> DesignTerms:
+    """`design_terms` of an objective split (`split_objective`) into its ``shape`` and its
+    ``numbers`` (floats, or arrays traced by a compiled caller)."""
     n = numbers
     platform = layout_platform(layout, problem.template, problem.home_z)
-    figures = _state_figures(platform, problem, objective.condition)
+    figures = _state_figures(platform, problem, shape.condition)
     log_cond, Q, q = figures.log_condition, figures.forces, figures.leg_lengths
     T = n["temperature"]
     tiny = jnp.finfo(Q.dtype).tiny
@@ -489,7 +489,7 @@ def terms_from_numbers(layout, problem, objective: DesignObjective, numbers: dic
     base_d2 = pair_distances_sq(platform.base_anchors)
     plat_d2 = pair_distances_sq(platform.platform_anchors)
     spacing = jnp.zeros((), Q.dtype)
-    if objective.min_spacing > 0:
+    if shape.min_spacing > 0:
         spacing = jnp.sum(jax.nn.relu(1 - base_d2 / d_min**2) ** 2) + jnp.sum(
             jax.nn.relu(1 - plat_d2 / d_min**2) ** 2
         )
@@ -501,14 +501,12 @@ def terms_from_numbers(layout, problem, objective: DesignObjective, numbers: dic
         figures.leg_distances_sq, platform.leg_diameter, n["clearance_margin"]
     )
     turns = jnp.zeros((), Q.dtype)
-    if objective.keep_polygons:
+    if shape.keep_polygons:
         turns = _turn_violation(platform.base_anchors) + _turn_violation(platform.platform_anchors)
     penalty = stroke + spacing + size + joints + clearance + turns
     log_fraction, fraction = jnp.zeros((), Q.dtype), jnp.full((), jnp.nan, Q.dtype)
     if problem.workspace is not None:
-        margins = _workspace_margins(
-            platform, problem, objective.condition, n["workspace_condition"]
-        )
+        margins = _workspace_margins(platform, problem, shape.condition, n["workspace_condition"])
         log_fraction = log_good_fraction(margins, n["workspace_softness"])
         fraction = jnp.mean(good_poses(margins).astype(Q.dtype))
     total = (
