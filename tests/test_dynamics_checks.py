@@ -251,3 +251,26 @@ def test_bad_batch_input_raises(paper):
         gsp_jax.actuator_forces_twist(
             paper, jnp.zeros(3), jnp.eye(3), jnp.zeros(3), jnp.zeros(3), jnp.zeros(3), frame="local"
         )
+
+
+@pytest.mark.parametrize("entry", ["pose", "twist"])
+def test_an_eager_call_is_one_compiled_program(paper, entry, caplog):
+    """An eager single-state call runs its forces and checks as one program (op by op it
+    compiled about 170 programs of one operation each, and took 60 ms a call), with the value
+    of the traced route."""
+    rho, rho_dot, rho_ddot = jnp.asarray(CENTER), jnp.full(6, 0.1), jnp.full(6, 0.05)
+    motion = gsp_jax.motion_from_pose(rho, rho_dot, rho_ddot) if entry == "twist" else None
+
+    def call(platform):
+        if entry == "pose":
+            return actuator_forces(platform, rho, rho_dot, rho_ddot)
+        twist = (motion.omega_body, motion.epsilon_body)  # the platform frame, the default
+        kinematics = (motion.position, motion.rotation, motion.acceleration, *twist)
+        return gsp_jax.actuator_forces_twist(platform, *kinematics, velocity=motion.velocity)
+
+    jax.clear_caches()
+    with jax.log_compiles(), caplog.at_level("WARNING", logger="jax._src.dispatch"):
+        eager = call(paper)
+    compiled = [r.getMessage() for r in caplog.records if "Finished XLA compilation" in r.message]
+    assert 1 <= len(compiled) <= 10, compiled
+    np.testing.assert_allclose(eager, jax.jit(call)(paper), rtol=1e-13)

@@ -21,7 +21,7 @@ from ._friction import JointFriction
 from ._legs import Legs
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
 from ._motion import RigidMotion
-from ._parametrisations import Parametrisation, motion_from_pose
+from ._parametrisations import Parametrisation
 from ._platform import Platform
 from ._solve import (
     Method,
@@ -107,13 +107,26 @@ def actuator_forces(
         None if external_wrench is None else jnp.asarray(external_wrench, dtype)
     )  # None: folded
     loads = Loads(wrench, jnp.asarray(gravity, dtype), friction, legs)
-    forces = _vmappable(method, parametrisation)(platform, rho, rho_dot, rho_ddot, loads)
-    if not isinstance(forces, jax.core.Tracer):  # eager: the stroke check and the warning
-        motion = motion_from_pose(rho, rho_dot, rho_ddot, parametrisation)
-        q, J = legs_and_jacobian(platform, motion)
-        solved = solved_matrix(platform, rho, q, J, method, parametrisation)
-        warn_if_eager_and_unsafe(platform, q, solved, forces)
+    args = (platform, rho, rho_dot, rho_ddot, loads)
+    if not is_concrete(*args):
+        return _vmappable(method, parametrisation)(*args)
+    # Eager: one compiled program for the forces and what the checks judge.
+    forces, q, solved = _checked_state(method, parametrisation)(*args)
+    warn_if_eager_and_unsafe(platform, q, solved, forces)
     return forces
+
+
+@cache
+def _checked_state(method: str, parametrisation: str):
+    """An eager call's program: the forces, the leg lengths and the matrix solved with, in one
+    compiled call (op by op, a call ran about 170 programs of one operation each)."""
+
+    def run(platform, rho, rho_dot, rho_ddot, loads):
+        options = dict(method=method, parametrisation=parametrisation)
+        _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
+        return forces, q, solved_matrix(platform, rho, q, J, method, parametrisation)
+
+    return jax.jit(run)
 
 
 _vmappable_twist = vmap_in_blocks(twist_state_forces, check=partial(check_vmapped, method="twist"))
@@ -182,11 +195,19 @@ def actuator_forces_twist(
     motion = RigidMotion(p, R, v, jnp.asarray(acceleration), omega, epsilon)
     wrench = None if external_wrench is None else jnp.asarray(external_wrench)
     loads = Loads(wrench, jnp.asarray(gravity, p.dtype), friction, legs)
-    forces = _vmappable_twist(platform, motion, loads)
-    if not isinstance(forces, jax.core.Tracer):  # eager: the stroke check and the warning
-        q, J = legs_and_jacobian(platform, motion)
-        warn_if_eager_and_unsafe(platform, q, J, forces)
+    if not is_concrete(platform, motion, loads):
+        return _vmappable_twist(platform, motion, loads)
+    forces, q, J = _checked_twist_state(platform, motion, loads)  # eager: one program
+    warn_if_eager_and_unsafe(platform, q, J, forces)
     return forces
+
+
+@jax.jit
+def _checked_twist_state(platform, motion, loads):
+    """An eager call's program: the forces, the leg lengths and the twist Jacobian (computed
+    once: XLA merges the repeated legs and Jacobian)."""
+    q, J = legs_and_jacobian(platform, motion)
+    return twist_state_forces(platform, motion, loads), q, J
 
 
 def _forces_of_row(platform, states, loads, *, method, parametrisation):
