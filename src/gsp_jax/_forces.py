@@ -111,22 +111,21 @@ def actuator_forces(
     if not is_concrete(*args):
         return _vmappable(method, parametrisation)(*args)
     # Eager: one compiled program for the forces and what the checks judge.
-    forces, q, solved = _checked_state(method, parametrisation)(*args)
+    forces, q, solved = _checked_state(*args, method=method, parametrisation=parametrisation)
     warn_if_eager_and_unsafe(platform, q, solved, forces)
     return forces
 
 
-@cache
-def _checked_state(method: str, parametrisation: str):
-    """An eager call's program: the forces, the leg lengths and the matrix solved with, in one
-    compiled call (op by op, a call ran about 170 programs of one operation each)."""
+def _forces_and_solved(platform, rho, rho_dot, rho_ddot, loads, *, method, parametrisation):
+    """Q, the leg lengths and the matrix solved with (what the checks judge), from one solve."""
+    options = dict(method=method, parametrisation=parametrisation)
+    _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
+    return forces, q, solved_matrix(platform, rho, q, J, **options)
 
-    def run(platform, rho, rho_dot, rho_ddot, loads):
-        options = dict(method=method, parametrisation=parametrisation)
-        _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
-        return forces, q, solved_matrix(platform, rho, q, J, method, parametrisation)
 
-    return jax.jit(run)
+#: An eager call's program: `_forces_and_solved` in one compiled call (op by op, a call ran
+#: about 170 programs of one operation each).
+_checked_state = jax.jit(_forces_and_solved, static_argnames=("method", "parametrisation"))
 
 
 _vmappable_twist = vmap_in_blocks(twist_state_forces, check=partial(check_vmapped, method="twist"))
@@ -220,8 +219,8 @@ def _checked_forces_of_row(platform, states, loads, *, method, parametrisation):
     """The forces and what `check_batch` needs, from one solve."""
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
     options = dict(method=method, parametrisation=parametrisation)
-    _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
-    return forces, screen(platform, q, solved_matrix(platform, rho, q, J, **options))
+    forces, q, solved = _forces_and_solved(platform, rho, rho_dot, rho_ddot, loads, **options)
+    return forces, screen(platform, q, solved)
 
 
 @cache
