@@ -274,3 +274,31 @@ def test_an_eager_call_is_one_compiled_program(paper, entry, caplog):
     compiled = [r.getMessage() for r in caplog.records if "Finished XLA compilation" in r.message]
     assert 1 <= len(compiled) <= 10, compiled
     np.testing.assert_allclose(eager, jax.jit(call)(paper), rtol=1e-13)
+
+
+@pytest.mark.parametrize("entry", ["singularity_measures", "mass_matrix", "lagrange"])
+def test_an_eager_cross_check_is_one_compiled_program(paper, entry, caplog):
+    """The single-state cross-checks run eagerly as one program each (op by op they compiled
+    78, 168 and 220 programs of one operation and took 20, 166 and 611 ms a call), with the
+    values of the traced route."""
+    rho, rho_dot, rho_ddot = jnp.asarray(CENTER), jnp.full(6, 0.1), jnp.full(6, 0.05)
+    calls = {
+        "singularity_measures": lambda platform: gsp_jax.singularity_measures(platform, rho),
+        "mass_matrix": lambda platform: gsp_jax.mass_matrix(
+            platform, rho, gsp_jax.ILLUSTRATIVE_LEGS
+        ),
+        "lagrange": lambda platform: gsp_jax.actuator_forces_lagrange(
+            platform, rho, rho_dot, rho_ddot
+        ),
+    }
+    call = calls[entry]
+    jax.clear_caches()
+    with jax.log_compiles(), caplog.at_level("WARNING", logger="jax._src.dispatch"):
+        eager = call(paper)
+    compiled = [r.getMessage() for r in caplog.records if "Finished XLA compilation" in r.message]
+    assert 1 <= len(compiled) <= 3, compiled
+    traced = jax.jit(call)(paper)
+    for a, b in zip(
+        jax.tree_util.tree_leaves(eager), jax.tree_util.tree_leaves(traced), strict=True
+    ):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.max(np.abs(b)))

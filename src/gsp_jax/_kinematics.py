@@ -16,7 +16,7 @@ import jax.numpy as jnp
 from jax import Array
 from jaxtyping import ArrayLike, Float
 
-from ._checks import check_array
+from ._checks import check_array, is_concrete
 from ._linalg import singular_values, solve
 from ._parametrisations import (
     COORDINATE_COUNTS,
@@ -220,11 +220,21 @@ def singularity_measures(
             (default ``NEAR_SINGULAR_CONDITION = 1e3``: leg forces then amplify the load on the
             platform a thousandfold).
     """
+    args = (platform, rho, length_scale, threshold)
+    if is_concrete(*args):  # eager: one compiled program, not one per operation
+        return _measures_program(*args, parametrisation=parametrisation)
+    return _measures(*args, parametrisation=parametrisation)
+
+
+def _measures(platform, rho, length_scale, threshold, *, parametrisation):
     p_world, R_world_platform = split_pose(rho, parametrisation)
     length = characteristic_length(platform) if length_scale is None else length_scale
     J = twist_jacobian_pose(platform, p_world, R_world_platform)
     q = jnp.linalg.norm(leg_vectors_pose(platform, p_world, R_world_platform), axis=-1)
     return measures_from_twist_jacobian(J, q, length, threshold)
+
+
+_measures_program = jax.jit(_measures, static_argnames="parametrisation")
 
 
 class ForwardKinematicsResult(NamedTuple):

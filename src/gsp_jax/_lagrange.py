@@ -30,7 +30,7 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 from ._batching import vmap_in_blocks
-from ._checks import check_array
+from ._checks import check_array, is_concrete
 from ._friction import JointFriction, friction_terms
 from ._kinematics import leg_lengths
 from ._legs import Legs, centres_of_mass, leg_geometry, per_leg
@@ -130,9 +130,17 @@ def mass_matrix(
     ``parametrisation``, three orientation coordinates)."""
     check_minimal(parametrisation)
     rho = jnp.asarray(rho)
-    return jax.hessian(kinetic_energy, argnums=2)(
-        platform, rho, jnp.zeros_like(rho), legs, parametrisation
-    )
+    if is_concrete(platform, rho, legs):  # eager: one compiled program, not one per operation
+        return _mass_matrix_program(platform, rho, legs, parametrisation=parametrisation)
+    return _mass_matrix(platform, rho, legs, parametrisation=parametrisation)
+
+
+def _mass_matrix(platform, rho, legs, *, parametrisation):
+    zero = jnp.zeros_like(rho)
+    return jax.hessian(kinetic_energy, argnums=2)(platform, rho, zero, legs, parametrisation)
+
+
+_mass_matrix_program = jax.jit(_mass_matrix, static_argnames="parametrisation")
 
 
 def bias_forces(
@@ -213,7 +221,10 @@ def actuator_forces_lagrange(
         check_array(name, value, (6,))
     rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
     loads = Loads(_wrench(rho, external_wrench), jnp.asarray(gravity, rho.dtype), friction, legs)
-    return _vmappable_lagrange_forces(parametrisation)(platform, rho, rho_dot, rho_ddot, loads)
+    args = (platform, rho, rho_dot, rho_ddot, loads)
+    if is_concrete(*args):  # eager: one compiled program, not one per operation
+        return _lagrange_program(*args, parametrisation=parametrisation)
+    return _vmappable_lagrange_forces(parametrisation)(*args)
 
 
 def _applied_less_bias(platform, rho, rho_dot, loads: Loads, parametrisation):
@@ -237,6 +248,9 @@ def _lagrange_state_forces(platform, rho, rho_dot, rho_ddot, loads, parametrisat
     M = mass_matrix(platform, rho, loads.legs, parametrisation=parametrisation)
     tau = M @ rho_ddot - _applied_less_bias(platform, rho, rho_dot, loads, parametrisation)
     return solve(_leg_jacobian(platform, rho, parametrisation).T, tau)
+
+
+_lagrange_program = jax.jit(_lagrange_state_forces, static_argnames="parametrisation")
 
 
 @cache
