@@ -161,12 +161,12 @@ def jax_peak_bytes(lowered) -> float:
 def _batch_kernel(platform, rho, rho_dot, rho_ddot):
     """The compiled kernel behind actuator_forces_batch, lowered for these states (one
     device: no sharding)."""
-    from gsp_jax._batching import _kernel
+    from gsp_jax._batching import _kernel, entrywise_threshold
     from gsp_jax._forces import _row_program
 
     loads = gsp_jax.Loads(None, jnp.asarray(G, rho.dtype))
     options = {"platform_axis": False, "backend": "auto", "batch_shape": rho.shape[:-1]}
-    options["whole"] = int(np.prod(rho.shape[:-1]))
+    options["small"] = int(np.prod(rho.shape[:-1])) < entrywise_threshold()
     return _kernel.lower(
         _row_program("twist"), platform, (rho, rho_dot, rho_ddot), loads, None, **options
     )

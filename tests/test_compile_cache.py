@@ -102,6 +102,27 @@ def test_a_traced_program_is_kept_and_called_without_tracing(tmp_path, monkeypat
     assert not list(tmp_path.glob("*.tmp"))  # written atomically, nothing left behind
 
 
+def test_a_kept_kernel_serves_batches_of_nearby_sizes(tmp_path, monkeypatch):
+    """The command line keeps one batch program per bucket of sizes (`bucket_size`): a log of
+    20 rows and one of 24 run on one kept program, with each state's forces the same."""
+    import numpy as np
+
+    from gsp_jax import _compile_cache
+
+    monkeypatch.setattr(_compile_cache, "_programs", tmp_path)
+    monkeypatch.setattr(_compile_cache, "_loaded", {})
+    paper = gsp_jax.paper_platform()
+    rng = np.random.default_rng(1)
+    rho = np.array([0.3, -0.3, 2.5, -0.3, 0.4, 0.3]) + rng.uniform(-0.1, 0.1, (24, 6))
+    rates = rng.normal(size=(24, 6)), rng.normal(size=(24, 6))
+    short = gsp_jax.actuator_forces_batch(paper, rho[:20], rates[0][:20], rates[1][:20])
+    assert len(list(tmp_path.glob("kernel-*.bin"))) == 1
+    long = gsp_jax.actuator_forces_batch(paper, rho, *rates)
+    assert len(list(tmp_path.glob("kernel-*.bin"))) == 1
+    assert short.shape == (20, 6) and long.shape == (24, 6)
+    np.testing.assert_allclose(short, long[:20], rtol=1e-12, atol=1e-9)
+
+
 def test_without_the_cache_it_is_jit(monkeypatch):
     import numpy as np
 

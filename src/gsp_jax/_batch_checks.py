@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._batching import map_states, unbatched
+from ._batching import bucket_size, map_states, unbatched
 from ._checks import describe_states
 from ._kinematics import (
     NEAR_SINGULAR_CONDITION,
@@ -32,6 +32,7 @@ from ._kinematics import (
 from ._linalg import frobenius_condition
 from ._motion import RigidMotion
 from ._parametrisations import motion_from_pose
+from ._pieces import piece_rows
 from ._platform import leg_readings
 from ._solve import legs_and_jacobian, solved_matrix
 from ._state_checks import NearSingularWarning
@@ -183,17 +184,19 @@ def check_batch(
     suspect = np.flatnonzero(~(bound <= threshold))
     if suspect.size == 0:
         return
-    pick = jax.tree_util.tree_map(lambda x, b: x[suspect] if b else x, platform, platform_batched)
+    # padded to their bucket's size, so that another count of suspects reuses the program
+    rows = suspect[piece_rows(suspect.size, 1, bucket_size(suspect.size))]
+    pick = jax.tree_util.tree_map(lambda x, b: x[rows] if b else x, platform, platform_batched)
     condition = np.asarray(
         _map(
             "condition",
             method,
             pick,
             platform_batched,
-            tuple(x[suspect] for x in flat),
+            tuple(x[rows] for x in flat),
             parametrisation,
         )
-    )
+    )[: suspect.size]
     near = np.zeros(n, bool)
     near[suspect] = ~(condition <= threshold)
     if not near.any():

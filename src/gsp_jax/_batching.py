@@ -23,7 +23,9 @@ a progress bar (`map_chunks`) and the sharding over devices. It chooses the eval
 Either way the values are vmap's, up to the order of sums.
 
 Blocks, chunks, device shards and process pieces (`gsp_jax._processes`) all cut a batch
-by one padding policy (`gsp_jax._pieces`): no filler state is ever invented.
+by one padding policy (`gsp_jax._pieces`): no filler state is ever invented. An eager batch
+of up to `SHARED_SIZE_MAX_STATES` states is padded by it to a size of a few per octave
+(`bucket_size`), so that batches of nearby sizes run one compiled program.
 """
 
 import ctypes
@@ -139,14 +141,15 @@ def map_states(
     *,
     backend: Backend = "auto",
     strict: bool = False,
-    whole: int | None = None,
+    small: bool | None = None,
     compile_heavy: bool = False,
 ):
     """``jax.vmap(fn)`` over the leading axis of the leaves of ``args`` flagged in
     ``in_batched`` (a matching pytree of bools; the others are shared), by the evaluator that
-    ``backend`` chooses (see the module docstring) for a batch of ``whole`` states (default:
-    these), in blocks; ``compile_heavy`` as in `HEAVY_ENTRYWISE_MIN_STATES`. Call inside
-    ``jit``."""
+    ``backend`` chooses (see the module docstring), in blocks. ``small``: the batch counts as
+    small for ``backend="auto"`` (default: these states are fewer than `entrywise_threshold`;
+    a caller mapping part of a batch, or a padded one, says so for the whole);
+    ``compile_heavy`` as in `HEAVY_ENTRYWISE_MIN_STATES`. Call inside ``jit``."""
     check_backend(backend)
     closed, out_shapes, leaves, flags, call = _per_state_program(fn, in_batched, args)
     out_leaves, out_tree = jax.tree_util.tree_flatten(out_shapes)
@@ -177,7 +180,8 @@ def map_states(
         if strict:
             raise ValueError(message)
         warnings.warn(message + "; mapped with vmap instead", EntrywiseFallbackWarning, 3)
-    small = (n if whole is None else whole) < entrywise_threshold(compile_heavy)
+    if small is None:
+        small = n < entrywise_threshold(compile_heavy)
     if backend == "vmap" or missing or (backend == "auto" and small):
         return jax.tree_util.tree_unflatten(out_tree, vmapped(*leaves))
 
@@ -268,7 +272,7 @@ def _flat(x, batch_shape) -> jax.Array:
 
 @partial(
     jax.jit,
-    static_argnames=("fn", "platform_axis", "batch_shape", "backend", "whole", "compile_heavy"),
+    static_argnames=("fn", "platform_axis", "batch_shape", "backend", "small", "compile_heavy"),
 )
 def _kernel(
     fn,
@@ -280,12 +284,12 @@ def _kernel(
     platform_axis,
     batch_shape,
     backend,
-    whole,
+    small,
     compile_heavy=False,
 ):
-    """Flatten the states, map ``fn`` over them (`map_states`, choosing the evaluator
-    for ``whole`` states), vmap over a leading platform axis if asked, and give the results
-    the shape ``batch_shape``, in one compiled call (flattening and reshaping eagerly would
+    """Flatten the states, map ``fn`` over them (`map_states`, ``small`` as there), vmap
+    over a leading platform axis if asked, and give the results the shape ``batch_shape``, in
+    one compiled call (flattening and reshaping eagerly would
     copy every array).
 
     ``states``: arrays ``(*batch_shape, k)`` (or broadcastable to it), or flat ``(M, k)`` in
@@ -295,7 +299,7 @@ def _kernel(
 
     def over_states(pl):
         in_batched = (unbatched(pl), tuple(True for _ in states), unbatched(shared))
-        options = dict(backend=backend, whole=whole, compile_heavy=compile_heavy)
+        options = dict(backend=backend, small=small, compile_heavy=compile_heavy)
         return map_states(fn, in_batched, (pl, states, shared), **options)
 
     out = jax.vmap(over_states)(platform) if platform_axis else over_states(platform)
@@ -337,7 +341,8 @@ def map_batch(
     backend: Backend = "auto",
     compile_heavy: bool = False,
 ):
-    """``fn(platform, state, shared)`` for every state of a batch, compiled once per shape.
+    """``fn(platform, state, shared)`` for every state of a batch, compiled once per shape
+    (for an eager batch of at most `SHARED_SIZE_MAX_STATES` states, once per `bucket_size`).
 
     Args:
         fn: the per-state program; hashable and stable (it is a static argument of ``jit``).
@@ -359,8 +364,9 @@ def map_batch(
     if 0 in batch_shape:  # no state: the results' structure, empty
         return _empty(fn, platform, states, shared, batch_shape, platform_axis)
     n = int(np.prod(batch_shape, dtype=int))
+    small = n < entrywise_threshold(compile_heavy)  # judged on the whole batch
     options = dict(
-        platform_axis=platform_axis, backend=backend, whole=n, compile_heavy=compile_heavy
+        platform_axis=platform_axis, backend=backend, small=small, compile_heavy=compile_heavy
     )
     if not _processes.split_between_processes(batch_shape, platform, states, shared):
         return _on_devices(fn, platform, states, shared, batch_shape, **options)
@@ -376,19 +382,72 @@ def map_batch(
 
 
 def _on_devices(fn, platform, states, shared, batch_shape, **options):
-    """`map_batch` on this process's devices."""
-    kept = None
+    """`map_batch` on this process's devices: sharded over several; on one, an eager batch of
+    at most `SHARED_SIZE_MAX_STATES` states padded to its `bucket_size` first."""
+    n = int(np.prod(batch_shape, dtype=int))
     if len(jax.local_devices()) > 1 and batch_shape:
         states, kept = _shard(states, batch_shape)
-    name = _compile_cache.stable_name(fn) if _compile_cache.keeping_programs() else None
-    if kept is None and name is not None and is_concrete(platform, states, shared):
-        # the command line: the kernel traced once per installation (see _compile_cache)
-        def kernel(pl, st, sh):
-            return _kernel(fn, pl, st, sh, None, batch_shape=batch_shape, **options)
+        return _kernel(fn, platform, states, shared, kept, batch_shape=batch_shape, **options)
+    if not is_concrete(platform, states, shared):  # traced: the caller's program has the shape
+        return _kernel(fn, platform, states, shared, None, batch_shape=batch_shape, **options)
+    size = bucket_size(n)
+    if size == n and batch_shape == (n,) or n > SHARED_SIZE_MAX_STATES:
+        return _eager_kernel(fn, platform, states, shared, batch_shape, **options)
+    padded = _padded(states, batch_shape=batch_shape, size=size)
+    out = _eager_kernel(fn, platform, padded, shared, (size,), **options)
+    return _cut(out, lead=1 if options["platform_axis"] else 0, batch_shape=batch_shape)
 
-        static = (name, batch_shape, sorted(options.items()))
-        return _compile_cache.cached_call("kernel", kernel, platform, states, shared, static=static)
-    return _kernel(fn, platform, states, shared, kept, batch_shape=batch_shape, **options)
+
+def _eager_kernel(fn, platform, states, shared, batch_shape, **options):
+    """`_kernel` on concrete arguments; under the command line, traced once per installation
+    (see `gsp_jax._compile_cache`)."""
+    name = _compile_cache.stable_name(fn) if _compile_cache.keeping_programs() else None
+    if name is None:
+        return _kernel(fn, platform, states, shared, None, batch_shape=batch_shape, **options)
+
+    def kernel(pl, st, sh):
+        return _kernel(fn, pl, st, sh, None, batch_shape=batch_shape, **options)
+
+    static = (name, batch_shape, sorted(options.items()))
+    return _compile_cache.cached_call("kernel", kernel, platform, states, shared, static=static)
+
+
+#: Eager batches of at most this many states run on the program compiled for their
+#: `bucket_size`, padded with copies of their last state and cut back: batches of nearby
+#: sizes (logs of different lengths, a command run again on a longer file) then share one
+#: compiled program instead of compiling one each (seconds), for at most half as many states
+#: again computed. Above it, computing a batch costs more than compiling its program.
+SHARED_SIZE_MAX_STATES = 65536
+
+
+def bucket_size(n: int) -> int:
+    """The size whose program an eager batch of ``n`` states runs on: the least ``2^k`` or
+    ``3 · 2^k`` holding ``n`` (so at most 1.5 ``n``), or ``n`` itself above
+    `SHARED_SIZE_MAX_STATES`."""
+    if n <= 2 or n > SHARED_SIZE_MAX_STATES:
+        return n
+    power = 1 << (n - 1).bit_length()  # the least power of two >= n
+    return 3 * power // 4 if n <= 3 * power // 4 else power
+
+
+@partial(jax.jit, static_argnames=("batch_shape", "size"))
+def _padded(states, *, batch_shape, size):
+    """The states flattened and completed to ``size`` with copies of the last (`piece_rows`,
+    one piece)."""
+    n = int(np.prod(batch_shape, dtype=int))
+    rows = piece_rows(n, 1, size)
+    return tuple(_flat(x, batch_shape)[rows] for x in states)
+
+
+@partial(jax.jit, static_argnames=("lead", "batch_shape"))
+def _cut(out, *, lead, batch_shape):
+    """`_padded`'s results cut back to the batch's states, with its shape."""
+    n = int(np.prod(batch_shape, dtype=int))
+
+    def cut(x):
+        return _unflat(jax.lax.slice_in_dim(x, 0, n, axis=lead), lead, batch_shape)
+
+    return jax.tree_util.tree_map(cut, out)
 
 
 def _empty(fn, platform, states, shared, batch_shape, platform_axis):
@@ -397,7 +456,7 @@ def _empty(fn, platform, states, shared, batch_shape, platform_axis):
     one = tuple(jax.ShapeDtypeStruct((1, x.shape[-1]), x.dtype) for x in states)
 
     def call(*rows):
-        options = dict(platform_axis=platform_axis, batch_shape=(1,), backend="vmap", whole=1)
+        options = dict(platform_axis=platform_axis, batch_shape=(1,), backend="vmap", small=True)
         return _kernel(fn, platform, rows, shared, None, **options)
 
     lead = 1 if platform_axis else 0

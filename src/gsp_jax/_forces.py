@@ -244,9 +244,10 @@ def actuator_forces_batch(
     parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "*batch 6"]:
     """[`actuator_forces`][gsp_jax.actuator_forces] over states with any leading dimensions,
-    compiled once per shape. ``external_wrench`` may be one wrench or one per state; ``backend``
-    chooses the evaluator (`gsp_jax._batching`: the same values either way); ``parametrisation`` as
-    in [`actuator_forces`][gsp_jax.actuator_forces] (``rho`` then ``(..., m)``, m entries of its
+    compiled once per shape (eagerly, batches of nearby sizes share one program).
+    ``external_wrench`` may be one wrench or one per state; ``backend`` chooses the evaluator
+    (`gsp_jax._batching`: the same values either way); ``parametrisation`` as in
+    [`actuator_forces`][gsp_jax.actuator_forces] (``rho`` then ``(..., m)``, m entries of its
     pose).
 
     With concrete inputs it checks the states as [`actuator_forces`][gsp_jax.actuator_forces] checks
