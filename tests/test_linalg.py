@@ -1,4 +1,5 @@
-"""The hand-written 6x6 solve and singular values against LAPACK, up to cond 1e8."""
+"""The hand-written 6x6 solve and singular values against LAPACK, up to cond 1e8 (the
+singular values up to 1e12)."""
 
 import jax
 import jax.numpy as jnp
@@ -17,7 +18,7 @@ def _matrices(cond, num=100, seed=0):
         yield U @ np.diag(s) @ V.T, rng.normal(size=6)
 
 
-@pytest.mark.parametrize("cond", [1.0, 1e4, 1e8])
+@pytest.mark.parametrize("cond", [1.0, 1e2, 1e4, 1e8])
 def test_solve_and_singular_values_match_lapack(cond):
     worst_x = worst_s = worst_residual = 0.0
     for A, b in _matrices(cond):
@@ -35,6 +36,36 @@ def test_solve_and_singular_values_match_lapack(cond):
     assert worst_x < 100 * cond * eps
     assert worst_s < 100 * cond * eps
     assert worst_residual < 100 * eps  # the residual does not grow with cond: backward stable
+
+
+def _hard_spectra(kind, cond, num=50, seed=1):
+    """Matrices of condition about ``cond`` that slow Jacobi sweeps down: rows or columns
+    graded over ``cond``, five clustered singular values and one small, two small ones."""
+    rng = np.random.default_rng(seed)
+    for _ in range(num):
+        grading = np.logspace(0, -np.log10(cond), 6)
+        if kind == "graded rows":
+            yield rng.normal(size=(6, 6)) * grading[:, None]
+        elif kind == "graded columns":
+            yield rng.normal(size=(6, 6)) * grading[None, :]
+        else:
+            U, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+            V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+            small = [1 / cond] if kind == "cluster" else [1 / cond, 2 / cond]
+            s = np.array([1.0, 1 - 1e-9, 1 + 1e-9, 1, 1, 1][: 6 - len(small)] + small)
+            yield U @ np.diag(s) @ V.T
+
+
+@pytest.mark.parametrize("kind", ["graded rows", "graded columns", "cluster", "two small"])
+@pytest.mark.parametrize("cond", [1e3, 1e8, 1e12])
+def test_singular_values_of_hard_spectra_match_lapack(kind, cond):
+    """The sweeps (`JACOBI_SWEEPS`, over the triangular factor) reach LAPACK's accuracy on
+    spectra that slow Jacobi down (one sweep fewer passes here too; two fewer fail the
+    random spectrum at cond 1e2 above, 3 fewer fail these)."""
+    matrices = jnp.asarray(np.stack(list(_hard_spectra(kind, cond))))
+    s = np.asarray(jax.vmap(singular_values)(matrices))
+    ref = np.linalg.svd(np.asarray(matrices), compute_uv=False)
+    assert np.max(np.abs(s - ref) / ref) < 100 * cond * np.finfo(float).eps
 
 
 def test_zero_leading_entry():

@@ -12,9 +12,10 @@ import jax
 import jax.numpy as jnp
 from jax import Array
 
-#: One-sided Jacobi sweeps: for 6x6 up to cond 1e8, 6 reach LAPACK's accuracy (measured:
-#: 5 leave 7e-8 relative error at cond 1e8, 4 leave O(1)); one spare.
-JACOBI_SWEEPS = 7
+#: One-sided Jacobi sweeps over the triangular factor (`_jacobi`): for 6x6 up to cond 1e12,
+#: 4 reach LAPACK's accuracy on random, graded and clustered spectra (3 leave 3e-4 at cond
+#: 1e2; on the matrix itself it took 6, and 4 left O(1) errors); one spare.
+JACOBI_SWEEPS = 5
 
 
 @jax.jit
@@ -61,7 +62,10 @@ def _triangularise(A: Array, b: Array | None):
         alpha = -jnp.where(column[k] >= 0, 1, -1) * norm
         v = jnp.where(rows == k, column - alpha, column)
         vtv = jnp.sum(v**2)
-        beta = jnp.where(vtv > 0, 2 / jnp.where(vtv > 0, vtv, 1), 0)
+        # No reflection where the column is zero below the diagonal already (LAPACK's dlarfg):
+        # a triangular or diagonal matrix stays exact.
+        reflect = (vtv > 0) & (jnp.sum(jnp.where(rows > k, column, 0) ** 2) > 0)
+        beta = jnp.where(reflect, 2 / jnp.where(vtv > 0, vtv, 1), 0)
         A = A - (beta * v)[:, None] * (v @ A)[None, :]
         if b is not None:
             b = b - beta * v * (v @ b)
@@ -88,23 +92,28 @@ def frobenius_condition(A: Array) -> Array:
 
 
 def _jacobi(A: Array) -> Array:
-    """One-sided Jacobi: columns of ``A V`` rotated in pairs until mutually orthogonal.
+    """One-sided Jacobi on ``Rᵀ`` of ``Aᵀ = Q R``: columns rotated in pairs until mutually
+    orthogonal. ``A = Rᵀ Qᵀ`` has ``Rᵀ``'s singular values and left singular vectors, and on
+    the triangular factor the sweeps converge in fewer than on ``A`` itself (QR preconditioning,
+    as in Drmač and Veselić's Jacobi SVD; see `JACOBI_SWEEPS`).
 
     Every entry is carried as its own scalar, so under ``jax.vmap`` each is one array over the
     batch and the sweeps are elementwise arithmetic on them (a batch of small matrices would
     vectorise along their size-6 axes, which XLA on CPU does poorly); the entrywise evaluator
     runs the same loop.
 
-    Returns ``cols``: row j is column j of ``A V`` (its norm a singular value).
+    Returns ``cols``: row j is column j of ``Rᵀ V`` (its norm a singular value, its direction
+    a left singular vector of ``A``).
     """
     n = A.shape[0]
+    R, _ = _triangularise(A.T, None)
     tiny = jnp.finfo(A.dtype).tiny
 
     def dot(x, y):
         return sum(a * b for a, b in zip(x, y, strict=True))
 
     def sweep(_, state):
-        # state: column j of A V as n scalars, j = 0..n-1; every pair once (unrolled).
+        # state: column j of Rᵀ V as n scalars, j = 0..n-1; every pair once (unrolled).
         cols = [list(state[j * n : (j + 1) * n]) for j in range(n)]
         # Squared column norms, recomputed once per sweep and updated after each rotation
         # (‖a_p'‖² = ‖a_p‖² - t γ, ‖a_q'‖² = ‖a_q‖² + t γ): one dot product per pair, not three.
@@ -125,7 +134,7 @@ def _jacobi(A: Array) -> Array:
                 norms[p], norms[q] = alpha - t * gamma, beta + t * gamma
         return tuple(x for col in cols for x in col)
 
-    init = tuple(A[i, j] for j in range(n) for i in range(n))
+    init = tuple(R[j, i] if i >= j else jnp.zeros((), A.dtype) for j in range(n) for i in range(n))
     out = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, init)
     return jnp.stack(out).reshape(n, n)
 
