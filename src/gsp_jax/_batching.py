@@ -289,8 +289,7 @@ def _kernel(
 ):
     """Flatten the states, map ``fn`` over them (`map_states`, ``small`` as there), vmap
     over a leading platform axis if asked, and give the results the shape ``batch_shape``, in
-    one compiled call (flattening and reshaping eagerly would
-    copy every array).
+    one compiled call (flattening and reshaping eagerly would copy every array).
 
     ``states``: arrays ``(*batch_shape, k)`` (or broadcastable to it), or flat ``(M, k)`` in
     pieces whose results ``kept`` picks (sharded over devices)."""
@@ -391,7 +390,7 @@ def _on_devices(fn, platform, states, shared, batch_shape, **options):
     if not is_concrete(platform, states, shared):  # traced: the caller's program has the shape
         return _kernel(fn, platform, states, shared, None, batch_shape=batch_shape, **options)
     size = bucket_size(n)
-    if size == n and batch_shape == (n,) or n > SHARED_SIZE_MAX_STATES:
+    if (size == n and batch_shape == (n,)) or n > SHARED_SIZE_MAX_STATES:
         return _eager_kernel(fn, platform, states, shared, batch_shape, **options)
     padded = _padded(states, batch_shape=batch_shape, size=size)
     out = _eager_kernel(fn, platform, padded, shared, (size,), **options)

@@ -222,6 +222,7 @@ def singularity_measures(
     """
     args = (platform, rho, length_scale, threshold)
     if is_concrete(*args):  # eager: one compiled program, not one per operation
+        args = (platform, jnp.asarray(rho), length_scale, threshold)
         return _measures_program(*args, parametrisation=parametrisation)
     return _measures(*args, parametrisation=parametrisation)
 
