@@ -302,4 +302,5 @@ def test_singular_values_entrywise():
     # Backward stable: every σ within a few eps of σ_max, so cond · eps relative to itself.
     err = np.max(np.abs(np.asarray(out) - ref) / ref[:, :1], axis=1)
     assert np.max(err) < 20 * eps
-    np.testing.assert_array_equal(np.asarray(out)[-1], [5.0, 4, 3, 2, 1, 0])
+    # the diagonal matrix: its values to rounding (its QR reflects each column), the zero exact
+    np.testing.assert_allclose(np.asarray(out)[-1], [5.0, 4, 3, 2, 1, 0], rtol=4 * eps, atol=0)

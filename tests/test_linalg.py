@@ -86,6 +86,16 @@ def test_vmap_and_gradients():
     assert np.all(np.isfinite(np.asarray(g_cond)))
 
 
+def test_derivatives_at_exact_zeros_below_the_diagonal():
+    """A diagonal or triangular matrix: the solve's derivative with respect to its zero
+    entries is LAPACK's (a QR that skipped the reflections of such columns dropped it)."""
+    b = jnp.ones(3)
+    for A in (jnp.diag(jnp.array([2.0, 3, 5])), jnp.triu(jnp.arange(1.0, 10).reshape(3, 3))):
+        ref = jax.jacfwd(lambda M: jnp.linalg.solve(M, b))(A)
+        np.testing.assert_allclose(jax.jacfwd(lambda M: solve(M, b))(A), ref, atol=1e-14)
+        np.testing.assert_allclose(jax.jacrev(lambda M: solve(M, b))(A), ref, atol=1e-14)
+
+
 @pytest.mark.parametrize("cond", [10.0, 1e6])
 def test_singular_value_derivatives(cond):
     """The custom JVP (dσ_j = u_jᵀ dA v_j) against LAPACK's SVD derivative and against

@@ -62,10 +62,10 @@ def _triangularise(A: Array, b: Array | None):
         alpha = -jnp.where(column[k] >= 0, 1, -1) * norm
         v = jnp.where(rows == k, column - alpha, column)
         vtv = jnp.sum(v**2)
-        # No reflection where the column is zero below the diagonal already (LAPACK's dlarfg):
-        # a triangular or diagonal matrix stays exact.
-        reflect = (vtv > 0) & (jnp.sum(jnp.where(rows > k, column, 0) ** 2) > 0)
-        beta = jnp.where(reflect, 2 / jnp.where(vtv > 0, vtv, 1), 0)
+        # Reflected even where the column is zero below the diagonal already: skipping it (as
+        # LAPACK's dlarfg does) would keep a diagonal matrix exact, but drop the derivative
+        # with respect to the zero entries.
+        beta = jnp.where(vtv > 0, 2 / jnp.where(vtv > 0, vtv, 1), 0)
         A = A - (beta * v)[:, None] * (v @ A)[None, :]
         if b is not None:
             b = b - beta * v * (v @ b)
