@@ -97,6 +97,44 @@ def test_derivatives_at_exact_zeros_below_the_diagonal():
 
 
 @pytest.mark.parametrize("cond", [10.0, 1e6])
+def test_solve_derivatives_to_second_order(cond):
+    """The solve's own rule (``dx = A⁻¹ (db - dA x)`` from its factors) against LAPACK's
+    solve differentiated by JAX: first derivatives in both modes, second derivatives (what
+    ``check_grads(order=2)`` of the forces needs), and jax.grad of jit of vmap (the design
+    objective's route), to rtol ``cond · 1e-13`` of the largest entry."""
+    A, b = (jnp.asarray(x) for x in next(_matrices(cond, seed=3)))
+
+    def assert_close(ours, ref):
+        ours, ref = np.asarray(ours), np.asarray(ref)
+        assert np.max(np.abs(ref)) > 0
+        np.testing.assert_array_less(np.abs(ours - ref), cond * 1e-13 * np.max(np.abs(ref)))
+
+    argnums = (0, 1)
+    ref = jax.jit(jax.jacfwd(jnp.linalg.solve, argnums))(A, b)
+    for mode in (jax.jacfwd, jax.jacrev):
+        for ours_part, ref_part in zip(jax.jit(mode(solve, argnums))(A, b), ref, strict=True):
+            assert_close(ours_part, ref_part)
+    w = jnp.linspace(-1.0, 2.0, 6)
+
+    def weighted(solver):
+        return lambda M, r: jnp.sum(w * solver(M, r) ** 2)
+
+    hessian = jax.jit(jax.hessian(weighted(solve), argnums))(A, b)
+    ref = jax.jit(jax.hessian(weighted(jnp.linalg.solve), argnums))(A, b)
+    for ours_part, ref_part in zip(jax.tree.leaves(hessian), jax.tree.leaves(ref), strict=True):
+        assert_close(ours_part, ref_part)
+    batch = jnp.stack([A, 2 * A, A.T]), jnp.stack([b, -b, 2 * b])
+
+    def total(solver):
+        return lambda M, r: jnp.sum(jax.vmap(solver)(M, r)[:, 2] ** 2)
+
+    ours = jax.jit(jax.grad(total(solve), (0, 1)))(*batch)
+    ref = jax.grad(total(jnp.linalg.solve), (0, 1))(*batch)
+    for ours_part, ref_part in zip(ours, ref, strict=True):
+        assert_close(ours_part, ref_part)
+
+
+@pytest.mark.parametrize("cond", [10.0, 1e6])
 def test_singular_value_derivatives(cond):
     """The custom JVP (dσ_j = u_jᵀ dA v_j) against LAPACK's SVD derivative and against
     finite differences, forward and reverse, up to cond 1e6."""

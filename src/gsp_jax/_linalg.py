@@ -18,6 +18,7 @@ from jax import Array
 JACOBI_SWEEPS = 5
 
 
+@jax.custom_jvp
 @jax.jit
 def solve(A: Array, b: Array) -> Array:
     """``x`` with ``A @ x = b`` by Householder QR and back substitution.
@@ -25,7 +26,8 @@ def solve(A: Array, b: Array) -> Array:
     Backward stable without pivoting, so every system runs the same multiply-adds: there is no
     data-dependent row choice, which keeps the code elementwise when evaluated entry by entry
     over a batch (`gsp_jax._entrywise`). Error about ``cond(A) * eps`` relative, like
-    LAPACK's pivoted LU (tested to cond 1e8).
+    LAPACK's pivoted LU (tested to cond 1e8). Differentiated as ``dx = A⁻¹ (db - dA x)`` with
+    the same factors, not through the reflections (a smaller program and fewer operations).
 
     Args:
         A: ``(n, n)``; b: ``(n,)``.
@@ -33,14 +35,28 @@ def solve(A: Array, b: Array) -> Array:
     Returns:
         ``(n,)``; inf or NaN where ``A`` is exactly singular (flag it with ``isfinite``).
     """
-    A, b = _triangularise(A, b)
-    n = A.shape[0]
+    R, reflectors = _triangularise(A)
+    return _back_substitute(R, _reflect(reflectors, b))
+
+
+@solve.defjvp
+@jax.jit
+def _solve_jvp(primals, tangents):
+    (A, b), (dA, db) = primals, tangents
+    R, reflectors = _triangularise(A)
+    x = _back_substitute(R, _reflect(reflectors, b))
+    return x, _back_substitute(R, _reflect(reflectors, db - dA @ x))
+
+
+def _back_substitute(R: Array, y: Array) -> Array:
+    """``x`` with ``R @ x = y``, R upper triangular (its lower part is not read)."""
+    n = R.shape[0]
     x = [None] * n
     for k in reversed(range(n)):
-        acc = b[k]
+        acc = y[k]
         for j in range(k + 1, n):
-            acc = acc - A[k, j] * x[j]
-        x[k] = acc / A[k, k]
+            acc = acc - R[k, j] * x[j]
+        x[k] = acc / R[k, k]
     return jnp.stack(x)
 
 
@@ -50,11 +66,12 @@ def solve_columns(A: Array, B: Array) -> Array:
     return jax.vmap(solve, (None, 1), 1)(A, B)
 
 
-def _triangularise(A: Array, b: Array | None):
-    """Householder reflections applied to ``A`` (and ``b``, if given) until ``A`` is upper
-    triangular: ``(R, Qᵀ b)``."""
+def _triangularise(A: Array) -> tuple[Array, list]:
+    """Householder reflections applied to ``A`` until it is upper triangular: ``R`` and the
+    reflections ``(v, beta)`` (``H = I - beta v vᵀ``), in order, for `_reflect`."""
     n = A.shape[0]
     rows = jnp.arange(n)
+    reflectors = []
     for k in range(n - 1):
         # Reflect column k's entries k..n-1 onto e_k: H = I - beta v vᵀ, v zero above row k.
         column = jnp.where(rows >= k, A[:, k], 0)
@@ -67,9 +84,15 @@ def _triangularise(A: Array, b: Array | None):
         # with respect to the zero entries.
         beta = jnp.where(vtv > 0, 2 / jnp.where(vtv > 0, vtv, 1), 0)
         A = A - (beta * v)[:, None] * (v @ A)[None, :]
-        if b is not None:
-            b = b - beta * v * (v @ b)
-    return A, b
+        reflectors.append((v, beta))
+    return A, reflectors
+
+
+def _reflect(reflectors: list, b: Array) -> Array:
+    """``Qᵀ b`` for the reflections of `_triangularise` (linear in ``b``)."""
+    for v, beta in reflectors:
+        b = b - beta * v * (v @ b)
+    return b
 
 
 @jax.jit
@@ -78,7 +101,7 @@ def frobenius_condition(A: Array) -> Array:
     ``n`` times it, so it bounds the condition number from both sides at the cost of one QR
     (``‖A⁻¹‖_F = ‖R⁻¹‖_F``), elementwise like `solve`. Inf or NaN where ``A`` is exactly
     singular."""
-    R, _ = _triangularise(A, None)
+    R, _ = _triangularise(A)
     n = A.shape[0]
     inverse = {}  # (k, j) -> entry of R⁻¹, upper triangular: column j by back substitution
     for j in range(n):
@@ -106,7 +129,7 @@ def _jacobi(A: Array) -> Array:
     a left singular vector of ``A``).
     """
     n = A.shape[0]
-    R, _ = _triangularise(A.T, None)
+    R, _ = _triangularise(A.T)
     tiny = jnp.finfo(A.dtype).tiny
 
     def dot(x, y):
