@@ -194,8 +194,10 @@ def homogenised_condition(J, q, length) -> Array:
 
 @jax.jit
 def measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures:
-    cond, smin = _condition_and_smallest(homogenised_jacobian(J, q, length))
-    raw_cond, raw_smin = _condition_and_smallest(J)
+    # Both matrices' singular values by one vmapped call: the program then holds the Jacobi
+    # sweeps once, not twice (XLA compiles each copy).
+    both = jnp.stack([homogenised_jacobian(J, q, length), J])
+    (cond, raw_cond), (smin, raw_smin) = jax.vmap(_condition_and_smallest)(both)
     near = ~(cond <= threshold)
     return SingularityMeasures(cond, smin, raw_cond, raw_smin, near)
 
