@@ -1,5 +1,7 @@
 """Ψ, its Jacobians, inverse and forward kinematics, singularity measures."""
 
+from functools import partial
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -114,6 +116,40 @@ def test_twist_jacobian_identities(poses):
     assert _rel(JK1, dpsi_drho) < IDENTITY_RTOL
     assert _rel(J, hand) < IDENTITY_RTOL
     assert _rel(J, fd) < FD_RTOL
+
+
+def test_singularity_measures_are_the_singular_values_of_both_matrices(paper):
+    """All four measures against LAPACK's SVD of the twist Jacobian and of its homogenised
+    form (rows over 2q, rotational columns over L), at the paper's six points and at six poses
+    of a desktop hexapod, jitted under vmap (one program for both matrices)."""
+
+    @jax.jit
+    @partial(jax.vmap, in_axes=(None, 0))
+    def measured(platform, rho):
+        measures = gsp_jax.singularity_measures(platform, rho)
+        return measures, twist_jacobian(platform, rho), leg_lengths(platform, rho)
+
+    desktop = gsp_jax.semi_regular_platform(0.15, 0.10, 0.3, 0.4, mass=1.5)
+    offsets = np.random.default_rng(5).uniform(-1, 1, (6, 6)) * [0.01, 0.01, 0.01, 0.1, 0.1, 0.1]
+    for platform, rho in [
+        (paper, gsp_jax.paper_poses()),
+        (desktop, jnp.asarray(np.array([0, 0, 0.18, 0, 0, 0]) + offsets)),
+    ]:
+        measures, J, q = measured(platform, rho)
+        L = float(gsp_jax.characteristic_length(platform))
+        scale = np.r_[1, 1, 1, 1 / L, 1 / L, 1 / L]
+        for k in range(rho.shape[0]):
+            s_raw = np.linalg.svd(np.asarray(J[k]), compute_uv=False)
+            homogenised = np.asarray(J[k]) / (2 * np.asarray(q[k]))[:, None] * scale
+            s_hom = np.linalg.svd(homogenised, compute_uv=False)
+            got = [
+                measures.condition_number[k],
+                measures.min_singular_value[k],
+                measures.raw_condition_number[k],
+                measures.raw_min_singular_value[k],
+            ]
+            want = [s_hom[0] / s_hom[-1], s_hom[-1], s_raw[0] / s_raw[-1], s_raw[-1]]
+            np.testing.assert_allclose(got, want, rtol=max(1e-12, s_raw[0] / s_raw[-1] * 1e-14))
 
 
 def test_twist_jacobian_regular_at_level_pose(paper):

@@ -128,10 +128,25 @@ def test_solve_derivatives_to_second_order(cond):
     def total(solver):
         return lambda M, r: jnp.sum(jax.vmap(solver)(M, r)[:, 2] ** 2)
 
-    ours = jax.jit(jax.grad(total(solve), (0, 1)))(*batch)
     ref = jax.grad(total(jnp.linalg.solve), (0, 1))(*batch)
-    for ours_part, ref_part in zip(ours, ref, strict=True):
-        assert_close(ours_part, ref_part)
+    for ours in (jax.jit(jax.grad(total(solve), (0, 1))), jax.grad(jax.jit(total(solve)), (0, 1))):
+        for ours_part, ref_part in zip(ours(*batch), ref, strict=True):
+            assert_close(ours_part, ref_part)
+
+
+def test_solve_derivatives_keep_float32_and_skip_a_constant_matrix():
+    """float32 in, float32 derivatives out; a constant matrix adds no term to the derivative
+    in b, so a non-finite solution does not make that derivative NaN."""
+    A, b = (jnp.asarray(x, jnp.float32) for x in next(_matrices(10.0, seed=4)))
+    grads = jax.grad(lambda M, r: jnp.sum(solve(M, r)), (0, 1))(A, b)
+    assert all(g.dtype == jnp.float32 for g in grads)
+    ref = jax.grad(lambda M, r: jnp.sum(jnp.linalg.solve(M, r)), (0, 1))(A, b)
+    for g, r in zip(grads, ref, strict=True):
+        np.testing.assert_allclose(g, r, rtol=1e-4, atol=1e-5)
+    A64 = jnp.asarray(A, jnp.float64)
+    inf_b = jnp.array([jnp.inf, 0, 0, 0, 0, 0])
+    d = jax.jvp(lambda r: solve(A64, r), (inf_b,), (jnp.ones(6),))[1]
+    np.testing.assert_allclose(d, jnp.linalg.solve(A64, jnp.ones(6)), rtol=1e-12)
 
 
 @pytest.mark.parametrize("cond", [10.0, 1e6])

@@ -11,6 +11,7 @@ loops are over the static matrix size, unrolled at trace time, and each function
 import jax
 import jax.numpy as jnp
 from jax import Array
+from jax.custom_derivatives import SymbolicZero
 
 #: One-sided Jacobi sweeps over the triangular factor (`_jacobi`): for 6x6 up to cond 1e12,
 #: 4 reach LAPACK's accuracy on random, graded and clustered spectra (3 leave 3e-4 at cond
@@ -26,8 +27,9 @@ def solve(A: Array, b: Array) -> Array:
     Backward stable without pivoting, so every system runs the same multiply-adds: there is no
     data-dependent row choice, which keeps the code elementwise when evaluated entry by entry
     over a batch (`gsp_jax._entrywise`). Error about ``cond(A) * eps`` relative, like
-    LAPACK's pivoted LU (tested to cond 1e8). Differentiated as ``dx = A⁻¹ (db - dA x)`` with
-    the same factors, not through the reflections (a smaller program and fewer operations).
+    LAPACK's pivoted LU (tested to cond 1e8). Differentiated as a second solve with the same
+    matrix, ``dx = A⁻¹ (db - dA x)``, to every order, never through the reflections (a
+    smaller program and fewer operations).
 
     Args:
         A: ``(n, n)``; b: ``(n,)``.
@@ -39,13 +41,19 @@ def solve(A: Array, b: Array) -> Array:
     return _back_substitute(R, _reflect(reflectors, b))
 
 
-@solve.defjvp
-@jax.jit
 def _solve_jvp(primals, tangents):
+    # Symbolic zeros: a constant matrix or right-hand side adds no term (nor a NaN from a
+    # non-finite x times a zero tangent). XLA merges the two solves' factorisations of A
+    # within a compiled program.
     (A, b), (dA, db) = primals, tangents
-    R, reflectors = _triangularise(A)
-    x = _back_substitute(R, _reflect(reflectors, b))
-    return x, _back_substitute(R, _reflect(reflectors, db - dA @ x))
+    x = solve(A, b)
+    rhs = jnp.zeros_like(x) if isinstance(db, SymbolicZero) else db
+    if not isinstance(dA, SymbolicZero):
+        rhs = rhs - dA @ x
+    return x, solve(A, rhs)
+
+
+solve.defjvp(_solve_jvp, symbolic_zeros=True)
 
 
 def _back_substitute(R: Array, y: Array) -> Array:
