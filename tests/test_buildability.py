@@ -154,6 +154,37 @@ def test_segment_distances_in_special_positions():
         assert brute <= value + 1e-15 <= brute + 2 * np.sqrt(2) / (POINTS - 1)
 
 
+def test_segment_distance_derivatives_match_finite_differences():
+    """The distances' derivatives (taken at the closest points held fixed) against central
+    differences of the distances themselves, for pairs whose closest points are inside both
+    segments, at an end of one, and at an end of each; forward and reverse mode agree."""
+    rng = np.random.default_rng(7)
+    starts = rng.normal(size=(6, 3))
+    ends = starts + rng.normal(size=(6, 3))
+    starts, ends = jnp.asarray(starts), jnp.asarray(ends)
+    direction = jnp.asarray(rng.normal(size=(2, 6, 3)))
+    h = 1e-6
+
+    def along(step):
+        return segment_distances_sq(starts + step * direction[0], ends + step * direction[1])
+
+    jvp = jax.jvp(along, (0.0,), (1.0,))[1]
+    differences = (along(h) - along(-h)) / (2 * h)
+    np.testing.assert_allclose(jvp, differences, rtol=1e-6, atol=1e-8)
+    vjp = jax.jacrev(along)(0.0)
+    np.testing.assert_allclose(vjp, jvp, rtol=1e-12, atol=1e-14)
+    # The pairs cover every kind of closest point (interior / an end / both ends).
+    a, b = LEG_PAIRS
+    kinds = set()
+    for i, j in zip(a, b, strict=True):
+        grid = np.linspace(0, 1, 401)
+        p = np.asarray(starts[i])[None] + grid[:, None] * np.asarray(ends[i] - starts[i])[None]
+        q = np.asarray(starts[j])[None] + grid[:, None] * np.asarray(ends[j] - starts[j])[None]
+        k, m = np.unravel_index(np.argmin(np.sum((p[:, None] - q[None]) ** 2, -1)), (401, 401))
+        kinds.add(sum(index in (0, 400) for index in (k, m)))
+    assert kinds == {0, 1, 2}
+
+
 def test_polygon_crossings_and_layout():
     platform = _desktop()
     assert polygon_crossings(platform.base_anchors) == []

@@ -24,6 +24,7 @@ subset (`gsp_jax._entrywise`): they run inside every force analysis.
 
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
@@ -80,7 +81,12 @@ def segment_distances_sq(starts: Array, ends: Array) -> Array:
 
     The closest points of the two lines, clamped into the segments one parameter after the
     other (Ericson, *Real-Time Collision Detection*, §5.1.9): exact for segments in any
-    position; parallel ones take the first segment's start."""
+    position; parallel ones take the first segment's start.
+
+    Differentiated at the closest points held fixed: the distance is the minimum over the
+    segments' parameters, so where that minimum is unique its derivative is the partial one
+    there (the envelope theorem; an interior parameter has zero partial, a clamped one stays
+    clamped), and the clamping's own branches need no derivative."""
     first, second = (jnp.asarray(m, starts.dtype) for m in (_FIRST, _SECOND))
     p1, p2 = first @ starts, second @ starts
     d1, d2 = first @ ends - p1, second @ ends - p2
@@ -93,7 +99,7 @@ def segment_distances_sq(starts: Array, ends: Array) -> Array:
     s = jnp.where(skew, jnp.clip((b * f - c * e) / jnp.where(skew, denominator, 1), 0, 1), 0)
     t = (b * s + f) / e
     s = jnp.where(t < 0, jnp.clip(-c / a, 0, 1), jnp.where(t > 1, jnp.clip((b - c) / a, 0, 1), s))
-    t = jnp.clip(t, 0, 1)
+    s, t = jax.lax.stop_gradient((s, jnp.clip(t, 0, 1)))
     return jnp.sum((r + s[:, None] * d1 - t[:, None] * d2) ** 2, axis=-1)
 
 
