@@ -155,9 +155,10 @@ def test_segment_distances_in_special_positions():
 
 
 def test_segment_distance_derivatives_match_finite_differences():
-    """The distances' derivatives (taken at the closest points held fixed) against central
-    differences of the distances themselves, for pairs whose closest points are inside both
-    segments, at an end of one, and at an end of each; forward and reverse mode agree."""
+    """The distances' first derivatives (taken at the closest points held fixed) and second
+    derivatives against central differences of the distances themselves, for pairs whose
+    closest points are inside both segments, at an end of one, and at an end of each; forward
+    and reverse mode agree."""
     rng = np.random.default_rng(7)
     starts = rng.normal(size=(6, 3))
     ends = starts + rng.normal(size=(6, 3))
@@ -173,6 +174,14 @@ def test_segment_distance_derivatives_match_finite_differences():
     np.testing.assert_allclose(jvp, differences, rtol=1e-6, atol=1e-8)
     vjp = jax.jacrev(along)(0.0)
     np.testing.assert_allclose(vjp, jvp, rtol=1e-12, atol=1e-14)
+    # Second derivatives differentiate the rule with the closest points moving (holding them
+    # fixed would be wrong where they are interior): forward over forward and forward over
+    # reverse against second central differences (h = 1e-4: truncation ~h², round-off
+    # ~eps/h² of O(1) distances).
+    h2 = 1e-4
+    second = (along(h2) - 2 * along(0.0) + along(-h2)) / h2**2
+    for twice in (jax.jacfwd(jax.jacfwd(along)), jax.jacfwd(jax.jacrev(along))):
+        np.testing.assert_allclose(twice(0.0), second, rtol=1e-5, atol=1e-6)
     # The pairs cover every kind of closest point (interior / an end / both ends).
     a, b = LEG_PAIRS
     kinds = set()

@@ -149,7 +149,9 @@ def test_singularity_measures_are_the_singular_values_of_both_matrices(paper):
                 measures.raw_min_singular_value[k],
             ]
             want = [s_hom[0] / s_hom[-1], s_hom[-1], s_raw[0] / s_raw[-1], s_raw[-1]]
-            np.testing.assert_allclose(got, want, rtol=max(1e-12, s_raw[0] / s_raw[-1] * 1e-14))
+            # Each to about its own matrix's condition number times eps.
+            rtol = [max(1e-12, c * 1e-14) for c in (want[0], want[0], want[2], want[2])]
+            np.testing.assert_array_less(np.abs(np.subtract(got, want)), np.multiply(rtol, want))
 
 
 def test_twist_jacobian_regular_at_level_pose(paper):

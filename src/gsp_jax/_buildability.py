@@ -75,6 +75,7 @@ def _angle_between(u: Array, a: Array) -> Array:
     return jnp.arctan2(jnp.sqrt(jnp.sum(cross**2, axis=-1)), jnp.sum(u * a, axis=-1))
 
 
+@jax.custom_jvp
 def segment_distances_sq(starts: Array, ends: Array) -> Array:
     """Squared least distance between segments ``starts[i] ends[i]`` and ``starts[j] ends[j]``
     for each pair of `LEG_PAIRS`, ``(15,)``, segments of nonzero length.
@@ -83,14 +84,37 @@ def segment_distances_sq(starts: Array, ends: Array) -> Array:
     other (Ericson, *Real-Time Collision Detection*, §5.1.9): exact for segments in any
     position; parallel ones take the first segment's start.
 
-    Differentiated at the closest points held fixed: the distance is the minimum over the
-    segments' parameters, so where that minimum is unique its derivative is the partial one
-    there (the envelope theorem; an interior parameter has zero partial, a clamped one stays
-    clamped), and the clamping's own branches need no derivative."""
+    The first derivative is taken at the closest points held fixed: the distance is the
+    minimum over the segments' parameters, so where that minimum is unique its derivative is
+    the partial one there (the envelope theorem: an interior parameter has zero partial, a
+    clamped one stays clamped), and the clamping's branches need no derivative. Higher
+    derivatives differentiate that rule, the parameters included."""
+    r, d1, d2, s, t = _closest_points(starts, ends)
+    return jnp.sum((r + s[:, None] * d1 - t[:, None] * d2) ** 2, axis=-1)
+
+
+@segment_distances_sq.defjvp
+def _segment_distances_sq_jvp(primals, tangents):
+    (starts, ends), (d_starts, d_ends) = primals, tangents
+    r, d1, d2, s, t = _closest_points(starts, ends)
+    gap = r + s[:, None] * d1 - t[:, None] * d2
+    dr, dd1, dd2 = _pair_vectors(d_starts, d_ends)  # linear in the tangents
+    d_gap = dr + s[:, None] * dd1 - t[:, None] * dd2
+    return jnp.sum(gap**2, axis=-1), 2 * jnp.sum(gap * d_gap, axis=-1)
+
+
+def _pair_vectors(starts: Array, ends: Array) -> tuple[Array, Array, Array]:
+    """For each pair: ``r = p1 - p2`` between the segments' starts, and their directions
+    ``d1``, ``d2`` (``(15, 3)`` each)."""
     first, second = (jnp.asarray(m, starts.dtype) for m in (_FIRST, _SECOND))
     p1, p2 = first @ starts, second @ starts
-    d1, d2 = first @ ends - p1, second @ ends - p2
-    r = p1 - p2
+    return p1 - p2, first @ ends - p1, second @ ends - p2
+
+
+def _closest_points(starts: Array, ends: Array):
+    """``r, d1, d2`` of `_pair_vectors` and the closest points' parameters ``s, t`` in
+    ``[0, 1]`` along each pair's first and second segment."""
+    r, d1, d2 = _pair_vectors(starts, ends)
     a, e, b = jnp.sum(d1 * d1, -1), jnp.sum(d2 * d2, -1), jnp.sum(d1 * d2, -1)
     c, f = jnp.sum(d1 * r, -1), jnp.sum(d2 * r, -1)
     denominator = a * e - b * b
@@ -99,8 +123,7 @@ def segment_distances_sq(starts: Array, ends: Array) -> Array:
     s = jnp.where(skew, jnp.clip((b * f - c * e) / jnp.where(skew, denominator, 1), 0, 1), 0)
     t = (b * s + f) / e
     s = jnp.where(t < 0, jnp.clip(-c / a, 0, 1), jnp.where(t > 1, jnp.clip((b - c) / a, 0, 1), s))
-    s, t = jax.lax.stop_gradient((s, jnp.clip(t, 0, 1)))
-    return jnp.sum((r + s[:, None] * d1 - t[:, None] * d2) ** 2, axis=-1)
+    return r, d1, d2, s, jnp.clip(t, 0, 1)
 
 
 def pose_buildability(

@@ -28,8 +28,10 @@ def solve(A: Array, b: Array) -> Array:
     data-dependent row choice, which keeps the code elementwise when evaluated entry by entry
     over a batch (`gsp_jax._entrywise`). Error about ``cond(A) * eps`` relative, like
     LAPACK's pivoted LU (tested to cond 1e8). Differentiated as a second solve with the same
-    matrix, ``dx = A⁻¹ (db - dA x)``, to every order, never through the reflections (a
-    smaller program and fewer operations).
+    matrix, ``dx = A⁻¹ (db - dA x)``, not through the reflections (a smaller program and fewer
+    operations); forward derivatives of every order keep to that rule, while a derivative of
+    a reverse-mode one (``jax.hessian``) differentiates the factors the transposed solve
+    keeps.
 
     Args:
         A: ``(n, n)``; b: ``(n,)``.
@@ -47,9 +49,12 @@ def _solve_jvp(primals, tangents):
     # within a compiled program.
     (A, b), (dA, db) = primals, tangents
     x = solve(A, b)
-    rhs = jnp.zeros_like(x) if isinstance(db, SymbolicZero) else db
-    if not isinstance(dA, SymbolicZero):
-        rhs = rhs - dA @ x
+    if isinstance(dA, SymbolicZero):
+        rhs = db
+    elif isinstance(db, SymbolicZero):
+        rhs = -(dA @ x)
+    else:
+        rhs = db - dA @ x
     return x, solve(A, rhs)
 
 
