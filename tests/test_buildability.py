@@ -50,12 +50,20 @@ def _angles(platform, pose, parametrisation="zxz"):
     return np.arccos(np.clip(cos_base, -1, 1)), np.arccos(np.clip(cos_top, -1, 1))
 
 
+def _grid_closest(a, b, c, d) -> tuple[int, int, float]:
+    """The closest two of `POINTS` evenly spaced points along the segments ab and cd: their
+    indices along each (0 and ``POINTS - 1`` are the ends) and their squared distance."""
+    s = np.linspace(0, 1, POINTS)[:, None]
+    P, Q = a + s * (b - a), c + s * (d - c)
+    squared = np.sum((P[:, None] - Q[None]) ** 2, -1)
+    k, m = np.unravel_index(np.argmin(squared), squared.shape)
+    return int(k), int(m), float(squared[k, m])
+
+
 def _brute_distance(a, b, c, d) -> float:
     """Least distance between the segments ab and cd, by points along each, less the points'
     spacing: never above the true distance, at most that spacing below it."""
-    s = np.linspace(0, 1, POINTS)[:, None]
-    P, Q = a + s * (b - a), c + s * (d - c)
-    dense = np.sqrt(np.min(np.sum((P[:, None] - Q[None]) ** 2, -1)))
+    dense = np.sqrt(_grid_closest(a, b, c, d)[2])
     return dense - (np.linalg.norm(b - a) + np.linalg.norm(d - c)) / (2 * (POINTS - 1))
 
 
@@ -183,14 +191,11 @@ def test_segment_distance_derivatives_match_finite_differences():
     for twice in (jax.jacfwd(jax.jacfwd(along)), jax.jacfwd(jax.jacrev(along))):
         np.testing.assert_allclose(twice(0.0), second, rtol=1e-5, atol=1e-6)
     # The pairs cover every kind of closest point (interior / an end / both ends).
-    a, b = LEG_PAIRS
+    starts_np, ends_np = np.asarray(starts), np.asarray(ends)
     kinds = set()
-    for i, j in zip(a, b, strict=True):
-        grid = np.linspace(0, 1, 401)
-        p = np.asarray(starts[i])[None] + grid[:, None] * np.asarray(ends[i] - starts[i])[None]
-        q = np.asarray(starts[j])[None] + grid[:, None] * np.asarray(ends[j] - starts[j])[None]
-        k, m = np.unravel_index(np.argmin(np.sum((p[:, None] - q[None]) ** 2, -1)), (401, 401))
-        kinds.add(sum(index in (0, 400) for index in (k, m)))
+    for i, j in zip(*LEG_PAIRS, strict=True):
+        k, m, _ = _grid_closest(starts_np[i], ends_np[i], starts_np[j], ends_np[j])
+        kinds.add(sum(index in (0, POINTS - 1) for index in (k, m)))
     assert kinds == {0, 1, 2}
 
 
