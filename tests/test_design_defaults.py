@@ -117,7 +117,10 @@ def test_objective_forces_include_legs_and_friction():
         friction=friction,
     )
     peak = float(np.max(np.abs(reference.forces)))
-    assert float(with_legs.peak_force) == pytest.approx(peak, rel=1e-9)
+    # Two programs' rounding, amplified at the peak's state (the track's near-singular one,
+    # cond 6e8) by its condition number: eager force_analysis runs padded to its bucket.
+    rounding = float(np.max(reference.condition_number)) * np.finfo(float).eps
+    assert float(with_legs.peak_force) == pytest.approx(peak, rel=rounding)
     assert float(with_legs.worst_condition) == pytest.approx(float(without.worst_condition))
     assert abs(float(with_legs.peak_force) / float(without.peak_force) - 1) > 0.01
 

@@ -124,14 +124,14 @@ def test_blocked_kernel_pads_and_cuts_back(paper):
 
 
 def test_eager_batches_of_nearby_sizes_share_one_compiled_program(paper):
-    """Batches of 50, 60 and 6 x 10 states run on the program compiled for 64 states (padded
-    with copies of their last state, cut back): one compile for the three, and every state's
-    forces those of its batch's own traced program (no padding under jit)."""
+    """Batches of 1, 50, 60 and 6 x 10 states run on the program compiled for the smallest
+    bucket (padded with copies of their last state, cut back): one compile for the four, and
+    every state's forces those of its batch's own traced program (no padding under jit)."""
     from gsp_jax import _batching
 
-    sizes = (1, 2, 3, 5, 7, 9, 50, 64, 65, 97, 65536, 65537)
+    sizes = (1, 2, 7, 97, 128, 129, 192, 193, 300, 1000, 65536, 65537)
     assert [_batching.bucket_size(n) for n in sizes] == [
-        *(1, 2, 3, 6, 8, 12, 64, 64, 96, 128, 65536, 65537)
+        *(128, 128, 128, 128, 128, 192, 192, 256, 384, 1024, 65536, 65537)
     ]
     rho = gsp_jax.sample_poses(jax.random.key(8), 60, jnp.asarray(gsp_jax.paper_poses()[1]))
     rho_dot = 0.05 * jnp.cos(jnp.arange(360.0)).reshape(60, 6)
@@ -139,7 +139,7 @@ def test_eager_batches_of_nearby_sizes_share_one_compiled_program(paper):
     before = _batching._kernel._cache_size()
     eager = {
         n: gsp_jax.actuator_forces_batch(paper, rho[:n], rho_dot[:n], rho_ddot[:n])
-        for n in (50, 60)
+        for n in (1, 50, 60)
     }
     grid = gsp_jax.actuator_forces_batch(
         paper, rho.reshape(6, 10, 6), rho_dot.reshape(6, 10, 6), rho_ddot.reshape(6, 10, 6)
@@ -149,4 +149,5 @@ def test_eager_batches_of_nearby_sizes_share_one_compiled_program(paper):
     atol = 1e-12 * np.abs(traced).max()
     np.testing.assert_allclose(eager[60], traced, rtol=1e-12, atol=atol)
     np.testing.assert_allclose(eager[50], traced[:50], rtol=1e-12, atol=atol)
+    np.testing.assert_allclose(eager[1], traced[:1], rtol=1e-12, atol=atol)
     np.testing.assert_allclose(grid, traced.reshape(6, 10, 6), rtol=1e-12, atol=atol)

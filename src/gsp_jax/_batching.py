@@ -24,8 +24,9 @@ Either way the values are vmap's, up to the order of sums.
 
 Blocks, chunks, device shards and process pieces (`gsp_jax._processes`) all cut a batch
 by one padding policy (`gsp_jax._pieces`): no filler state is ever invented. An eager batch
-of up to `SHARED_SIZE_MAX_STATES` states is padded by it to a size of a few per octave
-(`bucket_size`), so that batches of nearby sizes run one compiled program.
+of up to `SHARED_SIZE_MAX_STATES` states is padded by it to a size of a few per octave, and at
+least `SMALLEST_BUCKET` (`bucket_size`), so that batches of nearby sizes, and all small ones,
+run one compiled program.
 """
 
 import ctypes
@@ -418,13 +419,21 @@ def _eager_kernel(fn, platform, states, shared, batch_shape, **options):
 #: again computed. Above it, computing a batch costs more than compiling its program.
 SHARED_SIZE_MAX_STATES = 65536
 
+#: The least bucket: every eager batch of at most this many states runs on one program.
+#: Computing that many states costs far less than compiling a program (a few states at a
+#: time, as a calibration or an interactive session asks for them, would otherwise compile
+#: one program per count).
+SMALLEST_BUCKET = 128
+
 
 def bucket_size(n: int) -> int:
-    """The size whose program an eager batch of ``n`` states runs on: the least ``2^k`` or
-    ``3 · 2^k`` holding ``n`` (so at most 1.5 ``n``), or ``n`` itself above
-    `SHARED_SIZE_MAX_STATES`."""
-    if n <= 2 or n > SHARED_SIZE_MAX_STATES:
+    """The size whose program an eager batch of ``n`` states runs on: `SMALLEST_BUCKET` up to
+    it, above it the least ``2^k`` or ``3 · 2^k`` holding ``n`` (so at most 1.5 ``n``), and
+    ``n`` itself above `SHARED_SIZE_MAX_STATES`."""
+    if n > SHARED_SIZE_MAX_STATES:
         return n
+    if n <= SMALLEST_BUCKET:
+        return SMALLEST_BUCKET
     power = 1 << (n - 1).bit_length()  # the least power of two >= n
     return 3 * power // 4 if n <= 3 * power // 4 else power
 
