@@ -276,24 +276,29 @@ def test_multi_start_is_reproducible_from_a_seed():
     # Another learning rate, schedule and objective weights: the same compiled step (their
     # numbers are arguments).
     compiled = _design._run_steps._cache_size()
-    other = gsp_jax.Optimiser(learning_rate=0.003, steps=30, final_fraction=0.2, clip_norm=0.5)
+    # 25 steps in chunks of 10: the last chunk of 5 runs the same program too.
+    other = gsp_jax.Optimiser(learning_rate=0.003, steps=25, final_fraction=0.2, clip_norm=0.5)
     weights = gsp_jax.DesignObjective(condition_weight=0.5, penalty_weight=50.0, temperature=0.1)
     d = gsp_jax.optimise_design(
         problem, layout, weights, optimiser=other, num_starts=3, seed=1, chunk=10
     )
     assert _design._run_steps._cache_size() == compiled
-    assert d.history.objective.shape == (30, 3)
+    assert d.history.objective.shape == (25, 3)
     assert not np.allclose(d.final_layouts.base_pair, a.final_layouts.base_pair)
     for x, y in zip(a.final_layouts, b.final_layouts, strict=True):
         np.testing.assert_array_equal(x, y)
     assert not np.allclose(a.start_layouts.base_pair[1], c.start_layouts.base_pair[1])
     np.testing.assert_array_equal(a.start_layouts.base_pair[0], layout.base_pair)  # start 0
     assert a.history.objective.shape == (20, 3)
-    assert a.final.objective == np.min(
-        jax.vmap(lambda lay: gsp_jax.evaluate_design(lay, problem, gsp_jax.DesignObjective()))(
-            a.final_layouts
-        ).objective
+    # The terms at the start and at the end come from the step program; a separate
+    # evaluation of those layouts agrees to rounding (another program, other fusions).
+    evaluate = jax.vmap(
+        lambda lay: gsp_jax.evaluate_design(lay, problem, gsp_jax.DesignObjective())
     )
+    for got, layouts in [(a.initial, a.start_layouts), (a.final_each, a.final_layouts)]:
+        for x, y in zip(got, evaluate(layouts), strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-300)
+    assert a.final.objective == np.min(a.final_each.objective)
     assert np.all(a.history.objective[-1] < a.history.objective[0])
 
 

@@ -15,7 +15,6 @@ from ._design_objective import (
     DesignObjective,
     DesignProblem,
     DesignTerms,
-    evaluate_design,
     split_objective,
     terms_from_numbers,
 )
@@ -103,14 +102,25 @@ class DesignResult(NamedTuple):
     best_start: int
 
 
-@partial(jax.jit, static_argnames=("shape", "num_steps"))
+@partial(jax.jit, static_argnames=("shape", "capacity"))
 def _run_steps(
-    layouts, opt_state, problem, length_scale, numbers, objective_numbers, *, shape, num_steps
+    layouts,
+    opt_state,
+    problem,
+    length_scale,
+    numbers,
+    objective_numbers,
+    num_steps,
+    *,
+    shape,
+    capacity,
 ):
-    """``num_steps`` optimiser steps on a batch of layouts (vmapped), under one scan; the
-    layouts' lengths are in units of ``length_scale`` (m). Traced: ``numbers``, `Optimiser`'s,
-    and ``objective_numbers``, those of the objective whose ``shape`` is static
-    (`split_objective`)."""
+    """``num_steps`` (at most ``capacity``) optimiser steps on a batch of layouts (vmapped),
+    under one loop; the layouts' lengths are in units of ``length_scale`` (m). Traced:
+    ``num_steps``, ``numbers``, `Optimiser`'s, and ``objective_numbers``, those of the
+    objective whose ``shape`` is static (`split_objective`): one program serves every chunk's
+    length. Returns the layouts and optimiser state after the steps and the ``capacity`` rows
+    of terms, row k at the layouts before step k (rows from ``num_steps`` on are zeros)."""
     update = _transformation(*numbers).update
 
     def one_step(layout, state):
@@ -123,13 +133,19 @@ def _run_steps(
         updates, state = update(grads, state, layout)
         return optax.apply_updates(layout, updates), state, terms
 
-    def body(carry, _):
-        layouts, opt_state = carry
-        layouts, opt_state, terms = jax.vmap(one_step)(layouts, opt_state)
-        return (layouts, opt_state), terms
+    step = jax.jit(jax.vmap(one_step))  # jit: the shapes' trace below is the loop's too
+    rows = jax.eval_shape(step, layouts, opt_state)[2]
+    history = jax.tree_util.tree_map(lambda t: jnp.zeros((capacity, *t.shape), t.dtype), rows)
 
-    (layouts, opt_state), history = jax.lax.scan(body, (layouts, opt_state), None, length=num_steps)
-    return layouts, opt_state, history
+    def body(k, carry):
+        layouts, opt_state, history = carry
+        layouts, opt_state, terms = step(layouts, opt_state)
+        history = jax.tree_util.tree_map(
+            lambda h, t: jax.lax.dynamic_update_index_in_dim(h, t, k, 0), history, terms
+        )
+        return layouts, opt_state, history
+
+    return jax.lax.fori_loop(0, num_steps, body, (layouts, opt_state, history))
 
 
 def _start_layouts(layout: Layout, num_starts: int, perturbation: float, seed: int) -> Layout:
@@ -161,8 +177,10 @@ def optimise_design(
     """Minimise the design objective over a layout's parameters with optax.
 
     The step (value, gradient, update, for every start at once under ``vmap``) is compiled
-    once and run ``chunk`` steps per call under ``lax.scan``; the progress bar, if asked for,
-    advances per chunk. The same ``seed`` gives the same result.
+    once and run ``chunk`` steps per call in a loop; the progress bar, if asked for, advances
+    per chunk. The terms at the start and at the end are the step program's own (its value
+    before the first update and before one more, dropped, update). The same ``seed`` gives
+    the same result.
 
     Args:
         problem: from [`design_problem`][gsp_jax.design_problem].
@@ -177,8 +195,8 @@ def optimise_design(
             1.0 (default): metres. ``gsp-jax optimise`` passes the starting platform's
             characteristic length, so that its defaults fit a hexapod of any size.
         seed: seeds the perturbations.
-        chunk: at most this many steps per compiled call (the largest divisor of the step
-            count, so that every call has the same shape); the history has every step.
+        chunk: at most this many steps per call of the compiled step (the last call takes
+            what is left; every call runs one program); the history has every step.
         progress: show a tqdm progress bar.
     """
     if num_starts < 1:
@@ -194,27 +212,25 @@ def optimise_design(
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(scaled))
     numbers = tuple(jnp.asarray(x, dtype) for x in optimiser._numbers())
     shape, objective_numbers = split_objective(objective)
-    # Equal chunks, so the scanned step compiles once: the largest divisor of steps <= chunk.
-    chunk = max(d for d in range(1, min(chunk, optimiser.steps) + 1) if optimiser.steps % d == 0)
+    chunk = min(chunk, optimiser.steps)
+    step_args = (problem, length_scale, numbers, objective_numbers)
+
+    def run(layouts, opt_state, num):
+        # optax's Adam raises a float to an int32 step count, which JAX's strict dtype
+        # promotion (if the caller enabled it) rejects: trace the step under the default.
+        with jax.numpy_dtype_promotion("standard"):
+            layouts, opt_state, terms = _run_steps(
+                layouts, opt_state, *step_args, np.int32(num), shape=shape, capacity=chunk
+            )
+        return layouts, opt_state, jax.tree_util.tree_map(lambda x: x[:num], terms)
+
     layouts, history = scaled, []
     bar = tqdm(total=optimiser.steps, disable=not progress, desc="optimise", unit="step")
     with bar:
         done = 0
         while done < optimiser.steps:
-            num = chunk
-            # optax's Adam raises a float to an int32 step count, which JAX's strict dtype
-            # promotion (if the caller enabled it) rejects: trace the step under the default.
-            with jax.numpy_dtype_promotion("standard"):
-                layouts, opt_state, terms = _run_steps(
-                    layouts,
-                    opt_state,
-                    problem,
-                    length_scale,
-                    numbers,
-                    objective_numbers,
-                    shape=shape,
-                    num_steps=num,
-                )
+            num = min(chunk, optimiser.steps - done)
+            layouts, opt_state, terms = run(layouts, opt_state, num)
             history.append(terms)
             done += num
             bar.update(num)
@@ -223,10 +239,11 @@ def optimise_design(
                 condition=f"{float(jnp.min(terms.worst_condition[-1])):.4g}",
             )
     history = jax.tree_util.tree_map(lambda *x: jnp.concatenate(x), *history)
+    # The terms at the final layouts: one more step of the same compiled program, its update
+    # dropped (a separate evaluation would compile a program of its own).
+    final_all = jax.tree_util.tree_map(lambda x: x[0], run(layouts, opt_state, 1)[2])
+    initial = jax.tree_util.tree_map(lambda x: x[0], history)
     layouts = scale_lengths(layouts, length_scale)
-    batched_terms = jax.vmap(lambda lay: evaluate_design(lay, problem, objective))
-    initial = batched_terms(starts)
-    final_all = batched_terms(layouts)
     best = int(jnp.nanargmin(final_all.objective))
     best_layout = jax.tree_util.tree_map(lambda x: x[best], layouts)
     return DesignResult(
