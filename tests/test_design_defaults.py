@@ -95,34 +95,41 @@ def test_constraints_are_judged_from_the_geometry():
 
 def test_objective_forces_include_legs_and_friction():
     """The design objective's forces are force_analysis's with the same legs and friction,
-    state by state; heavy legs change the peak-force term."""
+    state by state; heavy legs and the friction each change the peak-force term. Along the
+    paper's first three points (condition numbers below 400), so that rounding stays far
+    below what the friction adds (about 1 % of the peak)."""
     platform = gsp_jax.paper_platform()
-    spline = gsp_jax.paper_track()
+    spline = gsp_jax.fit_spline(np.arange(3.0), np.asarray(gsp_jax.paper_poses()[:3]))
     legs = gsp_jax.ILLUSTRATIVE_LEGS
     friction = gsp_jax.JointFriction(viscous=50.0, coulomb=20.0)
     options = dict(samples_per_interval=4, external_wrench=gsp_jax.PAPER_EXTERNAL_WRENCH)
-    plain = gsp_jax.design_problem(platform, spline, **options)
-    loaded = gsp_jax.design_problem(platform, spline, **options, legs=legs, friction=friction)
     layout = gsp_jax.FreeLayout.from_platform(platform)
     objective = gsp_jax.DesignObjective(peak_force_weight=1.0)
-    with_legs = gsp_jax.evaluate_design(layout, loaded, objective)
-    without = gsp_jax.evaluate_design(layout, plain, objective)
+    terms = {}
+    for name, extra in [
+        ("plain", {}),
+        ("legs", {"legs": legs}),
+        ("both", {"legs": legs, "friction": friction}),
+    ]:
+        problem = gsp_jax.design_problem(platform, spline, **options, **extra)
+        terms[name] = gsp_jax.evaluate_design(layout, problem, objective)
     reference = gsp_jax.force_analysis(
-        gsp_jax.layout_platform(layout, platform, loaded.home_z),
-        loaded.rho,
-        loaded.rho_dot,
-        loaded.rho_ddot,
+        gsp_jax.layout_platform(layout, platform, problem.home_z),
+        problem.rho,
+        problem.rho_dot,
+        problem.rho_ddot,
         external_wrench=gsp_jax.PAPER_EXTERNAL_WRENCH,
         legs=legs,
         friction=friction,
     )
+    assert np.max(reference.condition_number) < 400
     peak = float(np.max(np.abs(reference.forces)))
-    # Two programs' rounding, amplified at the peak's state (the track's near-singular one,
-    # cond 6e8) by its condition number: eager force_analysis runs padded to its bucket.
-    rounding = float(np.max(reference.condition_number)) * np.finfo(float).eps
-    assert float(with_legs.peak_force) == pytest.approx(peak, rel=rounding)
-    assert float(with_legs.worst_condition) == pytest.approx(float(without.worst_condition))
-    assert abs(float(with_legs.peak_force) / float(without.peak_force) - 1) > 0.01
+    assert float(terms["both"].peak_force) == pytest.approx(peak, rel=1e-9)
+    assert float(terms["both"].worst_condition) == pytest.approx(
+        float(terms["plain"].worst_condition)
+    )
+    assert abs(float(terms["both"].peak_force) / float(terms["legs"].peak_force) - 1) > 1e-3
+    assert abs(float(terms["legs"].peak_force) / float(terms["plain"].peak_force) - 1) > 0.01
 
 
 def test_choose_design_takes_the_first_candidate_that_passes():

@@ -36,7 +36,12 @@ def test_chunked_sweep_equals_one_call(paper):
         np.testing.assert_allclose(np.asarray(a), b, rtol=1e-12, atol=1e-9)
 
 
-def test_platform_sweep(paper):
+def test_platform_sweep(paper, monkeypatch):
+    """Each platform of a stacked batch gives its own force_analysis; the states are padded
+    to their octave bucket only (6 for 5), not to the smallest bucket, which every platform
+    would compute."""
+    from gsp_jax import _batching
+
     platforms = [paper, random_platform(1), random_platform(2)]
     stacked = gsp_jax.stack_platforms(platforms)
     rho = (
@@ -44,7 +49,16 @@ def test_platform_sweep(paper):
         + 0.01 * jnp.arange(5.0)[:, None]
     )
     zeros = jnp.zeros_like(rho)
+    kernel, rows = _batching._kernel, []
+
+    def recording(fn, platform, states, *args, **kwargs):
+        rows.append(states[0].shape[0])
+        return kernel(fn, platform, states, *args, **kwargs)
+
+    monkeypatch.setattr(_batching, "_kernel", recording)
     result = gsp_jax.platform_sweep(stacked, rho, zeros, zeros)
+    monkeypatch.undo()
+    assert rows == [6]
     assert result.forces.shape == (3, 5, 6)
     for i, platform in enumerate(platforms):
         ref = gsp_jax.force_analysis(platform, rho, zeros, zeros)

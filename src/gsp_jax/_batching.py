@@ -390,7 +390,8 @@ def _on_devices(fn, platform, states, shared, batch_shape, **options):
         return _kernel(fn, platform, states, shared, kept, batch_shape=batch_shape, **options)
     if not is_concrete(platform, states, shared):  # traced: the caller's program has the shape
         return _kernel(fn, platform, states, shared, None, batch_shape=batch_shape, **options)
-    size = bucket_size(n)
+    # Every platform of a batch of them computes every padded state: no floor there.
+    size = bucket_size(n, smallest=1 if options["platform_axis"] else SMALLEST_BUCKET)
     if (size == n and batch_shape == (n,)) or n > SHARED_SIZE_MAX_STATES:
         return _eager_kernel(fn, platform, states, shared, batch_shape, **options)
     padded = _padded(states, batch_shape=batch_shape, size=size)
@@ -426,14 +427,14 @@ SHARED_SIZE_MAX_STATES = 65536
 SMALLEST_BUCKET = 128
 
 
-def bucket_size(n: int) -> int:
-    """The size whose program an eager batch of ``n`` states runs on: `SMALLEST_BUCKET` up to
-    it, above it the least ``2^k`` or ``3 · 2^k`` holding ``n`` (so at most 1.5 ``n``), and
+def bucket_size(n: int, smallest: int = SMALLEST_BUCKET) -> int:
+    """The size whose program an eager batch of ``n`` states runs on: ``smallest`` up to it,
+    above it the least ``2^k`` or ``3 · 2^k`` holding ``n`` (so at most 1.5 ``n``), and
     ``n`` itself above `SHARED_SIZE_MAX_STATES`."""
     if n > SHARED_SIZE_MAX_STATES:
         return n
-    if n <= SMALLEST_BUCKET:
-        return SMALLEST_BUCKET
+    if n <= smallest:
+        return smallest
     power = 1 << (n - 1).bit_length()  # the least power of two >= n
     return 3 * power // 4 if n <= 3 * power // 4 else power
 

@@ -11,6 +11,7 @@ import numpy as np
 import optax
 from tqdm import tqdm
 
+from ._checks import check_count
 from ._design_objective import (
     DesignObjective,
     DesignProblem,
@@ -203,6 +204,7 @@ def optimise_design(
         raise ValueError(f"num_starts: must be >= 1, got {num_starts}")
     if not length_scale > 0:
         raise ValueError(f"length_scale: must be > 0 m, got {length_scale}")
+    chunk = check_count("chunk", chunk)  # the history's rows: any step count reuses them
     scaled = _start_layouts(scale_lengths(layout, 1 / length_scale), num_starts, perturbation, seed)
     starts = scale_lengths(scaled, length_scale)
     with jax.numpy_dtype_promotion("standard"):
@@ -212,7 +214,6 @@ def optimise_design(
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(scaled))
     numbers = tuple(jnp.asarray(x, dtype) for x in optimiser._numbers())
     shape, objective_numbers = split_objective(objective)
-    chunk = min(chunk, optimiser.steps)
     step_args = (problem, length_scale, numbers, objective_numbers)
 
     def run(layouts, opt_state, num):
