@@ -170,7 +170,11 @@ def _jacobi(A: Array) -> Array:
                 norms[p], norms[q] = alpha - t * gamma, beta + t * gamma
         return tuple(x for col in cols for x in col)
 
-    init = tuple(R[j, i] if i >= j else jnp.zeros((), A.dtype) for j in range(n) for i in range(n))
+    # The zeros below the diagonal selected out of R rather than made as constants: under
+    # vmap every carried entry is then batched from the start, and the loop's batching rule
+    # batches the body once instead of twice (half the loop's tracing).
+    upper = jnp.triu(R)
+    init = tuple(upper[j, i] for j in range(n) for i in range(n))
     out = jax.lax.fori_loop(0, JACOBI_SWEEPS, sweep, init)
     return jnp.stack(out).reshape(n, n)
 
