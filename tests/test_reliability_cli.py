@@ -6,6 +6,7 @@ file; ``forces --smooth`` and the rate columns reach the library."""
 import csv
 import json
 import os
+import shutil
 import signal
 import threading
 import time
@@ -320,7 +321,7 @@ def test_catalogue_exits_2_naming_it(inputs, compiles, tmp_path, capsys, argv, m
     import re
 
     if "{folder}/optimised_platform.json" in argv:  # the platform an earlier run wrote
-        (inputs["folder"] / "optimised_platform.json").write_text(_platform_file())
+        shutil.copy(inputs["platform"], inputs["folder"] / "optimised_platform.json")
     before = _snapshot(inputs)
     out = tmp_path / "out"
     start = time.perf_counter()
