@@ -60,12 +60,26 @@ def _hard_spectra(kind, cond, num=50, seed=1):
 @pytest.mark.parametrize("cond", [1e3, 1e8, 1e12])
 def test_singular_values_of_hard_spectra_match_lapack(kind, cond):
     """The sweeps (`JACOBI_SWEEPS`, over the triangular factor) reach LAPACK's accuracy on
-    spectra that slow Jacobi down (one sweep fewer passes here too; two fewer fail the
-    random spectrum at cond 1e2 above, 3 fewer fail these)."""
+    spectra that slow Jacobi down (3 sweeps pass these too; 3 fail the random spectra at cond
+    1e2 above, and 4 the well conditioned matrices below)."""
     matrices = jnp.asarray(np.stack(list(_hard_spectra(kind, cond))))
     s = np.asarray(jax.vmap(singular_values)(matrices))
     ref = np.linalg.svd(np.asarray(matrices), compute_uv=False)
     assert np.max(np.abs(s - ref) / ref) < 100 * cond * np.finfo(float).eps
+
+
+def test_singular_values_of_well_conditioned_matrices_match_lapack():
+    """Well conditioned matrices (cond about 2 to 20, like a homogenised hexapod Jacobian) are
+    where the fixed sweeps converge last: 4 sweeps leave errors up to 1e-2 relative here, 5
+    reach LAPACK's accuracy on nearly all, and on a few (1 in 40,000) leave up to about 3e4
+    ``cond * eps`` (2e-11 relative; 5e3 on one of these 20,000)."""
+    rng = np.random.default_rng(0)
+    matrices = rng.normal(size=(20_000, 6, 6)) + 3 * np.eye(6)
+    s = np.asarray(jax.vmap(singular_values)(jnp.asarray(matrices)))
+    ref = np.linalg.svd(matrices, compute_uv=False)
+    error = np.max(np.abs(s - ref) / ref, axis=1) / (ref[:, 0] / ref[:, -1] * np.finfo(float).eps)
+    assert np.quantile(error, 0.999) < 10
+    assert np.max(error) < 1e5
 
 
 def test_zero_leading_entry():

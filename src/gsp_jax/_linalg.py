@@ -14,8 +14,9 @@ from jax import Array
 from jax.custom_derivatives import SymbolicZero
 
 #: One-sided Jacobi sweeps over the triangular factor (`_jacobi`): for 6x6 up to cond 1e12,
-#: 4 reach LAPACK's accuracy on random, graded and clustered spectra (3 leave 3e-4 at cond
-#: 1e2; on the matrix itself it took 6, and 4 left O(1) errors); one spare.
+#: 4 reach LAPACK's accuracy on graded, clustered and random spectra (3 leave 3e-4 at cond
+#: 1e2), but on well conditioned matrices (cond 2 to 20) leave up to 1e-2 relative; 5 reach
+#: it on nearly all of those too (on the matrix itself it took 6).
 JACOBI_SWEEPS = 5
 
 
@@ -184,7 +185,8 @@ def _jacobi(A: Array) -> Array:
 def singular_values(A: Array) -> Array:
     """Singular values of a square matrix, largest first, by one-sided Jacobi.
 
-    Agrees with LAPACK's SVD to about ``cond * eps`` relative (tested to cond 1e12).
+    Agrees with LAPACK's SVD to about ``cond * eps`` relative (tested to cond 1e12), on a
+    few well conditioned matrices (about 1 in 40,000 at cond 2 to 20) to 2e-11.
     Differentiable: ``dσ_j = u_jᵀ dA v_j`` (the singular vectors are computed only when
     differentiated), exact where the singular values are distinct, to about
     ``(σ_1/σ_j) eps · ‖dA‖``.
