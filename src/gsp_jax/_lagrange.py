@@ -347,7 +347,10 @@ def _integrate(platform, rho0, rho_dot0, forces, dt, steps, t0, loads, parametri
             )
             return (k_i, jax.tree_util.tree_map(lambda s, g: s + b * g, total, k_i)), None
 
-        zero = jax.tree_util.tree_map(jnp.zeros_like, y)
+        # Zeros selected out of y rather than made as constants: under vmap (or a derivative)
+        # the stages' carry then has y's batch axis (or tangent) from the start, and the
+        # scan's rules transform the dynamics once instead of twice (their fixpoint).
+        zero = jax.tree_util.tree_map(lambda a: jnp.where(True, jnp.zeros((), a.dtype), a), y)
         (_, total), _ = jax.lax.scan(stage, (zero, zero), stages)
         y = jax.tree_util.tree_map(lambda a, s: a + dt / 6 * s, y, total)
         return y, y
