@@ -5,8 +5,8 @@
 Times ``jax.jit(jax.vmap(actuator_forces))`` and the vectorised NumPy implementation of
 ``benchmarks/run.py`` on the same states, in this process and in turns, and fails (exit 1)
 only when the library falls below ``min_ratio`` times NumPy's throughput. On the 2-core
-machine this project is developed on the ratio is 6.4-9.7 at N = 1e5 (see
-results_float64.md); 2.5 leaves room for noisy CI machines and still catches the loss of the
+machine this project is developed on the ratio is 5.6-9.7 at N = 1e5 (see results_float64.md
+and the CI runs); 2.5 leaves room for noisy CI machines and still catches the loss of the
 entrywise evaluation (the vmapped blocks it falls back to run at 1.6-1.8 times NumPy) or an
 accidental Python loop, never an absolute time.
 """

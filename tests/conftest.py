@@ -45,7 +45,9 @@ def paper():
 
 #: A worker's resident memory above which each test's compiled programs are freed when it
 #: ends; below it they are kept for the module's later tests and freed when the module ends.
-MEMORY_LIMIT_BYTES = 1.5e9
+#: GSP_JAX_TEST_MEMORY_LIMIT (bytes) moves it: higher where a process starts larger (a GPU
+#: build), 0 to free after every test (which finds tests that lean on an earlier one's cache).
+MEMORY_LIMIT_BYTES = float(os.environ.get("GSP_JAX_TEST_MEMORY_LIMIT", 1.5e9))
 
 
 def _resident_bytes() -> int:

@@ -60,8 +60,8 @@ def _hard_spectra(kind, cond, num=50, seed=1):
 @pytest.mark.parametrize("cond", [1e3, 1e8, 1e12])
 def test_singular_values_of_hard_spectra_match_lapack(kind, cond):
     """The sweeps (`JACOBI_SWEEPS`, over the triangular factor) reach LAPACK's accuracy on
-    spectra that slow Jacobi down (3 sweeps pass these too; 3 fail the random spectra at cond
-    1e2 above, and 4 the well conditioned matrices below)."""
+    spectra that slow Jacobi down (these pass with as few as 3 sweeps; 3 fail the random
+    spectra at cond 1e2 above, and 4 fail the well conditioned matrices below)."""
     matrices = jnp.asarray(np.stack(list(_hard_spectra(kind, cond))))
     s = np.asarray(jax.vmap(singular_values)(matrices))
     ref = np.linalg.svd(np.asarray(matrices), compute_uv=False)
@@ -69,10 +69,11 @@ def test_singular_values_of_hard_spectra_match_lapack(kind, cond):
 
 
 def test_singular_values_of_well_conditioned_matrices_match_lapack():
-    """Well conditioned matrices (cond about 2 to 20, like a homogenised hexapod Jacobian) are
-    where the fixed sweeps converge last: 4 sweeps leave errors up to 1e-2 relative here, 5
-    reach LAPACK's accuracy on nearly all, and on a few (1 in 40,000) leave up to about 3e4
-    ``cond * eps`` (2e-11 relative; 5e3 on one of these 20,000)."""
+    """Matrices near a multiple of the identity (Gaussian plus 3·I: median cond 7, 85 % below
+    20, like a homogenised hexapod Jacobian) are where the fixed sweeps converge last. On these
+    20,000, 4 sweeps leave 4.9 % above 100 ``cond * eps`` (99.9th percentile 6e7), 5 leave all
+    within 51 ``cond * eps``; in larger samples 5 leave about 1 in 40,000 up to 3e4
+    ``cond * eps`` (2e-11 relative), which the loose second bound allows for."""
     rng = np.random.default_rng(0)
     matrices = rng.normal(size=(20_000, 6, 6)) + 3 * np.eye(6)
     s = np.asarray(jax.vmap(singular_values)(jnp.asarray(matrices)))

@@ -14,9 +14,10 @@ from jax import Array
 from jax.custom_derivatives import SymbolicZero
 
 #: One-sided Jacobi sweeps over the triangular factor (`_jacobi`): for 6x6 up to cond 1e12,
-#: 4 reach LAPACK's accuracy on graded, clustered and random spectra (3 leave 3e-4 at cond
-#: 1e2), but on well conditioned matrices (cond 2 to 20) leave up to 1e-2 relative; 5 reach
-#: it on nearly all of those too (on the matrix itself it took 6).
+#: 4 reach LAPACK's accuracy on graded, clustered and random spectra where sweeps over the
+#: matrix itself took 6 (3 fail random matrices at cond 1e2), but leave up to 1e-2 relative
+#: on matrices near a multiple of the identity (median cond 7, like a homogenised hexapod
+#: Jacobian), where Jacobi converges last; 5 reach it on nearly all of those too.
 JACOBI_SWEEPS = 5
 
 
@@ -185,8 +186,9 @@ def _jacobi(A: Array) -> Array:
 def singular_values(A: Array) -> Array:
     """Singular values of a square matrix, largest first, by one-sided Jacobi.
 
-    Agrees with LAPACK's SVD to about ``cond * eps`` relative (tested to cond 1e12), on a
-    few well conditioned matrices (about 1 in 40,000 at cond 2 to 20) to 2e-11.
+    Agrees with LAPACK's SVD to about ``cond * eps`` relative (tested to cond 1e12); on rare
+    matrices (about 1 in 40,000 near a multiple of the identity) up to about 3e4
+    ``cond * eps`` (2e-11 relative).
     Differentiable: ``dσ_j = u_jᵀ dA v_j`` (the singular vectors are computed only when
     differentiated), exact where the singular values are distinct, to about
     ``(σ_1/σ_j) eps · ‖dA‖``.
