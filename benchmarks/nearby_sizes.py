@@ -1,6 +1,6 @@
 """What a user analysing several logs of different lengths waits for: eager ``force_analysis``
 on each, compilation included, with batches of nearby sizes sharing one compiled program
-(``gsp_jax._batching.bucket_size``) against one program per size (the sharing off), in one
+(``gsp_jax.internal.bucket_size``) against one program per size (the sharing off), in one
 process, each side from empty caches.
 
     python benchmarks/nearby_sizes.py [--out benchmarks]
@@ -21,7 +21,7 @@ import numpy as np
 
 jax.config.update("jax_enable_x64", True)
 import gsp_jax  # noqa: E402
-from gsp_jax import _batching  # noqa: E402
+from gsp_jax import internal  # noqa: E402
 
 #: Rows of the logs: 0.9-2.4 s at 500 Hz.
 LENGTHS = (450, 500, 640, 700, 960, 1000, 1001, 1200)
@@ -71,20 +71,20 @@ def main():
     logs = [log(n) for n in LENGTHS]
     gsp_jax.force_analysis(platform, *log(3))  # import-time work and one-op programs
     sides = {}
-    saved = _batching.SHARED_SIZE_MAX_STATES
+    saved = internal.buckets.SHARED_SIZE_MAX_STATES
     for name, limit in (("one program per size", 0), ("nearby sizes share", saved)):
         jax.clear_caches()
-        _batching.SHARED_SIZE_MAX_STATES = limit
+        internal.buckets.SHARED_SIZE_MAX_STATES = limit
         try:
             sides[name] = run_logs(platform, logs)
         finally:
-            _batching.SHARED_SIZE_MAX_STATES = saved
+            internal.buckets.SHARED_SIZE_MAX_STATES = saved
     (base, base_s), (shared, shared_s) = sides.values()
     for a, b in zip(base, shared, strict=True):
         scale = np.abs(np.asarray(a.forces)).max()
         np.testing.assert_allclose(a.forces, b.forces, rtol=1e-12, atol=1e-12 * scale)
         np.testing.assert_array_equal(a.ok, b.ok)
-    programs = sorted({_batching.bucket_size(n) for n in LENGTHS})
+    programs = sorted({internal.bucket_size(n) for n in LENGTHS})
     lines = [
         "# Logs of nearby lengths: one compiled program per size bucket",
         "",
@@ -99,7 +99,7 @@ def main():
         "|---:|---:|---:|",
     ]
     for n, a, b in zip(LENGTHS, base_s, shared_s, strict=True):
-        lines.append(f"| {n:,} | {a:.2f} | {b:.2f} ({_batching.bucket_size(n):,}) |")
+        lines.append(f"| {n:,} | {a:.2f} | {b:.2f} ({internal.bucket_size(n):,}) |")
     lines += [
         f"| all | {sum(base_s):.1f} | {sum(shared_s):.1f} |",
         "",

@@ -161,14 +161,13 @@ def jax_peak_bytes(lowered) -> float:
 def _batch_kernel(platform, rho, rho_dot, rho_ddot):
     """The compiled kernel behind actuator_forces_batch, lowered for these states (one
     device: no sharding)."""
-    from gsp_jax._batching import _kernel, entrywise_threshold
-    from gsp_jax._forces import _row_program
+    from gsp_jax.internal import entrywise_threshold, forces_row_program, kernel
 
     loads = gsp_jax.Loads(None, jnp.asarray(G, rho.dtype))
     options = {"platform_axis": False, "backend": "auto", "batch_shape": rho.shape[:-1]}
     options["small"] = int(np.prod(rho.shape[:-1])) < entrywise_threshold()
-    return _kernel.lower(
-        _row_program("twist"), platform, (rho, rho_dot, rho_ddot), loads, None, **options
+    return kernel.lower(
+        forces_row_program("twist"), platform, (rho, rho_dot, rho_ddot), loads, None, **options
     )
 
 
@@ -183,8 +182,7 @@ def numpy_peak_bytes(fn, call) -> float:
 
 def solve_forms(n, dtype, repeats):
     """The 6x6 solve alone, batched: rows (name, solves/s, max rel. error against LAPACK)."""
-    from gsp_jax._batching import map_states
-    from gsp_jax._linalg import solve
+    from gsp_jax.internal import map_states, solve
 
     rng = np.random.default_rng(1)
     A = (rng.normal(size=(n, 6, 6)) + 3 * np.eye(6)).astype(dtype)

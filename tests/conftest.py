@@ -64,7 +64,7 @@ def _free_compiled_programs():
     segfaulted (freeing after a module brought one module's 4,304 maps back to 684). What they
     free glibc keeps for the process unless trimmed: a worker only grew, past 3 GB. The run's
     persistent cache (above) still serves a program freed here to the next test needing it."""
-    from gsp_jax._batching import release_freed_memory  # glibc's malloc_trim, where there
+    from gsp_jax.internal import release_freed_memory
 
     jax.clear_caches()
     gc.collect()
@@ -89,11 +89,11 @@ def entrywise_always():
     """``backend="auto"`` evaluates entrywise at every batch size in the module using it, so
     that the entrywise route is tested on small batches (cheap to compile), which it otherwise
     leaves to vmap."""
-    from gsp_jax import _batching
+    from gsp_jax import internal
 
-    saved = _batching.ENTRYWISE_MIN_STATES, _batching.HEAVY_ENTRYWISE_MIN_STATES
+    saved = internal.batching.ENTRYWISE_MIN_STATES, internal.batching.HEAVY_ENTRYWISE_MIN_STATES
     jax.clear_caches()  # programs traced under the other thresholds
-    _batching.ENTRYWISE_MIN_STATES = _batching.HEAVY_ENTRYWISE_MIN_STATES = 0
+    internal.batching.ENTRYWISE_MIN_STATES = internal.batching.HEAVY_ENTRYWISE_MIN_STATES = 0
     yield
-    _batching.ENTRYWISE_MIN_STATES, _batching.HEAVY_ENTRYWISE_MIN_STATES = saved
+    internal.batching.ENTRYWISE_MIN_STATES, internal.batching.HEAVY_ENTRYWISE_MIN_STATES = saved
     jax.clear_caches()

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax._checks import describe_states
-from gsp_jax._linalg import frobenius_condition
+from gsp_jax.internal import describe_states, frobenius_condition
 
 N = 40
 

@@ -8,13 +8,11 @@ import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax import _batching, _pieces
-from gsp_jax._analysis import _row_program as analysis_row
-from gsp_jax._forces import _row_program as forces_row
-from gsp_jax._loads import Loads
-from gsp_jax._solve import twist_state_forces
+from gsp_jax import Loads, internal
+from gsp_jax.internal import analysis_row_program as analysis_row
+from gsp_jax.internal import forces_row_program as forces_row
+from gsp_jax.internal import twist_state_forces
 
-# Small batches, entrywise: the evaluation under test (see conftest.entrywise_always).
 pytestmark = pytest.mark.usefixtures("entrywise_always")
 
 FRICTION = gsp_jax.JointFriction(viscous=40.0, coulomb=8.0, spherical_viscous=1.5)
@@ -34,12 +32,12 @@ def test_pieces_cover_every_state_once(n, most):
     """Equal pieces of at most ``most`` states (even if asked: then at most most + 1), each a
     run of consecutive states; every state keeps the result of a position that holds it."""
     for even in (False, True):
-        count, size = _pieces.piece_layout(n, most, even=even)
+        count, size = internal.piece_layout(n, most, even=even)
         assert size <= most + (1 if even else 0) and count * size >= n
         assert not even or size % 2 == 0
-        rows = _pieces.piece_rows(n, count, size).reshape(count, size)
+        rows = internal.piece_rows(n, count, size).reshape(count, size)
         assert np.all(np.diff(rows, axis=1) >= 0) and rows.max() == n - 1
-        kept = _pieces.kept_positions(n, count, size)
+        kept = internal.kept_positions(n, count, size)
         np.testing.assert_array_equal(rows.reshape(-1)[kept], np.arange(n))
         if size <= n:  # no copies: every piece is a run of distinct states
             assert np.all(np.diff(rows, axis=1) == 1)
@@ -53,7 +51,7 @@ def test_chunks_have_one_shape_and_join_to_the_whole():
         return {"double": 2 * x, "sum": x.sum(axis=1)}
 
     x = np.arange(30.0).reshape(10, 3)
-    out = _batching.map_chunks(call, [x], chunk_size=4)
+    out = internal.map_chunks(call, [x], chunk_size=4)
     assert shapes == [(4, 3)] * 3
     np.testing.assert_array_equal(out["double"], 2 * x)
     np.testing.assert_array_equal(out["sum"], x.sum(axis=1))
@@ -101,13 +99,13 @@ def test_every_shipped_force_program_is_entrywise(paper):
             flags = (jax.tree_util.tree_map(lambda _: False, paper), (True,) * 3, False)
             flags = flags[:2] + (jax.tree_util.tree_map(lambda _: False, loads),)
             args = (paper, states, loads)
-            kind, missing = _batching.evaluator(forces_row(method), flags, args)
+            kind, missing = internal.evaluator(forces_row(method), flags, args)
             assert kind == "entrywise" and not missing, (method, loads)
         per_state = (rho, rho_dot, rho_ddot, wrench)
         loads = Loads(None, g, FRICTION, LEGS)
         flags = (jax.tree_util.tree_map(lambda _: False, paper), (True,) * 4)
         flags += (jax.tree_util.tree_map(lambda _: False, loads),)
-        kind, _ = _batching.evaluator(forces_row(method), flags, (paper, per_state, loads))
+        kind, _ = internal.evaluator(forces_row(method), flags, (paper, per_state, loads))
         assert kind == "entrywise", method
     motion = jax.vmap(gsp_jax.motion_from_euler)(rho, rho_dot, rho_ddot)
     loads = Loads(None, g, FRICTION, LEGS)
@@ -116,14 +114,14 @@ def test_every_shipped_force_program_is_entrywise(paper):
         jax.tree_util.tree_map(lambda _: True, motion),
         jax.tree_util.tree_map(lambda _: False, loads),
     )
-    assert _batching.evaluator(twist_state_forces, flags, (paper, motion, loads))[0] == "entrywise"
+    assert internal.evaluator(twist_state_forces, flags, (paper, motion, loads))[0] == "entrywise"
     shared = (loads, jnp.asarray(1e3))
     flags = (
         jax.tree_util.tree_map(lambda _: False, paper),
         (True,) * 3,
         jax.tree_util.tree_map(lambda _: False, shared),
     )
-    kind, missing = _batching.evaluator(
+    kind, missing = internal.evaluator(
         analysis_row("twist"), flags, (paper, (rho, rho_dot, rho_ddot), shared)
     )
     assert kind == "entrywise" and not missing
@@ -139,13 +137,13 @@ def test_entrywise_asked_for_falls_back_loudly(paper):
 
     x = jax.random.normal(jax.random.key(2), (40, 5))
     with pytest.warns(gsp_jax.EntrywiseFallbackWarning, match="sort"):
-        loud = jax.jit(lambda x: _batching.map_states(fn, (True,), (x,), backend="entrywise"))(x)
+        loud = jax.jit(lambda x: internal.map_states(fn, (True,), (x,), backend="entrywise"))(x)
     np.testing.assert_array_equal(loud, jax.vmap(fn)(x))
 
     with pytest.raises(ValueError, match="sort"):
-        jax.jit(
-            lambda x: _batching.map_states(fn, (True,), (x,), backend="entrywise", strict=True)
-        )(jnp.ones((4, 3)))
+        jax.jit(lambda x: internal.map_states(fn, (True,), (x,), backend="entrywise", strict=True))(
+            jnp.ones((4, 3))
+        )
     with pytest.raises(ValueError, match="backend"):
         gsp_jax.actuator_forces_batch(paper, rho, rho_dot, rho_ddot, backend="numpy")
 

@@ -13,10 +13,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import gsp_jax
-from gsp_jax import cli
-from gsp_jax._buildability import LEG_PAIRS, layout_check, polygon_crossings, segment_distances_sq
+from gsp_jax import cli, layout_check, polygon_crossings
+from gsp_jax.internal import LEG_PAIRS, segment_distances_sq
 
-#: Points per segment of the brute-force distance: its error is at most half the larger
 #: spacing of the points, ``(|d1| + |d2|) / (2 (POINTS - 1))``, which the checks subtract.
 POINTS = 401
 

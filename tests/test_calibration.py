@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax._calibration import gauge_basis
+from gsp_jax.internal import gauge_basis
 
-#: Leg-reading noise of the simulated encoders, m (1 µm).
 READING_NOISE = 1e-6
 
 

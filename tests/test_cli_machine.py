@@ -11,7 +11,7 @@ from test_cli_user import files  # noqa: F401  (the fixture)
 
 import gsp_jax
 from gsp_jax import cli
-from gsp_jax._io import BUILD_COLUMNS
+from gsp_jax.internal import BUILD_COLUMNS
 
 LEGS = {"m1": 8.0, "e1": 0.6, "i1_perp": 0.96, "i1_axial": 0.004}
 LEGS |= {"m2": [4.0, 4.0, 4.5, 4.5, 5.0, 5.0], "e2": 0.75, "i2_perp": 0.75, "i2_axial": 0.001}

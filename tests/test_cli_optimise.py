@@ -87,7 +87,7 @@ def test_bad_input_exits_2(tmp_path, capsys, extra, message):
 
 
 def test_default_objective_bounds_around_the_start():
-    from gsp_jax._design_bounds import default_objective
+    from gsp_jax import default_objective
 
     platform = gsp_jax.paper_platform()
     weights = dict(peak_force_weight=0.1, stroke_margin=0.05, min_spacing=0.3)

@@ -10,7 +10,7 @@ import pytest
 
 import gsp_jax
 from gsp_jax import cli
-from gsp_jax._io import BUILD_COLUMNS
+from gsp_jax.internal import BUILD_COLUMNS
 
 
 @pytest.fixture
@@ -171,7 +171,7 @@ def test_load_platform_round_trip(tmp_path):
 
 
 def test_tilt_grid_tilts_without_net_twist():
-    from gsp_jax._grids import tilt_grid
+    from gsp_jax import tilt_grid
 
     position = np.array([0.1, -0.2, 2.5])
     poses, psi, theta = tilt_grid(position, 0.5, 5)
@@ -189,7 +189,7 @@ def test_tilt_grid_tilts_without_net_twist():
 
 
 def test_plane_grid_positions_at_one_orientation():
-    from gsp_jax._grids import plane_grid
+    from gsp_jax import plane_grid
 
     orientation = np.array([0.1, 0.2, -0.3])
     poses, x, y = plane_grid(orientation, (-1.0, 1.0), (0.0, 0.5), 2.5, 3)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import gsp_jax
-from gsp_jax._compile_cache import CACHE_ENV, cache_dir, default_cache_dir
+from gsp_jax.internal import CACHE_ENV, cache_dir, default_cache_dir
 
 
 @pytest.mark.skipif(sys.platform in ("win32", "darwin"), reason="the POSIX default")
@@ -54,7 +54,7 @@ def test_a_traced_program_is_kept_and_called_without_tracing(tmp_path, monkeypat
     import jax.numpy as jnp
     import numpy as np
 
-    from gsp_jax import _compile_cache
+    from gsp_jax import internal
 
     traces = []
 
@@ -65,17 +65,17 @@ def test_a_traced_program_is_kept_and_called_without_tracing(tmp_path, monkeypat
     args = ({"a": np.arange(3.0), "b": np.ones(3)}, 2.0)
     expected = fn(*args)
     traces.clear()
-    monkeypatch.setattr(_compile_cache, "_programs", tmp_path)
-    monkeypatch.setattr(_compile_cache, "_loaded", {})  # what this process has read
-    first = _compile_cache.cached_call("probe", fn, *args, static="v1")
+    monkeypatch.setattr(internal.compile_cache, "programs_folder", tmp_path)
+    monkeypatch.setattr(internal.compile_cache, "loaded", {})  # what this process has read
+    first = internal.compile_cache.cached_call("probe", fn, *args, static="v1")
     assert traces == [1] and len(list(tmp_path.glob("probe-*.bin"))) == 1
-    _compile_cache._loaded.clear()  # as in the next run
-    again = _compile_cache.cached_call("probe", fn, *args, static="v1")
+    internal.compile_cache.loaded.clear()  # as in the next run
+    again = internal.compile_cache.cached_call("probe", fn, *args, static="v1")
     assert traces == [1]  # read back, not traced
     (tmp_path / "unreadable").mkdir()
     for path in tmp_path.glob("probe-*.bin"):  # in one run the program is read once
         path.rename(tmp_path / "unreadable" / path.name)
-    repeated = _compile_cache.cached_call("probe", fn, *args, static="v1")
+    repeated = internal.compile_cache.cached_call("probe", fn, *args, static="v1")
     assert traces == [1]
     for path in (tmp_path / "unreadable").iterdir():
         path.rename(tmp_path / path.name)
@@ -83,22 +83,22 @@ def test_a_traced_program_is_kept_and_called_without_tracing(tmp_path, monkeypat
         np.testing.assert_array_equal(result["sum"], expected["sum"])
         np.testing.assert_array_equal(result["pair"][1], expected["pair"][1])
     # another static option, shape or dtype is another program
-    _compile_cache.cached_call("probe", fn, *args, static="v2")
-    _compile_cache.cached_call("probe", fn, {"a": np.arange(4.0), "b": np.ones(4)}, 2.0)
-    _compile_cache.cached_call(
+    internal.compile_cache.cached_call("probe", fn, *args, static="v2")
+    internal.compile_cache.cached_call("probe", fn, {"a": np.arange(4.0), "b": np.ones(4)}, 2.0)
+    internal.compile_cache.cached_call(
         "probe", fn, {"a": np.arange(3, dtype="f4"), "b": np.ones(3, "f4")}, 2.0
     )
     assert len(traces) == 4 and len(list(tmp_path.glob("probe-*.bin"))) == 4
     # a damaged file is traced anew and rewritten, with the same answer
     for path in tmp_path.glob("probe-*.bin"):
         path.write_bytes(b"not a program")
-    _compile_cache._loaded.clear()
+    internal.compile_cache.loaded.clear()
     traces.clear()
-    result = _compile_cache.cached_call("probe", fn, *args, static="v1")
+    result = internal.compile_cache.cached_call("probe", fn, *args, static="v1")
     assert traces == [1]
     np.testing.assert_array_equal(result["sum"], expected["sum"])
-    _compile_cache._loaded.clear()
-    assert _compile_cache.cached_call("probe", fn, *args, static="v1") and traces == [1]
+    internal.compile_cache.loaded.clear()
+    assert internal.compile_cache.cached_call("probe", fn, *args, static="v1") and traces == [1]
     assert not list(tmp_path.glob("*.tmp"))  # written atomically, nothing left behind
 
 
@@ -107,10 +107,10 @@ def test_a_kept_kernel_serves_batches_of_nearby_sizes(tmp_path, monkeypatch):
     20 rows and one of 24 run on one kept program, with each state's forces the same."""
     import numpy as np
 
-    from gsp_jax import _compile_cache
+    from gsp_jax import internal
 
-    monkeypatch.setattr(_compile_cache, "_programs", tmp_path)
-    monkeypatch.setattr(_compile_cache, "_loaded", {})
+    monkeypatch.setattr(internal.compile_cache, "programs_folder", tmp_path)
+    monkeypatch.setattr(internal.compile_cache, "loaded", {})
     paper = gsp_jax.paper_platform()
     rng = np.random.default_rng(1)
     rho = np.array([0.3, -0.3, 2.5, -0.3, 0.4, 0.3]) + rng.uniform(-0.1, 0.1, (24, 6))
@@ -126,29 +126,32 @@ def test_a_kept_kernel_serves_batches_of_nearby_sizes(tmp_path, monkeypatch):
 def test_without_the_cache_it_is_jit(monkeypatch):
     import numpy as np
 
-    from gsp_jax import _compile_cache
+    from gsp_jax import internal
 
-    monkeypatch.setattr(_compile_cache, "_programs", None)
-    assert float(_compile_cache.cached_call("probe", lambda x: x * 2, np.float64(3.0))) == 6.0
+    monkeypatch.setattr(internal.compile_cache, "programs_folder", None)
+    assert (
+        float(internal.compile_cache.cached_call("probe", lambda x: x * 2, np.float64(3.0))) == 6.0
+    )
 
 
 def test_only_programs_a_name_can_vouch_for_are_kept():
     from functools import partial
 
-    from gsp_jax import _analysis, _compile_cache
+    from gsp_jax import internal
 
-    row = _analysis._row_program("paper")  # what force_analysis maps
-    assert _compile_cache.stable_name(row) == (
-        "gsp_jax._analysis._analysis_of_row([('method', 'paper'), ('parametrisation', 'zxz')])"
+    row = internal.analysis_row_program("paper")  # what force_analysis maps
+    assert internal.compile_cache.stable_name(row) == (
+        "gsp_jax.forces._analysis.analysis_of_row([('method', 'paper'), ('parametrisation', 'zxz')])"
     )
     assert (
-        _compile_cache.stable_name(_analysis.force_analysis) == "gsp_jax._analysis.force_analysis"
+        internal.compile_cache.stable_name(gsp_jax.force_analysis)
+        == "gsp_jax.forces._analysis.force_analysis"
     )
     scale = 2.0
-    assert _compile_cache.stable_name(lambda x: x) is None
-    assert _compile_cache.stable_name(lambda x: scale * x) is None  # closes over a value
-    assert _compile_cache.stable_name(partial(_analysis._analysis_of_row, 1.0)) is None
-    assert _compile_cache.stable_name(partial(_analysis._analysis_of_row, method=[1])) is None
+    assert internal.compile_cache.stable_name(lambda x: x) is None
+    assert internal.compile_cache.stable_name(lambda x: scale * x) is None  # closes over a value
+    assert internal.compile_cache.stable_name(partial(internal.analysis_of_row, 1.0)) is None
+    assert internal.compile_cache.stable_name(partial(internal.analysis_of_row, method=[1])) is None
 
 
 def test_auto_evaluates_force_analyses_entrywise_only_where_it_pays(monkeypatch, tmp_path):
@@ -160,20 +163,20 @@ def test_auto_evaluates_force_analyses_entrywise_only_where_it_pays(monkeypatch,
     import jax
     import numpy as np
 
-    from gsp_jax import _batching, _compile_cache
+    from gsp_jax import internal
 
-    monkeypatch.setattr(_batching, "ENTRYWISE_MIN_STATES", 8)
-    monkeypatch.setattr(_batching, "HEAVY_ENTRYWISE_MIN_STATES", 64)
-    assert _batching.entrywise_threshold() == 8
-    assert _batching.entrywise_threshold(compile_heavy=True) == 64
-    monkeypatch.setattr(_compile_cache, "_programs", tmp_path)
-    assert _batching.entrywise_threshold(compile_heavy=True) == 8
-    monkeypatch.setattr(_compile_cache, "_programs", None)
+    monkeypatch.setattr(internal.batching, "ENTRYWISE_MIN_STATES", 8)
+    monkeypatch.setattr(internal.batching, "HEAVY_ENTRYWISE_MIN_STATES", 64)
+    assert internal.entrywise_threshold() == 8
+    assert internal.entrywise_threshold(compile_heavy=True) == 64
+    monkeypatch.setattr(internal.compile_cache, "programs_folder", tmp_path)
+    assert internal.entrywise_threshold(compile_heavy=True) == 8
+    monkeypatch.setattr(internal.compile_cache, "programs_folder", None)
 
     evaluated = []
-    evaluate = _batching._entrywise.evaluate
+    evaluate = internal.entrywise.evaluate
     monkeypatch.setattr(
-        _batching._entrywise,
+        internal.entrywise,
         "evaluate",
         lambda *a, **k: evaluated.append(1) or evaluate(*a, **k),
     )

@@ -8,7 +8,7 @@ import pytest
 from jax.test_util import check_grads
 
 import gsp_jax
-from gsp_jax import PAPER_EXTERNAL_WRENCH, _design, _design_objective
+from gsp_jax import PAPER_EXTERNAL_WRENCH, internal
 
 #: Relative agreement of the optimiser's own figures with a fresh evaluation: the same
 #: arithmetic on a platform rebuilt from its file, so rounding only.
@@ -275,14 +275,14 @@ def test_multi_start_is_reproducible_from_a_seed():
     a, b, c = run(1), run(1), run(2)
     # Another learning rate, schedule and objective weights: the same compiled step (their
     # numbers are arguments).
-    compiled = _design._run_steps._cache_size()
+    compiled = internal.run_steps._cache_size()
     # 25 steps in chunks of 10: the last chunk of 5 runs the same program too.
     other = gsp_jax.Optimiser(learning_rate=0.003, steps=25, final_fraction=0.2, clip_norm=0.5)
     weights = gsp_jax.DesignObjective(condition_weight=0.5, penalty_weight=50.0, temperature=0.1)
     d = gsp_jax.optimise_design(
         problem, layout, weights, optimiser=other, num_starts=3, seed=1, chunk=10
     )
-    assert _design._run_steps._cache_size() == compiled
+    assert internal.run_steps._cache_size() == compiled
     assert d.history.objective.shape == (25, 3)
     assert not np.allclose(d.final_layouts.base_pair, a.final_layouts.base_pair)
     for x, y in zip(a.final_layouts, b.final_layouts, strict=True):
@@ -325,9 +325,9 @@ def test_objectives_differing_only_in_numbers_share_one_program():
         clearance_margin=0.2,
     )
     terms_a = gsp_jax.evaluate_design(layout, problem, a)
-    compiled = _design_objective._evaluate._cache_size()
+    compiled = internal.evaluate_program._cache_size()
     terms_b = gsp_jax.evaluate_design(layout, problem, b)
-    assert _design_objective._evaluate._cache_size() == compiled
+    assert internal.evaluate_program._cache_size() == compiled
     constants = jax.jit(gsp_jax.design_terms, static_argnums=2)(layout, problem, b)
     for got, expected in zip(terms_b, constants, strict=True):
         np.testing.assert_allclose(got, expected, rtol=1e-13)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax._design_bounds import default_objective, least_spacing
-from gsp_jax._design_report import constraint_report, verdict
+from gsp_jax import default_objective
+from gsp_jax.internal import constraint_report, least_spacing, verdict
 
 
 def _desktop():
@@ -139,7 +139,7 @@ def test_choose_design_takes_the_first_candidate_that_passes():
     import jax
     import jax.numpy as jnp
 
-    from gsp_jax._design_report import choose_design
+    from gsp_jax.internal import choose_design
 
     platform = _desktop()
     t = np.linspace(0.0, 1.0, 5)

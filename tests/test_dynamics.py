@@ -191,9 +191,8 @@ def test_vmap_maps_in_blocks_with_unchanged_values_and_derivatives():
     """Over more than one block, jax.vmap(actuator_forces) takes its custom batching rule (equal
     blocks, one padded state); values, grad through the vmap and jacfwd inside it equal the
     plain, unblocked computation."""
-    from gsp_jax._batching import BLOCK
-    from gsp_jax._loads import Loads
-    from gsp_jax._solve import state_forces
+    from gsp_jax import Loads
+    from gsp_jax.internal import BLOCK, state_forces
 
     platform = random_platform(8)
     n = BLOCK + 101

@@ -10,12 +10,9 @@ import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax import _entrywise
-from gsp_jax._batching import ENTRYWISE_BLOCK, map_states
-from gsp_jax._loads import Loads
-from gsp_jax._solve import state_forces
+from gsp_jax import Loads, internal
+from gsp_jax.internal import ENTRYWISE_BLOCK, map_states, state_forces
 
-# Small batches, entrywise: the evaluation under test (see conftest.entrywise_always).
 pytestmark = pytest.mark.usefixtures("entrywise_always")
 
 FRICTION = gsp_jax.JointFriction(viscous=40.0, coulomb=8.0, spherical_viscous=1.5)
@@ -77,11 +74,11 @@ def test_every_option_is_evaluated_entrywise(paper):
                 paper, r, x, x, Loads(x, 9.8, f, g), method=m
             )
         )(x + jnp.asarray([0, 0, 2, 0.1, 0.2, 0.3]))
-        assert not _entrywise.unsupported(closed.jaxpr), (friction, legs, method)
+        assert not internal.entrywise.unsupported(closed.jaxpr), (friction, legs, method)
     closed = jax.make_jaxpr(lambda r: gsp_jax.singularity_measures(paper, r).condition_number)(
         jnp.asarray(gsp_jax.paper_poses()[1])
     )
-    assert not _entrywise.unsupported(closed.jaxpr)
+    assert not internal.entrywise.unsupported(closed.jaxpr)
 
 
 @pytest.mark.parametrize("n", [ENTRYWISE_BLOCK + 37, 2 * ENTRYWISE_BLOCK + 2, 1001])
@@ -216,14 +213,14 @@ def test_sine_and_cosine_within_one_ulp():
     rng = np.random.default_rng(0)
     multiples = np.arange(-5000, 5000) * np.pi / 2
     x = np.concatenate(
-        [rng.uniform(-s, s, 200_000) for s in (1.0, 10.0, 1e3, _entrywise.SIN_COS_LIMIT)]
+        [rng.uniform(-s, s, 200_000) for s in (1.0, 10.0, 1e3, internal.entrywise.SIN_COS_LIMIT)]
         + [multiples, np.nextafter(multiples, np.inf), np.nextafter(multiples, -np.inf)]
     )
-    sin, cos = jax.jit(_entrywise.sin_cos)(x)
+    sin, cos = jax.jit(internal.entrywise.sin_cos)(x)
     assert _ulps(sin, np.sin(x)).max() <= 1
     assert _ulps(cos, np.cos(x)).max() <= 1
     special = np.array([0.0, -0.0, 5e-324, -1e-310, 1e-9, np.nan, np.inf, -np.inf])
-    sin, cos = (np.asarray(y) for y in jax.jit(_entrywise.sin_cos)(special))
+    sin, cos = (np.asarray(y) for y in jax.jit(internal.entrywise.sin_cos)(special))
     np.testing.assert_array_equal(sin[:5], special[:5])
     assert np.signbit(sin[1]) and not np.signbit(sin[0])
     np.testing.assert_array_equal(cos[:4], 1.0)
@@ -232,8 +229,8 @@ def test_sine_and_cosine_within_one_ulp():
 
 def test_sine_and_cosine_beyond_the_limit_are_jnps():
     """A block with an angle past the limit takes jnp's sine and cosine, all of it."""
-    x = jnp.asarray([0.5, 2 * _entrywise.SIN_COS_LIMIT, -3e300])
-    sin, cos = jax.jit(_entrywise.sin_cos)(x)
+    x = jnp.asarray([0.5, 2 * internal.entrywise.SIN_COS_LIMIT, -3e300])
+    sin, cos = jax.jit(internal.entrywise.sin_cos)(x)
     np.testing.assert_array_equal(sin, jax.jit(jnp.sin)(x))
     np.testing.assert_array_equal(cos, jax.jit(jnp.cos)(x))
 
@@ -278,13 +275,15 @@ def test_fixed_loops_against_vmap():
         return jax.lax.scan(lambda c, xi: (c + xi, c * xi), 0.0, x)[1]
 
     jaxpr = jax.make_jaxpr(scanned)(jnp.zeros(3)).jaxpr
-    assert _entrywise.unsupported(jaxpr) == {"scan (with scanned inputs or stacked outputs)"}
+    assert internal.entrywise.unsupported(jaxpr) == {
+        "scan (with scanned inputs or stacked outputs)"
+    }
 
 
 def test_singular_values_entrywise():
     """The Jacobi singular values evaluated entrywise against LAPACK, to cond 1e8, with equal
     singular values (orthogonal matrices) and an exactly singular matrix among them."""
-    from gsp_jax._linalg import singular_values
+    from gsp_jax.internal import singular_values
 
     rng = np.random.default_rng(3)
     mats = []

@@ -11,7 +11,8 @@ import pytest
 from _reference import build_fields
 
 import gsp_jax
-from gsp_jax._io import BUILD_COLUMNS, write_platform_json, write_workspace_csv
+from gsp_jax import write_platform_json, write_workspace_csv
+from gsp_jax.internal import BUILD_COLUMNS
 
 OLD = "an earlier result\n"
 

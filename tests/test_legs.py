@@ -129,7 +129,8 @@ def test_twist_entry_point_with_legs_and_friction(paper):
 def test_paper_table3_with_legs_by_lagrange(paper):
     """`gsp-jax paper`'s Table 3 with legs (virtual work, twist inputs) against Lagrange's
     equations in Euler coordinates, the §7f motion converted to pose rates."""
-    from gsp_jax._paper import ACCELERATION_WORLD, EPSILON_BODY, OMEGA_BODY, PAPER_EXTERNAL_WRENCH
+    from gsp_jax import PAPER_EXTERNAL_WRENCH
+    from gsp_jax.internal import ACCELERATION_WORLD, EPSILON_BODY, OMEGA_BODY
 
     example = gsp_jax.paper_example(samples_per_segment=1)
     for point, rho in enumerate(gsp_jax.paper_poses()):

@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from gsp_jax._linalg import singular_values, solve
+from gsp_jax.internal import singular_values, solve
 
 
 def _matrices(cond, num=100, seed=0):
@@ -190,11 +190,11 @@ def test_descending_network_sorts():
     included, exactly as a sort does."""
     import itertools
 
-    from gsp_jax._linalg import _descending
+    from gsp_jax.internal import descending
 
     values = np.array([3.0, 1.0, 3.0, -2.0, 0.0, 7.5])
     perms = np.array(list(itertools.permutations(values)))
-    out = np.asarray(jax.jit(jax.vmap(_descending))(jnp.asarray(perms)))
+    out = np.asarray(jax.jit(jax.vmap(descending))(jnp.asarray(perms)))
     np.testing.assert_array_equal(out, np.broadcast_to(np.sort(values)[::-1], perms.shape))
 
 

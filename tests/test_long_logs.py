@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax import _trajectory, plotting
-from gsp_jax._batching import map_chunks
+from gsp_jax import internal, plotting
+from gsp_jax.internal import map_chunks
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +60,7 @@ def test_csv_is_read_block_by_block(tmp_path, monkeypatch):
     path = tmp_path / "log.csv"
     path.write_text("t,x,y,z,psi,theta,phi\n" + rows + "\n")
     times, poses = gsp_jax.read_trajectory_csv(path)
-    monkeypatch.setattr(_trajectory, "READ_BLOCK", 4)
+    monkeypatch.setattr(internal.trajectory_reading, "READ_BLOCK", 4)
     blocked_times, blocked_poses = gsp_jax.read_trajectory_csv(path)
     np.testing.assert_array_equal(blocked_times, times)
     np.testing.assert_array_equal(blocked_poses, poses)
@@ -93,9 +93,9 @@ def test_long_curves_are_drawn_by_their_extremes():
     y = np.sin(x)
     y[123_457] = 50.0
     y[:2_000] = np.nan
-    xs, ys = plotting._envelope(x, y)
+    xs, ys = internal.envelope(x, y)
     assert len(xs) <= plotting.DRAWN_POINTS
     assert np.all(np.diff(xs) > 0) and xs[0] == x[0] and xs[-1] == x[-1]
     assert np.nanmax(ys) == 50.0 and np.nanmin(ys) == pytest.approx(-1.0, abs=1e-6)
     short = np.arange(10.0)
-    assert plotting._envelope(short, short)[0] is short
+    assert internal.envelope(short, short)[0] is short

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import gsp_jax
-from gsp_jax._paper_report import format_paper_report, paper_report
+from gsp_jax import format_paper_report, paper_report
 
 
 @pytest.fixture(scope="module")

@@ -91,7 +91,7 @@ def test_fields_and_shapes_come_from_one_declaration():
     fields: a wrong shape in any field is refused naming it."""
     import dataclasses
 
-    from gsp_jax._platform import FIELDS, SHAPES
+    from gsp_jax.internal import FIELDS, SHAPES
 
     platform = gsp_jax.paper_platform()
     assert FIELDS == tuple(f.name for f in dataclasses.fields(gsp_jax.Platform))

@@ -234,16 +234,16 @@ def test_platform_triad_within_the_axes_on_a_small_platform():
 def test_map_titles_name_the_fixed_coordinates():
     from argparse import Namespace
 
-    from gsp_jax.cli import _map_fixed
+    from gsp_jax.internal import map_fixed
 
     plane = Namespace(tilt=None, parametrisation="zxz", degrees=False, z=0.2, orientation=None)
-    assert _map_fixed(plane) == "z = 0.2 m, ψ = 0, θ = 0, φ = 0 rad fixed"
+    assert map_fixed(plane) == "z = 0.2 m, ψ = 0, θ = 0, φ = 0 rad fixed"
     plane.orientation, plane.degrees, plane.z = [0.0, 10.0, 0.0], True, 0.185876
-    assert _map_fixed(plane) == "z = 0.1859 m, ψ = 0, θ = 10, φ = 0 deg fixed"
+    assert map_fixed(plane) == "z = 0.1859 m, ψ = 0, θ = 10, φ = 0 deg fixed"
     plane.parametrisation, plane.orientation = "quaternion", None
-    assert _map_fixed(plane) == "z = 0.1859 m, qw = 1, qx = 0, qy = 0, qz = 0 fixed"
+    assert map_fixed(plane) == "z = 0.1859 m, qw = 1, qx = 0, qy = 0, qz = 0 fixed"
     tilt = Namespace(tilt=30.0, position=[0.0, 0.0, 2.5])
-    assert _map_fixed(tilt) == "x, y, z = 0, 0, 2.5 m fixed, tilts without twist about z"
+    assert map_fixed(tilt) == "x, y, z = 0, 0, 2.5 m fixed, tilts without twist about z"
 
 
 def test_forces_command_plots_the_drive(tmp_path, monkeypatch):

@@ -16,9 +16,8 @@ from scipy.spatial.transform import Rotation
 
 import gsp_jax
 from gsp_jax import PARAMETRISATIONS, cli, convert_pose
-from gsp_jax._io import WORKSPACE_COLUMNS
+from gsp_jax.internal import WORKSPACE_COLUMNS
 
-#: Same states in two parametrisations, float64, relative to the largest value compared.
 SAME_STATES = 1e-12
 #: Two formulations of the dynamics (Lagrange against virtual work), as in test_lagrange.
 AGREEMENT = 1e-9

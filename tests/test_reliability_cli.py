@@ -520,7 +520,7 @@ def test_smooth_reaches_the_library(log, capsys):
     out = tmp / "out.csv"
     argv = ["forces", str(traj), "--platform", str(platform), "-o", str(out), "--smooth", "1.5"]
     assert cli.main(argv) == 0, capsys.readouterr().err
-    from gsp_jax._smoothing import rates_from_samples
+    from gsp_jax import rates_from_samples
 
     rho, rho_dot, rho_ddot = rates_from_samples(t, poses, cutoff_hz=1.5)
     ref = gsp_jax.force_analysis(gsp_jax.paper_platform(), rho, rho_dot, rho_ddot)

@@ -40,7 +40,7 @@ def test_platform_sweep(paper, monkeypatch):
     """Each platform of a stacked batch gives its own force_analysis; the states are padded
     to their octave bucket only (6 for 5), not to the smallest bucket, which every platform
     would compute."""
-    from gsp_jax import _batching
+    from gsp_jax import internal
 
     platforms = [paper, random_platform(1), random_platform(2)]
     stacked = gsp_jax.stack_platforms(platforms)
@@ -49,13 +49,13 @@ def test_platform_sweep(paper, monkeypatch):
         + 0.01 * jnp.arange(5.0)[:, None]
     )
     zeros = jnp.zeros_like(rho)
-    kernel, rows = _batching._kernel, []
+    kernel, rows = internal.batching.kernel, []
 
     def recording(fn, platform, states, *args, **kwargs):
         rows.append(states[0].shape[0])
         return kernel(fn, platform, states, *args, **kwargs)
 
-    monkeypatch.setattr(_batching, "_kernel", recording)
+    monkeypatch.setattr(internal.batching, "kernel", recording)
     result = gsp_jax.platform_sweep(stacked, rho, zeros, zeros)
     monkeypatch.undo()
     assert rows == [6]
@@ -120,7 +120,7 @@ def test_sizing_report(paper):
 def test_blocked_kernel_pads_and_cuts_back(paper):
     """More states than one block, not a whole number of blocks: the padded tail is cut off and
     every state equals the user's jit(vmap(actuator_forces))."""
-    from gsp_jax._batching import BLOCK
+    from gsp_jax.internal import BLOCK
 
     n = 2 * BLOCK + 37
     rho = gsp_jax.sample_poses(jax.random.key(3), n, jnp.asarray(gsp_jax.paper_poses()[1]))
@@ -141,16 +141,16 @@ def test_eager_batches_of_nearby_sizes_share_one_compiled_program(paper):
     """Batches of 1, 50, 60 and 6 x 10 states run on the program compiled for the smallest
     bucket (padded with copies of their last state, cut back): one compile for the four, and
     every state's forces those of its batch's own traced program (no padding under jit)."""
-    from gsp_jax import _batching
+    from gsp_jax import internal
 
     sizes = (1, 2, 7, 97, 128, 129, 192, 193, 300, 1000, 65536, 65537)
-    assert [_batching.bucket_size(n) for n in sizes] == [
+    assert [internal.bucket_size(n) for n in sizes] == [
         *(128, 128, 128, 128, 128, 192, 192, 256, 384, 1024, 65536, 65537)
     ]
     rho = gsp_jax.sample_poses(jax.random.key(8), 60, jnp.asarray(gsp_jax.paper_poses()[1]))
     rho_dot = 0.05 * jnp.cos(jnp.arange(360.0)).reshape(60, 6)
     rho_ddot = -2 * rho_dot
-    before = _batching._kernel._cache_size()
+    before = internal.batching.kernel._cache_size()
     eager = {
         n: gsp_jax.actuator_forces_batch(paper, rho[:n], rho_dot[:n], rho_ddot[:n])
         for n in (1, 50, 60)
@@ -158,7 +158,7 @@ def test_eager_batches_of_nearby_sizes_share_one_compiled_program(paper):
     grid = gsp_jax.actuator_forces_batch(
         paper, rho.reshape(6, 10, 6), rho_dot.reshape(6, 10, 6), rho_ddot.reshape(6, 10, 6)
     )
-    assert _batching._kernel._cache_size() - before == 1
+    assert internal.batching.kernel._cache_size() - before == 1
     traced = np.asarray(jax.jit(gsp_jax.actuator_forces_batch)(paper, rho, rho_dot, rho_ddot))
     atol = 1e-12 * np.abs(traced).max()
     np.testing.assert_allclose(eager[60], traced, rtol=1e-12, atol=atol)

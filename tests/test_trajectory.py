@@ -132,7 +132,7 @@ def test_read_csv_byte_order_mark_and_trailing_empty_cells(tmp_path):
 
 
 def test_read_rates_in_degrees(tmp_path):
-    from gsp_jax._trajectory import read_trajectory_rates
+    from gsp_jax import read_trajectory_rates
 
     values = {
         "pose": [1, 2, 3, 10, 20, 30],
@@ -166,7 +166,7 @@ def test_read_rates_in_degrees(tmp_path):
     ],
 )
 def test_read_rates_refuses_a_partial_group(tmp_path, header, message):
-    from gsp_jax._trajectory import read_trajectory_rates
+    from gsp_jax import read_trajectory_rates
 
     cells = len(header.split(","))
     row = ",".join(["0"] * cells)

@@ -169,7 +169,7 @@ def _rotation(s):
 
 
 def test_quaternion_sign_flips_in_a_log_are_not_motion():
-    from gsp_jax._smoothing import rates_from_samples
+    from gsp_jax import rates_from_samples
 
     t, position, rotation = _motion()
     x, y, z, w = rotation.as_quat().T

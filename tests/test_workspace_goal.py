@@ -14,11 +14,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import gsp_jax
-from gsp_jax import cli
-from gsp_jax._design_objective import design_terms
-from gsp_jax._workspace_goal import log_good_fraction
+from gsp_jax import cli, design_terms
+from gsp_jax.internal import log_good_fraction
 
-#: A box on either side of the desktop machine's reach: 125 positions by 7 orientations.
 BOX = dict(x_range=(-0.05, 0.05), y_range=(-0.05, 0.05), z_range=(0.17, 0.22))
 TILT = np.deg2rad(12)
 

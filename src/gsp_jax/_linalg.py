@@ -194,10 +194,10 @@ def singular_values(A: Array) -> Array:
     ``(σ_1/σ_j) eps · ‖dA‖``.
     """
     cols = _jacobi(A)
-    return _descending(jnp.sqrt(jnp.sum(cols * cols, axis=1)))
+    return descending(jnp.sqrt(jnp.sum(cols * cols, axis=1)))
 
 
-def _descending(x: Array) -> Array:
+def descending(x: Array) -> Array:
     """``x`` (static length n) sorted largest first by an odd-even transposition network of
     ``max``/``min``: n rounds of compare-exchanges, the same for every input, so elementwise
     (in `gsp_jax._entrywise`'s subset, unlike ``sort``). NaN propagates through the pairs

@@ -1,0 +1,7 @@
+"""``python -m gsp_jax.cli``: the ``gsp-jax`` command."""
+
+import sys
+
+from ._main import main
+
+sys.exit(main())

@@ -1,0 +1,349 @@
+"""The command line's inputs: option values, input files and output paths checked before any
+work (a bad value costs milliseconds, never an overwritten input or a half-written file), the
+platform file with its sections, and the signals that stop a command.
+"""
+
+import math
+import os
+import signal
+import sys
+import threading
+from pathlib import Path
+
+
+class InputError(Exception):
+    """Bad input from the user: exit status 2, a message, no traceback."""
+
+
+class Terminated(BaseException):
+    """Raised by `main`'s SIGTERM handler. A BaseException, like KeyboardInterrupt, so
+    that no ``except Exception`` swallows it while the stack unwinds through the atomic
+    writers, which then remove their temporary files."""
+
+
+def option_name(name: str) -> str:
+    """The option of an ``args`` attribute, as the user typed it."""
+    return "-o/--output" if name == "output" else "--" + name.replace("_", "-")
+
+
+#: Rules for option values: a test of one number and the message when it fails.
+RULES = {
+    "finite": (math.isfinite, "must be finite"),
+    "positive": (lambda v: math.isfinite(v) and v > 0, "must be a finite number > 0"),
+    "non-negative": (lambda v: math.isfinite(v) and v >= 0, "must be a finite number >= 0"),
+    "count": (lambda v: v >= 1, "must be >= 1"),
+    "grid": (lambda v: v >= 2, "must be >= 2 (points per axis of a map)"),
+    "condition": (lambda v: math.isfinite(v) and v > 1, "must be a condition number > 1"),
+}
+
+
+def check_option(args, rule: str, *names: str) -> None:
+    """Each option in ``names`` that was given obeys ``rule`` (every number of it)."""
+    test, message = RULES[rule]
+    for name in names:
+        value = getattr(args, name, None)
+        if value is None:
+            continue
+        values = value if isinstance(value, list) else [value]
+        if not all(test(v) for v in values):
+            shown = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values)
+            raise InputError(f"{option_name(name)}: {message}, got {shown}")
+
+
+def check_range(args, *names: str) -> None:
+    """Each ``MIN MAX`` option that was given is finite with MIN < MAX."""
+    check_option(args, "finite", *names)
+    for name in names:
+        value = getattr(args, name, None)
+        if value is not None and not value[0] < value[1]:
+            raise InputError(
+                f"{option_name(name)}: MIN must be < MAX, got {value[0]:g} {value[1]:g}"
+            )
+
+
+INPUT_LABELS = {
+    "trajectory": "the input trajectory",
+    "measurements": "the measurement CSV",
+    "platform": "the --platform file",
+    "legs": "the --legs file",
+    "friction": "the --friction file",
+    "drive": "the --drive file",
+}
+
+
+def input_files(args) -> list[tuple[str, str]]:
+    """The files the command reads, ``(label, path)``: no output may overwrite them."""
+    return [
+        (label, getattr(args, name))
+        for name, label in INPUT_LABELS.items()
+        if getattr(args, name, None) is not None
+    ]
+
+
+def same_file(a, b) -> bool:
+    try:
+        return os.path.samefile(a, b)  # links and other spellings of one file included
+    except OSError:
+        return Path(a).resolve() == Path(b).resolve()
+
+
+def check_folder(option: str, folder: Path) -> None:
+    """``folder`` exists or can be created, and files can be written in it."""
+    existing = folder
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InputError(f"{option}: cannot create the folder {folder}: {existing} is a file")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"{option}: cannot write in the folder {existing} (permission denied)")
+
+
+def check_plot_format(option: str, path: Path) -> None:
+    """matplotlib can write an image of ``path``'s suffix: listed by the canvas, and a blank
+    figure renders (.pgf, for one, needs a LaTeX that may be missing)."""
+    import io
+
+    from matplotlib.figure import Figure
+
+    supported = Figure().canvas.get_supported_filetypes()
+    fmt = path.suffix[1:].lower()
+    if fmt not in supported:
+        given = f"'{path.suffix}'" if path.suffix else "no extension"
+        raise InputError(
+            f"{option}: {path}: {given} is no image format matplotlib writes; use one of "
+            f"{', '.join('.' + s for s in sorted(supported))}"
+        )
+    try:
+        Figure(figsize=(1, 1)).savefig(io.BytesIO(), format=fmt)
+    except Exception as err:  # e.g. RuntimeError: 'xelatex' not found
+        raise InputError(f"{option}: {path}: matplotlib cannot write .{fmt} here: {err}") from None
+
+
+def check_output(option: str, path, inputs, *, plot: bool = False) -> Path:
+    """An output file that can be written and overwrites no input: checked before any work."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{option}: {path} is a folder; give a file name")
+    if path.exists() and not path.is_file():  # the atomic rename would replace the node itself
+        raise InputError(f"{option}: {path} is not a regular file (a device or a pipe?)")
+    for label, other in inputs:
+        if same_file(path, other):
+            raise InputError(
+                f"{option}: {path} is {label}; writing it would destroy the input (choose "
+                "another name)"
+            )
+    if plot:
+        check_plot_format(option, path)
+    check_folder(option, path.parent)
+    return path
+
+
+def check_out_folder(option: str, folder, names, inputs) -> None:
+    """An output folder that can be created or written, where the files ``names`` can be
+    written without overwriting an input."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"{option}: {folder} is a file; give a folder")
+    check_folder(option, folder)
+    for name in names:
+        check_output(f"{option} (its {name})", folder / name, inputs)
+
+
+def read_inputs(fn, *args, **kwargs):
+    """Call a reader; its ValueErrors and warnings become input errors and printed warnings."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            value = fn(*args, **kwargs)
+        except ValueError as err:
+            raise InputError(str(err)) from None
+    for w in caught:
+        print(f"gsp-jax: warning: {w.message}", file=sys.stderr)
+    return value
+
+
+SECTION_LABELS = {
+    "legs": "legs with mass",
+    "friction": "joint friction",
+    "drive": "ball-screw drive",
+}
+
+
+def load_command_machine(args, uses=tuple(SECTION_LABELS)):
+    """The platform file with its sections, each replaced by ``--legs/--friction/--drive
+    FILE`` where given; a section the command does not use is reported, not dropped silently.
+    Returns the machine and a one-line description of the model used."""
+    from .. import load_machine, load_section
+
+    machine = read_inputs(load_machine, args.platform)
+    for name in SECTION_LABELS:
+        path = getattr(args, name, None)
+        if path is not None:
+            machine = machine._replace(**{name: read_inputs(load_section, path, name)})
+        if getattr(machine, name) is not None and name not in uses:
+            print(
+                f"gsp-jax: warning: {args.platform}: the {name} section is not used by "
+                f"'gsp-jax {args.command}'",
+                file=sys.stderr,
+            )
+    used = [SECTION_LABELS[n] for n in uses if getattr(machine, n) is not None]
+    if machine.calibration is not None:
+        used.append("leg readings with the calibrated offsets")
+    return machine, "Model: " + (", ".join(used) if used else "massless, frictionless legs")
+
+
+def add_section_options(parser, names=tuple(SECTION_LABELS)) -> None:
+    for name in names:
+        parser.add_argument(
+            f"--{name}",
+            metavar="FILE",
+            help=f"{SECTION_LABELS[name]}: a JSON/TOML object of its fields "
+            f"(replaces the platform file's '{name}' section)",
+        )
+
+
+def check_parametrisation_option(args) -> None:
+    """``--parametrisation`` names one a CSV can hold: every one but the matrix's nine
+    entries."""
+    from .. import PARAMETRISATIONS
+
+    choices = [p for p in PARAMETRISATIONS if p != "matrix"]
+    if args.parametrisation not in choices:
+        raise InputError(
+            f"--parametrisation: expected one of {', '.join(choices)}, got {args.parametrisation!r}"
+        )
+
+
+def check_workspace_options(args) -> None:
+    """The grid options: one kind of map, finite values, ranges that are ranges, an
+    orientation with as many coordinates as its parametrisation has, and radians that do not
+    look like degrees."""
+    from .. import MAX_PLAUSIBLE_TILT, pose_columns
+    from ..trajectories._trajectory import TILT_COORDINATES
+
+    check_parametrisation_option(args)
+    check_option(args, "grid", "n")
+    check_option(args, "finite", "z", "orientation", "position")
+    check_option(args, "condition", "condition")
+    check_option(args, "positive", "tilt")
+    check_range(args, "x", "y")
+    plane = [option_name(n) for n in ("x", "y", "z", "orientation") if getattr(args, n) is not None]
+    if args.tilt is not None:
+        if args.position is None:
+            raise InputError("--tilt needs --position X Y Z")
+        if plane:
+            raise InputError(
+                f"--tilt maps orientations at --position: {', '.join(plane)} do not apply"
+            )
+    else:
+        if args.z is None or args.x is None or args.y is None:
+            raise InputError("give --x MIN MAX --y MIN MAX --z Z (or --position X Y Z --tilt MAX)")
+        if args.position is not None:
+            raise InputError("--position is the centre of a --tilt map; give --tilt MAX too")
+    names = pose_columns(args.parametrisation)[3:]
+    if args.orientation is not None and len(args.orientation) != len(names):
+        raise InputError(
+            f"--orientation: {args.parametrisation!r} orientations have {len(names)} "
+            f"coordinates ({', '.join(names)}), got {len(args.orientation)}"
+        )
+    if args.degrees and args.parametrisation == "quaternion" and args.orientation is not None:
+        raise InputError("--degrees: a quaternion --orientation has no angles to convert")
+    if args.degrees:
+        return
+    # Radians declared: a tilt beyond a half turn is none, one beyond any real tilt is suspect.
+    if args.tilt is not None and args.tilt > math.pi:
+        raise InputError(
+            f"--tilt: {args.tilt:g} rad is more than a half turn (pi): were they degrees? "
+            "use --degrees"
+        )
+    if args.tilt is not None:
+        tilts = {"--tilt": args.tilt}
+    elif args.parametrisation == "quaternion":
+        tilts = {}
+    else:
+        given = dict(zip(names, args.orientation or [0.0] * len(names), strict=True))
+        tilts = {f"--orientation {n.upper()}": given[n] for n in TILT_COORDINATES if n in given}
+    for name, tilt in tilts.items():
+        if abs(tilt) > MAX_PLAUSIBLE_TILT:
+            print(
+                f"gsp-jax: warning: {name} {tilt:g} rad ({math.degrees(tilt):.0f} deg) is "
+                f"beyond any real tilt ({MAX_PLAUSIBLE_TILT:g} rad): were they degrees? use "
+                "--degrees",
+                file=sys.stderr,
+            )
+
+
+def terminate(signum, frame):
+    raise Terminated
+
+
+def on_sigterm(handler):
+    """Install ``handler`` for SIGTERM and return the one it replaces (None: nothing done,
+    as signals can only be handled in the main thread)."""
+    if handler is None or threading.current_thread() is not threading.main_thread():
+        return None
+    previous = signal.signal(signal.SIGTERM, handler)
+    return signal.SIG_DFL if previous is None else previous
+
+
+#: Default positions per axis of ``optimise --workspace-box``.
+WORKSPACE_BOX_POINTS = 5
+WORKSPACE_GOAL_OPTIONS = (
+    "workspace_tilt",
+    "workspace_n",
+    "workspace_weight",
+    "workspace_condition",
+)
+
+
+def check_workspace_goal_options(args) -> None:
+    """The workspace-goal options of ``optimise``, before any work: none without
+    ``--workspace-box``, a box whose MINs are not above its MAXs, a count, a weight and a tilt
+    below 90° (rad, or deg with ``--degrees``), a condition number above 1."""
+    if args.workspace_box is None:
+        given = [option_name(n) for n in WORKSPACE_GOAL_OPTIONS if getattr(args, n) is not None]
+        if given:
+            raise InputError(f"{', '.join(given)}: set the workspace with --workspace-box first")
+        return
+    check_option(args, "finite", "workspace_box")
+    check_option(args, "non-negative", "workspace_tilt", "workspace_weight")
+    check_option(args, "count", "workspace_n")
+    box = args.workspace_box
+    for k, axis in enumerate("XYZ"):
+        if box[2 * k] > box[2 * k + 1]:
+            raise InputError(
+                f"--workspace-box: {axis}MIN {box[2 * k]:g} is above {axis}MAX {box[2 * k + 1]:g}"
+            )
+    check_option(args, "condition", "workspace_condition")
+    if not _workspace_tilt(args) < math.pi / 2:
+        raise InputError(
+            f"--workspace-tilt: {args.workspace_tilt:g} is a tilt of 90 deg or more"
+            + ("" if args.degrees else " (rad; were they degrees? use --degrees)")
+        )
+
+
+def _workspace_tilt(args) -> float:
+    """``--workspace-tilt`` in rad (0 where not given)."""
+    tilt = args.workspace_tilt or 0.0
+    return math.radians(tilt) if args.degrees else tilt
+
+
+def workspace_goal_poses(args, parametrisation: str):
+    """The pose set of ``optimise --workspace-box`` (None without it), from
+    [`workspace_box`][gsp_jax.workspace_box]: positions as given (m, world frame), the tilt in rad
+    (in degrees with ``--degrees``); the options checked by `check_workspace_goal_options`."""
+    from .. import workspace_box
+
+    if args.workspace_box is None:
+        return None
+    box = args.workspace_box
+    return workspace_box(
+        box[0:2],
+        box[2:4],
+        box[4:6],
+        _workspace_tilt(args),
+        args.workspace_n or WORKSPACE_BOX_POINTS,
+        parametrisation=parametrisation,
+    )

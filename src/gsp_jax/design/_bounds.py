@@ -1,0 +1,153 @@
+"""Default bounds of a design search, taken from the starting platform so that the optimiser
+moves its anchors without folding them onto the axis or out of their mounting planes. Every
+default is a fraction of the start (its anchors' radii and spacing, its stroke, its
+characteristic length L), never a length in metres: the same defaults fit a 0.1 m desktop
+hexapod and a 2.5 m motion simulator."""
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..kinematics._buildability import anchor_turns, limits_given
+from ..platform._platform import Platform
+from ._objective import pair_distances_sq
+
+if TYPE_CHECKING:
+    from .. import DesignObjective
+
+#: Default radius bounds, as fractions of the starting anchors' least and greatest radius.
+RADIUS_SHRINK = 0.5
+RADIUS_GROWTH = 1.25
+#: Default least anchor spacing: this fraction of the start's least distance between two
+#: anchors of one body.
+SPACING_FRACTION = 0.5
+#: Default stroke margin: this fraction of the least stroke ``leg_max - leg_min``.
+STROKE_MARGIN_FRACTION = 0.01
+#: Default height tolerance of the anchors' mounting planes: this fraction of L.
+HEIGHT_TOLERANCE_FRACTION = 0.05
+#: Default margins of the buildability penalties, fractions: the joints are kept within 98 %
+#: of their limits and the legs 5 % farther apart than their diameter, so that a design the
+#: soft penalties leave just past a bound still passes the exact check.
+JOINT_MARGIN = 0.02
+CLEARANCE_MARGIN = 0.05
+
+
+def least_spacing(platform: Platform) -> float:
+    """The least distance between two anchors of one body, m."""
+    squared = [pair_distances_sq(p) for p in (platform.base_anchors, platform.platform_anchors)]
+    return float(np.sqrt(min(float(np.min(d2)) for d2 in squared)))
+
+
+def turns_one_way(points) -> bool:
+    """Whether the polygon through ``points`` (leg order, seen along z) turns the same way
+    about the z axis from every anchor to the next: what ``keep_polygons`` keeps."""
+    cross = np.asarray(anchor_turns(points))
+    return bool(np.all(cross > 0) or np.all(cross < 0))
+
+
+def _radius_bounds(points, given) -> tuple[float, float]:
+    if given is not None:
+        return tuple(map(float, given))  # checked by DesignObjective
+    r = np.linalg.norm(np.asarray(points)[:, :2], axis=-1)
+    return (RADIUS_SHRINK * float(r.min()), RADIUS_GROWTH * float(r.max()))
+
+
+def _height_bounds(points, tolerance: float) -> tuple[float, float]:
+    z = np.asarray(points)[:, 2]
+    return (float(z.min()) - tolerance, float(z.max()) + tolerance)
+
+
+def default_objective(
+    platform: Platform,
+    *,
+    peak_force_weight: float,
+    stroke_margin: float | None = None,
+    min_spacing: float | None = None,
+    height_tolerance: float | None = None,
+    base_radius: tuple[float, float] | None = None,
+    platform_radius: tuple[float, float] | None = None,
+) -> "DesignObjective":
+    """The [`DesignObjective`][gsp_jax.DesignObjective] of ``gsp-jax optimise``, bounded around
+    ``platform``, the starting design (lengths in m; None: the default, from the start).
+
+    Radius bounds (each anchor's distance from its body's z axis), unless given as
+    ``(low, high)``: from 0.5 times the least to 1.25 times the greatest radius of that
+    body's anchors in ``platform``. Height bounds: the z range of that body's anchors in
+    ``platform`` (base: world frame; platform: platform frame), widened by
+    ``height_tolerance`` on both sides (default `HEIGHT_TOLERANCE_FRACTION` of the
+    characteristic length). ``min_spacing`` defaults to `SPACING_FRACTION` of the
+    start's least anchor spacing, ``stroke_margin`` to `STROKE_MARGIN_FRACTION` of its
+    least stroke. The joint limits and the leg diameter are the platform's own, kept with
+    the margins `JOINT_MARGIN` and `CLEARANCE_MARGIN`; the anchor polygons are
+    kept turning one way (``keep_polygons``) where they do so in ``platform``. The other
+    fields keep the objective's defaults.
+
+    Raises ``ValueError`` for bounds the objective rejects (e.g. ``low >= high``).
+    """
+    from .. import DesignObjective, characteristic_length  # at call time: modules may move
+
+    if height_tolerance is None:
+        height_tolerance = HEIGHT_TOLERANCE_FRACTION * float(characteristic_length(platform))
+    if min_spacing is None:
+        min_spacing = SPACING_FRACTION * least_spacing(platform)
+    if stroke_margin is None:
+        stroke = np.asarray(platform.leg_max) - np.asarray(platform.leg_min)
+        stroke_margin = STROKE_MARGIN_FRACTION * float(np.min(stroke))
+    return DesignObjective(
+        peak_force_weight=peak_force_weight,
+        joint_margin=JOINT_MARGIN,
+        clearance_margin=CLEARANCE_MARGIN,
+        keep_polygons=turns_one_way(platform.base_anchors)
+        and turns_one_way(platform.platform_anchors),
+        stroke_margin=float(stroke_margin),
+        min_spacing=float(min_spacing),
+        base_radius=_radius_bounds(platform.base_anchors, base_radius),
+        platform_radius=_radius_bounds(platform.platform_anchors, platform_radius),
+        base_height=_height_bounds(platform.base_anchors, height_tolerance),
+        platform_height=_height_bounds(platform.platform_anchors, height_tolerance),
+    )
+
+
+def describe_bounds(objective: "DesignObjective") -> str:
+    """The bounds and margins of ``objective``, one line each, for the command line."""
+    lines = [
+        f"  least anchor spacing {objective.min_spacing:.4g} m, "
+        f"stroke margin {objective.stroke_margin:.4g} m"
+    ]
+    for name in ("base", "platform"):
+        r = getattr(objective, f"{name}_radius")
+        z = getattr(objective, f"{name}_height")
+        lines.append(
+            f"  {name} anchors: radius {r[0]:.4g} to {r[1]:.4g} m, z {z[0]:.4g} to {z[1]:.4g} m"
+        )
+    return "\n".join(lines)
+
+
+def describe_build_limits(platform: Platform, objective: "DesignObjective") -> str:
+    """The buildability constraints the objective keeps, from the platform's file, one line
+    each, for the command line (the ones the file does not set named as not checked)."""
+    lines = []
+    given = limits_given(platform)
+    for name in ("base", "platform"):
+        limit = np.rad2deg(np.asarray(getattr(platform, f"{name}_joint_limit")))
+        if not given[f"{name}_joint_limit"]:
+            lines.append(f"  {name} joints: no limit given ({name}_joint_limit), not checked")
+        else:
+            lines.append(
+                f"  {name} joints: within {limit.min():.4g} to {limit.max():.4g} deg of their "
+                f"axes, kept {objective.joint_margin:.0%} inside"
+            )
+    diameter = float(np.asarray(platform.leg_diameter))
+    if given["leg_diameter"]:
+        lines.append(
+            f"  legs: axes at least {diameter:.4g} m apart (leg_diameter), kept "
+            f"{objective.clearance_margin:.0%} farther"
+        )
+    else:
+        lines.append("  legs: no leg_diameter given, clearance not checked")
+    lines.append(
+        "  anchor polygons: kept turning one way (not crossing)"
+        if objective.keep_polygons
+        else "  anchor polygons: the start's do not turn one way in leg order; not kept"
+    )
+    return "\n".join(lines)

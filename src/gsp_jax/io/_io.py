@@ -1,0 +1,483 @@
+"""Platform files (JSON or TOML) and result files (CSV, written atomically).
+
+A platform file holds one object whose keys are the [`Platform`][gsp_jax.Platform] field names:
+``base_anchors`` and ``platform_anchors`` (six ``[x, y, z]`` rows each, metres; required) and,
+optionally, ``mass`` (kg), ``inertia`` (3x3, kg m², about the centre of mass, platform frame),
+``com`` (``[x, y, z]``, m, platform frame), ``leg_min``, ``leg_max`` (m, one number or six),
+``base_joint_limit``, ``platform_joint_limit`` (rad, one number or six), ``base_joint_axes``
+(world frame), ``platform_joint_axes`` (platform frame) and ``leg_diameter`` (m): what the
+machine needs to be built, see `gsp_jax._buildability`.
+It may also hold the sections ``legs`` ([`Legs`][gsp_jax.Legs] fields), ``friction``
+([`JointFriction`][gsp_jax.JointFriction] fields) and ``drive``
+([`BallScrewDrive`][gsp_jax.BallScrewDrive] fields, all required), each an object (a TOML table) of
+numbers or six numbers per field, SI units. A section can also stand alone in its own file, one
+object of its fields. A ``calibration`` section ([`CalibrationSection`][gsp_jax.CalibrationSection],
+written by ``gsp-jax calibrate``) holds the leg encoders' offsets, which the platform takes as
+``Platform.leg_offsets``, and how well they and the anchors are known. Numbers must be numbers: a
+boolean (``true`` would read as 1), a string or a null is refused, naming the file and the key.
+"""
+
+import csv
+import json
+import os
+import tomllib
+import uuid
+import warnings
+from contextlib import contextmanager
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from ..dynamics._drives import BallScrewDrive, check_drive, drive_requirements
+from ..dynamics._friction import JointFriction
+from ..dynamics._legs import Legs
+from ..platform._platform import FIELDS, Platform
+from ..trajectories._trajectory import pose_columns
+
+REQUIRED = ("base_anchors", "platform_anchors")
+SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive}
+#: The platform fields a file gives at its top level; ``leg_offsets`` comes from the
+#: ``calibration`` section, with its standard deviations.
+FILE_FIELDS = tuple(f for f in FIELDS if f != "leg_offsets")
+
+
+class CalibrationSection(NamedTuple):
+    """The ``calibration`` section of a platform file: what [`calibrate`][gsp_jax.calibrate] found.
+
+    Attributes:
+        leg_offsets: encoder reading minus true leg length, per leg, m, ``(6,)`` (required).
+        leg_offset_std: their standard deviations, m, ``(6,)``.
+        base_anchor_std, platform_anchor_std: standard deviations of the identified anchors,
+            m, ``(6, 3)`` (base in the world frame, platform in the platform frame).
+        residual_rms: RMS residual of the fit, m (leg readings, or positions for a
+            position-only instrument).
+        poses: how many measured poses the fit used.
+        instrument_frame: where the fit placed the measuring instrument, ``(t, r)`` in the
+            world frame (m, rotation vector in rad), ``(6,)``, if it estimated it.
+    """
+
+    leg_offsets: np.ndarray
+    leg_offset_std: np.ndarray | None = None
+    base_anchor_std: np.ndarray | None = None
+    platform_anchor_std: np.ndarray | None = None
+    residual_rms: float | None = None
+    poses: int | None = None
+    instrument_frame: np.ndarray | None = None
+
+
+_CALIBRATION_SHAPES = {
+    "leg_offsets": (6,),
+    "leg_offset_std": (6,),
+    "base_anchor_std": (6, 3),
+    "platform_anchor_std": (6, 3),
+    "residual_rms": (),
+    "poses": (),
+    "instrument_frame": (6,),
+}
+
+
+def _calibration(path: Path, data) -> CalibrationSection:
+    """Validate a ``calibration`` section: known keys, shapes, finite values, standard
+    deviations and the residual >= 0, a whole positive pose count."""
+    allowed = ", ".join(_CALIBRATION_SHAPES)
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: calibration: expected an object with the keys {allowed}")
+    unknown = sorted(set(data) - set(_CALIBRATION_SHAPES))
+    if unknown:
+        raise ValueError(
+            f"{path}: calibration: unknown key(s) {', '.join(unknown)}; allowed: {allowed}"
+        )
+    if "leg_offsets" not in data:
+        raise ValueError(f"{path}: calibration: missing required key leg_offsets")
+    values = {}
+    for key, value in data.items():
+        arr = _numeric(path, f"calibration.{key}", value, "not a number")
+        shape = _CALIBRATION_SHAPES[key]
+        if arr.shape != shape or not np.all(np.isfinite(arr)):
+            raise ValueError(
+                f"{path}: calibration.{key}: expected finite values of shape {shape}, got {value!r}"
+            )
+        if key not in ("leg_offsets", "instrument_frame") and np.any(arr < 0):
+            raise ValueError(f"{path}: calibration.{key}: must be >= 0, got {value!r}")
+        values[key] = arr
+    if "poses" in values:
+        if values["poses"] != np.round(values["poses"]) or values["poses"] < 1:
+            raise ValueError(f"{path}: calibration.poses: a whole number >= 1")
+        values["poses"] = int(values["poses"])
+    if "residual_rms" in values:
+        values["residual_rms"] = float(values["residual_rms"])
+    return CalibrationSection(**values)
+
+
+#: Beyond these a platform file is suspected of millimetres: an anchor farther than 50 m from
+#: the origin, a stroke limit above 100 m. Hexapods range from centimetres (micro-positioners)
+#: to ~10 m (flight simulators); the same machine in mm is 1000 times larger.
+PLAUSIBLE_ANCHOR_RADIUS = 50.0
+PLAUSIBLE_LEG_LENGTH = 100.0
+
+
+class Machine(NamedTuple):
+    """A platform with what a platform file may add to it (None where absent)."""
+
+    platform: Platform
+    legs: Legs | None = None
+    friction: JointFriction | None = None
+    drive: BallScrewDrive | None = None
+    calibration: CalibrationSection | None = None
+
+
+def _read_object(path: Path) -> dict:
+    try:
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is no error
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: cannot read ({err})") from None
+    try:
+        data = tomllib.loads(text) if path.suffix.lower() == ".toml" else json.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as err:
+        raise ValueError(
+            f"{path}: not valid {'TOML' if path.suffix.lower() == '.toml' else 'JSON'}: {err}"
+        ) from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected an object (a table of keys and values)")
+    return data
+
+
+def _non_number(value):
+    """The first item of a nested list that is not an int or float (booleans and strings
+    included: NumPy would read ``True`` as 1.0 and ``"3"`` as 3.0), or None."""
+    if isinstance(value, list | tuple):
+        for item in value:
+            bad = _non_number(item)
+            if bad is not None:
+                return bad
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return (value,)
+    return None
+
+
+def _numeric(path: Path, label: str, value, what: str) -> np.ndarray:
+    """``value`` as a float array, refusing booleans, strings and nulls by name."""
+    bad = _non_number(value)
+    if bad is not None:
+        item = bad[0]
+        kinds = {bool: "a boolean", str: "a string", type(None): "no value", dict: "a table"}
+        kind = kinds.get(type(item), type(item).__name__)
+        shown = json.dumps(item, default=str)
+        raise ValueError(f"{path}: {label}: {what}: {shown} ({kind}) where a number is expected")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):  # ragged lists
+        raise ValueError(f"{path}: {label}: {what}: {value!r}") from None
+
+
+def _suspect_millimetres(path: Path, values: dict) -> None:
+    """Warn (not refuse) when the sizes look like millimetres read as metres."""
+    found = []
+    for key in REQUIRED:
+        arr = values.get(key)
+        if arr is not None and arr.ndim == 2 and arr.shape[-1] == 3 and np.isfinite(arr).all():
+            reach = float(np.linalg.norm(arr, axis=-1).max(initial=0.0))
+            if reach > PLAUSIBLE_ANCHOR_RADIUS:
+                found.append(f"{key} reach {reach:.4g} m from the origin")
+    for key in ("leg_min", "leg_max"):
+        arr = values.get(key)
+        if arr is not None and arr.size and np.isfinite(arr).all():
+            longest = float(np.abs(arr).max())
+            if longest > PLAUSIBLE_LEG_LENGTH:
+                found.append(f"{key} is up to {longest:.4g} m")
+    if found:
+        warnings.warn(
+            f"{path}: {'; '.join(found)}: are the anchors in mm? (platform files are in metres)",
+            UserWarning,
+            stacklevel=3,
+        )
+
+
+def _section(path: Path, name: str, data) -> NamedTuple:
+    """Validate one section: known fields, finite scalars or six values, physical ranges."""
+    cls = SECTIONS[name]
+    if not isinstance(data, dict):
+        raise ValueError(
+            f"{path}: {name}: expected an object with the keys {', '.join(cls._fields)}"
+        )
+    allowed = ", ".join(cls._fields)
+    unknown = sorted(set(data) - set(cls._fields))
+    if unknown:
+        raise ValueError(f"{path}: {name}: unknown key(s) {', '.join(unknown)}; allowed: {allowed}")
+    missing = [k for k in cls._fields if k not in data and k not in cls._field_defaults]
+    if missing:
+        raise ValueError(f"{path}: {name}: missing required key(s) {', '.join(missing)}")
+    values = {}
+    for key, value in data.items():
+        arr = _numeric(path, f"{name}.{key}", value, "not a number")
+        if arr.shape not in ((), (6,)) or not np.all(np.isfinite(arr)):
+            raise ValueError(
+                f"{path}: {name}.{key}: expected a finite number or six, got {value!r}"
+            )
+        # Masses, inertias and friction coefficients are >= 0, the smoothing speed > 0; the
+        # centre-of-mass offsets e1, e2 may have either sign; the drive is checked below.
+        strict = key == "smoothing_speed"
+        if (
+            name != "drive"
+            and key not in ("e1", "e2")
+            and not np.all(arr > 0 if strict else arr >= 0)
+        ):
+            raise ValueError(
+                f"{path}: {name}.{key}: must be {'> 0' if strict else '>= 0'}, got {value!r}"
+            )
+        values[key] = arr
+    section = cls(**values)
+    if name == "drive":
+        try:
+            check_drive(section)
+        except ValueError as err:
+            raise ValueError(f"{path}: {err}") from None
+    return section
+
+
+def load_section(path, name: str) -> NamedTuple:
+    """Read a file holding one section alone: ``name`` is ``"legs"``, ``"friction"`` or
+    ``"drive"``. Raises ``ValueError`` naming the file and the field."""
+    path = Path(path)
+    return _section(path, name, _read_object(path))
+
+
+def load_machine(path) -> Machine:
+    """Read and validate a platform file with its optional ``legs``, ``friction`` and
+    ``drive`` sections (``.json`` or ``.toml``).
+
+    Raises ``ValueError`` naming the file and the field for an unreadable file, an unknown or
+    missing key, or a bad value (a boolean or string for a number, wrong shape, five legs,
+    non-positive-definite inertia, a negative mass, an efficiency above 1, ...). Warns, without
+    refusing, when the sizes look like millimetres (an anchor beyond
+    `PLAUSIBLE_ANCHOR_RADIUS` or a stroke limit beyond `PLAUSIBLE_LEG_LENGTH`).
+    """
+    path = Path(path)
+    data = _read_object(path)
+    sections = {name: _section(path, name, data.pop(name)) for name in SECTIONS if name in data}
+    if "calibration" in data:
+        sections["calibration"] = _calibration(path, data.pop("calibration"))
+    allowed = (*FILE_FIELDS, *SECTIONS, "calibration")
+    unknown = sorted(set(data) - set(FILE_FIELDS))
+    if unknown:
+        raise ValueError(
+            f"{path}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}"
+        )
+    missing = [k for k in REQUIRED if k not in data]
+    if missing:
+        raise ValueError(f"{path}: missing required key(s) {', '.join(missing)}")
+    values = {}
+    for key, value in data.items():
+        values[key] = _numeric(path, f"Platform.{key}", value, "not a numeric array")
+    sizes = dict(values)
+    if "calibration" in sections:
+        values["leg_offsets"] = sections["calibration"].leg_offsets
+    try:
+        platform = Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+    _suspect_millimetres(path, sizes)
+    return Machine(platform, **sections)
+
+
+def load_platform(path) -> Platform:
+    """The platform of a platform file (see [`load_machine`][gsp_jax.load_machine], which also
+    returns its ``legs``, ``friction`` and ``drive`` sections)."""
+    return load_machine(path).platform
+
+
+def platform_to_dict(platform: Platform) -> dict:
+    """The platform-file object of a platform (lists of floats); its leg offsets, where any is
+    not 0, in a ``calibration`` section."""
+    data = {name: np.asarray(getattr(platform, name)).tolist() for name in FILE_FIELDS}
+    if np.any(np.asarray(platform.leg_offsets) != 0):
+        data["calibration"] = {"leg_offsets": np.asarray(platform.leg_offsets).tolist()}
+    return data
+
+
+def machine_to_dict(machine: Machine) -> dict:
+    """The platform-file object of a machine, with the sections it has (the calibration's
+    ``leg_offsets`` are the platform's)."""
+    data = platform_to_dict(machine.platform)
+    for name in SECTIONS:
+        section = getattr(machine, name)
+        if section is not None:
+            data[name] = {k: np.asarray(v, float).tolist() for k, v in section._asdict().items()}
+    if machine.calibration is not None:
+        record = {k: v for k, v in machine.calibration._asdict().items() if v is not None}
+        record = {
+            k: v if isinstance(v, int | float) else np.asarray(v).tolist()
+            for k, v in record.items()
+        }
+        data["calibration"] = record | {
+            "leg_offsets": np.asarray(machine.platform.leg_offsets).tolist()
+        }
+    return data
+
+
+def write_platform_json(path, platform: Platform | Machine) -> Path:
+    """Write a platform file (JSON, the object of [`platform_to_dict`][gsp_jax.platform_to_dict], or
+    of [`machine_to_dict`][gsp_jax.machine_to_dict] with its sections for a
+    [`Machine`][gsp_jax.Machine]), atomically: an existing file is replaced only by a complete one.
+    """
+    path = Path(path)
+    data = (
+        machine_to_dict(platform) if isinstance(platform, Machine) else platform_to_dict(platform)
+    )
+    with replacing(path) as f:
+        f.write(json.dumps(data, indent=2))
+    return path
+
+
+@contextmanager
+def replacing(path: Path, newline: str | None = None, *, binary: bool = False):
+    """A file that replaces ``path`` only once it is fully written: it is written beside
+    ``path`` (same folder, so same file system) and renamed onto it with ``os.replace``, so a
+    failure part-way, Ctrl-C included, leaves an existing file as it was and no partial file
+    behind. Text unless ``binary``; ``newline`` as for `open` (``""`` for the csv
+    module)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.tmp")
+    # 0o666 less the umask, as open() would give; tempfile's files are private (0o600).
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(fd, "wb" if binary else "w", newline=None if binary else newline) as f:
+            yield f
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+#: The buildability columns of a forces CSV, after ``within_stroke``: two flags (0/1), then
+#: the largest base and platform joint angles (rad) and the leg clearance (m) of each row.
+BUILD_COLUMNS = (
+    "joints_ok",
+    "legs_clear",
+    "max_base_joint_angle",
+    "max_platform_joint_angle",
+    "leg_clearance",
+)
+
+
+def _build_values(analysis) -> list[np.ndarray]:
+    """The `BUILD_COLUMNS` of a [`ForceAnalysis`][gsp_jax.ForceAnalysis] or a workspace map."""
+    return [
+        np.asarray(analysis.joints_ok).ravel().astype(int),
+        np.asarray(analysis.legs_clear).ravel().astype(int),
+        np.max(np.asarray(analysis.base_joint_angles), axis=-1).ravel(),
+        np.max(np.asarray(analysis.platform_joint_angles), axis=-1).ravel(),
+        np.asarray(analysis.leg_clearance).ravel(),
+    ]
+
+
+def _write_columns(path: Path, header: list[str], columns: list[np.ndarray]) -> Path:
+    """Rows of the 1-D ``columns`` under ``header``, atomically: integer columns (flags) as
+    integers, the others as shortest round-trip floats."""
+
+    def as_int(v):
+        return str(int(v))
+
+    def as_float(v):
+        return repr(float(v))
+
+    formats = [as_int if np.issubdtype(c.dtype, np.integer) else as_float for c in columns]
+    with replacing(path, newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        # Row by row: a log of millions of rows is never held as text.
+        for row in zip(*columns, strict=True):
+            writer.writerow([fmt(v) for fmt, v in zip(formats, row, strict=True)])
+    return path
+
+
+def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None) -> Path:
+    """Write ``t, Q1..Q6, condition_number, near_singular, within_stroke`` and the
+    `BUILD_COLUMNS` (flags 0/1), one row per time; with a ``drive``, also each motor's
+    torque ``tau1..tau6`` (N m), speed ``omega1..omega6`` (rad/s) and current ``I1..I6`` (A).
+    ``within_stroke`` is every leg within its stroke limits, ``joints_ok`` every passive joint
+    within its limit, ``legs_clear`` no two legs closer than ``leg_diameter``: a force at a
+    pose the machine cannot reach is no sizing case. Atomic: an existing file is replaced only
+    by a complete one."""
+    forces = np.asarray(analysis.forces)
+    header = ["t", *[f"Q{i + 1}" for i in range(6)], "condition_number", "near_singular"]
+    header += ["within_stroke", *BUILD_COLUMNS]
+    columns = [np.asarray(times, dtype=float), *forces.T]
+    columns.append(np.asarray(analysis.condition_number))
+    columns += [np.asarray(analysis.near_singular).astype(int)]
+    columns += [np.asarray(analysis.within_stroke).astype(int), *_build_values(analysis)]
+    if drive is not None:
+        req = drive_requirements(
+            drive, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
+        )
+        for name, values in [("tau", req.torque), ("omega", req.speed), ("I", req.current)]:
+            header += [f"{name}{i + 1}" for i in range(6)]
+            columns += list(np.asarray(values).T)
+    return _write_columns(Path(path), header, columns)
+
+
+#: The columns of a workspace CSV after the pose's ([`pose_columns`][gsp_jax.pose_columns]).
+WORKSPACE_COLUMNS = (
+    "condition_number",
+    "max_abs_force",
+    "within_stroke",
+    "near_singular",
+    *BUILD_COLUMNS,
+)
+
+
+def write_workspace_csv(path, poses, result) -> Path:
+    """Write a workspace map ([`workspace_map`][gsp_jax.workspace_map] at ``poses``, ``(..., m)``)
+    as the pose columns of its parametrisation (``x, y, z`` in m, then ``psi, theta, phi`` in rad
+    for Z-X-Z, ``qw, qx, qy, qz`` for a quaternion, ...: [`pose_columns`][gsp_jax.pose_columns]),
+    then ``condition_number``, ``max_abs_force`` (N), ``within_stroke`` and ``near_singular`` (0/1)
+    and the `BUILD_COLUMNS`, one row per pose in C order. Atomic: an existing file is replaced only
+    by a complete one."""
+    names = pose_columns(result.parametrisation)
+    poses = np.asarray(poses)
+    if poses.shape[-1] != len(names):
+        raise ValueError(
+            f"poses: expected (..., {len(names)}) for {result.parametrisation!r} poses, "
+            f"got {poses.shape}"
+        )
+    columns = [*poses.reshape(-1, len(names)).T]
+    columns += [np.asarray(result.condition_number).ravel()]
+    columns += [np.asarray(result.max_abs_force).ravel()]
+    columns += [np.asarray(result.within_stroke).ravel().astype(int)]
+    columns += [np.asarray(result.near_singular).ravel().astype(int), *_build_values(result)]
+    return _write_columns(Path(path), [*names, *WORKSPACE_COLUMNS], columns)
+
+
+#: The columns of a tolerance CSV after the pose's: the worst case of each coordinate of the
+#: pose error (m, rad), of its position and rotation (m, rad) and their RMS, the worst leg
+#: force change at rest (N), then the pose's condition number and flags (0/1).
+TOLERANCE_COLUMNS = (
+    *(f"worst_{c}" for c in ("x", "y", "z", "rx", "ry", "rz")),
+    "worst_position_error",
+    "rms_position_error",
+    "worst_rotation_error",
+    "rms_rotation_error",
+    "worst_force_change",
+    "condition_number",
+    "near_singular",
+    "within_stroke",
+)
+
+
+def write_tolerance_csv(path, poses, result, parametrisation: str = "zxz") -> Path:
+    """Write a tolerance map ([`tolerance_map`][gsp_jax.tolerance_map] at ``poses`` ``(..., m)``) as
+    the pose columns of ``parametrisation`` and the `TOLERANCE_COLUMNS`, one row per pose in C
+    order, atomically."""
+    names = pose_columns(parametrisation)
+    poses = np.asarray(poses)
+    if poses.shape[-1] != len(names):
+        raise ValueError(f"poses: expected (..., {len(names)}), got {poses.shape}")
+    worst = np.concatenate([result.worst_position, result.worst_rotation], axis=-1)
+    columns = [*poses.reshape(-1, len(names)).T, *worst.reshape(-1, 6).T]
+    for name in TOLERANCE_COLUMNS[6:11] + ("condition_number",):
+        columns.append(np.asarray(getattr(result, name), float).ravel())
+    for name in ("near_singular", "within_stroke"):
+        columns.append(np.asarray(getattr(result, name)).ravel().astype(int))
+    return _write_columns(Path(path), [*names, *TOLERANCE_COLUMNS], columns)

@@ -1,0 +1,6 @@
+"""The Platform pytree: the machine's geometry, mass and limits, validated once."""
+
+from ._platform import Platform as Platform
+from ._platform import leg_readings as leg_readings
+from ._platform import paper_platform as paper_platform
+from ._platform import paper_poses as paper_poses

@@ -1,0 +1,230 @@
+"""Actuator sizing: peak and RMS force, power, speed and stroke of one trajectory's force
+analysis, and what a ball-screw drive's motor must deliver."""
+
+from dataclasses import dataclass
+
+import jax
+import numpy as np
+
+from ..dynamics._drives import BallScrewDrive, drive_requirements
+from ..forces._analysis import ForceAnalysis
+from ..kinematics._buildability import limits_given
+from ..platform._platform import Platform
+
+
+@dataclass(frozen=True)
+class DriveSizing:
+    """What each leg's ball-screw motor must deliver along a trajectory (arrays ``(6,)``).
+
+    Attributes:
+        peak_torque, rms_torque: N m (RMS time-weighted, trapezoidal).
+        peak_speed: rad/s.
+        peak_current, rms_current: A.
+        peak_voltage: max |U|, V.
+        peak_electrical_power: max U I, W (the largest power drawn; regeneration is negative).
+    """
+
+    peak_torque: np.ndarray
+    rms_torque: np.ndarray
+    peak_speed: np.ndarray
+    peak_current: np.ndarray
+    rms_current: np.ndarray
+    peak_voltage: np.ndarray
+    peak_electrical_power: np.ndarray
+
+    @property
+    def peak_rpm(self) -> np.ndarray:
+        """``peak_speed`` in revolutions per minute, ``(6,)``."""
+        return self.peak_speed * 60 / (2 * np.pi)
+
+    @property
+    def requirement(self) -> str:
+        """The one motor and amplifier that serve all six legs (the worst leg of each)."""
+        rpm = self.peak_rpm.max()
+        return (
+            f"Motor requirement (one type for all six legs): continuous torque >= "
+            f"{self.rms_torque.max():.4g} N m (RMS), peak torque >= "
+            f"{self.peak_torque.max():.4g} N m, speed >= {rpm:.4g} rpm, peak electrical "
+            f"power >= {self.peak_electrical_power.max():.4g} W; amplifier >= "
+            f"{self.peak_voltage.max():.4g} V, {self.peak_current.max():.4g} A peak, "
+            f"{self.rms_current.max():.4g} A continuous"
+        )
+
+
+@dataclass(frozen=True)
+class SizingReport:
+    """Per-leg requirements of one trajectory (arrays of shape ``(6,)``).
+
+    Attributes:
+        peak_force: max |Q_i|, N; ``peak_force_time``: when, s.
+        rms_force: time-weighted RMS of Q_i (trapezoidal), N.
+        peak_power: max |Q_i q̇_i|, W; ``peak_power_time``: when, s.
+        peak_speed: max |q̇_i|, m/s.
+        stroke_min, stroke_max: shortest and longest leg reading reached (length plus
+            ``Platform.leg_offsets``, what the stroke limits bound), m.
+        stroke_used: ``(stroke_max - stroke_min) / (leg_max - leg_min)``.
+        within_stroke: the whole trajectory within ``[leg_min, leg_max]`` (bool).
+        max_condition_number: the worst homogenised condition number, and ``its_time``.
+        near_singular_time: total time near-singular, s.
+        max_base_joint_angle, max_platform_joint_angle: largest angle each leg's base
+            (platform) joint turns from its mounting axis, rad.
+        joints_ok: every joint within its limit at every sample (bool).
+        min_leg_clearance: least distance between two leg axes, m; ``legs_clear``: never
+            below ``Platform.leg_diameter`` (bool).
+        limits_given: which of ``base_joint_limit``, ``platform_joint_limit`` and
+            ``leg_diameter`` the platform sets (a check it does not set passes by default,
+            and the report says so).
+        drive: [`DriveSizing`][gsp_jax.DriveSizing] where a drive was given, else None.
+        calibrated: the platform has leg offsets: the stroke columns are readings.
+    """
+
+    peak_force: np.ndarray
+    peak_force_time: np.ndarray
+    rms_force: np.ndarray
+    peak_power: np.ndarray
+    peak_power_time: np.ndarray
+    peak_speed: np.ndarray
+    stroke_min: np.ndarray
+    stroke_max: np.ndarray
+    stroke_used: np.ndarray
+    within_stroke: bool
+    max_condition_number: float
+    max_condition_time: float
+    near_singular_time: float
+    max_base_joint_angle: np.ndarray
+    max_platform_joint_angle: np.ndarray
+    joints_ok: bool
+    min_leg_clearance: float
+    legs_clear: bool
+    limits_given: dict
+    drive: DriveSizing | None = None
+    calibrated: bool = False
+
+    def __str__(self) -> str:
+        length = "reading" if self.calibrated else "q"  # readings: lengths plus the offsets
+        rows = [
+            ("peak |Q| [N]", self.peak_force, "{:>11.4g}"),
+            ("  at t [s]", self.peak_force_time, "{:>11.4g}"),
+            ("RMS Q [N]", self.rms_force, "{:>11.4g}"),
+            ("peak |P| [W]", self.peak_power, "{:>11.4g}"),
+            ("  at t [s]", self.peak_power_time, "{:>11.4g}"),
+            ("peak |q'| [m/s]", self.peak_speed, "{:>11.4g}"),
+            (f"min {length} [m]", self.stroke_min, "{:>11.4f}"),
+            (f"max {length} [m]", self.stroke_max, "{:>11.4f}"),
+            ("stroke used", self.stroke_used, "{:>11.1%}"),
+            ("base joint [deg]", np.rad2deg(self.max_base_joint_angle), "{:>11.1f}"),
+            ("top joint [deg]", np.rad2deg(self.max_platform_joint_angle), "{:>11.1f}"),
+        ]
+        if self.drive is not None:
+            d = self.drive
+            rows += [
+                ("peak |tau| [Nm]", d.peak_torque, "{:>11.4g}"),
+                ("RMS tau [Nm]", d.rms_torque, "{:>11.4g}"),
+                ("peak speed [rpm]", d.peak_rpm, "{:>11.4g}"),
+                ("peak |I| [A]", d.peak_current, "{:>11.4g}"),
+                ("RMS I [A]", d.rms_current, "{:>11.4g}"),
+                ("peak |U| [V]", d.peak_voltage, "{:>11.4g}"),
+                ("peak UI [W]", d.peak_electrical_power, "{:>11.4g}"),
+            ]
+        lines = [
+            "Actuator sizing",
+            " " * 17 + "".join(f"{'leg ' + str(i + 1):>11}" for i in range(6)),
+        ]
+        lines += [
+            f"  {label:<15}" + "".join(fmt.format(v) for v in values) for label, values, fmt in rows
+        ]
+        lines.append(
+            f"  worst condition number {self.max_condition_number:.3g} at t = "
+            f"{self.max_condition_time:.4g} s; near-singular for {self.near_singular_time:.4g} s; "
+            f"{'within' if self.within_stroke else 'OUTSIDE'} the stroke limits"
+        )
+        lines.append("  " + self._build_line())
+        if self.drive is not None:
+            lines.append("  " + self.drive.requirement)
+        if self.near_singular_time > 0:
+            lines.append(
+                "  WARNING: the trajectory passes near a singularity; the peaks above come from "
+                "there, are set by the condition number rather than the load, and no actuator "
+                "meets them: change the trajectory or the layout (gsp-jax optimise)"
+            )
+        return "\n".join(lines)
+
+    def _build_line(self) -> str:
+        given = self.limits_given
+        if given["base_joint_limit"] or given["platform_joint_limit"]:
+            joints = "joints " + ("within" if self.joints_ok else "BEYOND") + " their limits"
+        else:
+            joints = "no joint limits given (joint angles not judged)"
+        if given["leg_diameter"]:
+            legs = "legs " + ("clear" if self.legs_clear else "CLASH: closer than leg_diameter")
+        else:
+            legs = "no leg_diameter given (clearance not judged)"
+        return f"{joints}; least leg clearance {self.min_leg_clearance:.4g} m, {legs}"
+
+
+def _rms(x, t):
+    """Time-weighted RMS over axis 0 (trapezoidal); |x| at a single sample."""
+    duration = t[-1] - t[0]
+    return np.sqrt(np.trapezoid(x**2, t, axis=0) / duration) if duration > 0 else np.abs(x[0])
+
+
+def _drive_sizing(drive: BallScrewDrive, t, analysis: ForceAnalysis) -> DriveSizing:
+    req = jax.tree_util.tree_map(
+        np.asarray,
+        drive_requirements(
+            drive, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
+        ),
+    )
+    return DriveSizing(
+        peak_torque=np.abs(req.torque).max(0),
+        rms_torque=_rms(req.torque, t),
+        peak_speed=np.abs(req.speed).max(0),
+        peak_current=np.abs(req.current).max(0),
+        rms_current=_rms(req.current, t),
+        peak_voltage=np.abs(req.voltage).max(0),
+        peak_electrical_power=req.electrical_power.max(0),
+    )
+
+
+def sizing_report(
+    platform: Platform, times, analysis: ForceAnalysis, drive: BallScrewDrive | None = None
+) -> SizingReport:
+    """Peak and RMS force, peak power and speed, stroke used and when the worst case happens,
+    from a [`ForceAnalysis`][gsp_jax.ForceAnalysis] of one trajectory sampled at ``times`` ``(T,)``;
+    with a ``drive``, also what its motors must deliver ([`DriveSizing`][gsp_jax.DriveSizing]),
+    exact at the samples (q̈ from the analysis, not differenced)."""
+    t = np.asarray(times)
+    Q = np.asarray(analysis.forces)
+    q = np.asarray(analysis.leg_lengths) + np.asarray(platform.leg_offsets)  # readings
+    if Q.ndim != 2 or Q.shape[0] != t.shape[0]:
+        raise ValueError(
+            f"analysis: expected one trajectory of shape ({t.shape[0]}, 6), got {Q.shape}"
+        )
+    power, speed = np.abs(np.asarray(analysis.power)), np.abs(np.asarray(analysis.leg_velocities))
+    cond = np.asarray(analysis.condition_number)
+    dt = np.gradient(t) if len(t) > 1 else np.zeros(1)
+    lo, hi = q.min(0), q.max(0)
+    span = np.asarray(platform.leg_max) - np.asarray(platform.leg_min)
+    return SizingReport(
+        peak_force=np.abs(Q).max(0),
+        peak_force_time=t[np.abs(Q).argmax(0)],
+        rms_force=_rms(Q, t),
+        peak_power=power.max(0),
+        peak_power_time=t[power.argmax(0)],
+        peak_speed=speed.max(0),
+        stroke_min=lo,
+        stroke_max=hi,
+        stroke_used=(hi - lo) / span,
+        within_stroke=bool(np.all(np.asarray(analysis.within_stroke))),
+        max_condition_number=float(cond.max()),
+        max_condition_time=float(t[cond.argmax()]),
+        near_singular_time=float(np.sum(dt[np.asarray(analysis.near_singular)])),
+        max_base_joint_angle=np.asarray(analysis.base_joint_angles).max(0),
+        max_platform_joint_angle=np.asarray(analysis.platform_joint_angles).max(0),
+        joints_ok=bool(np.all(np.asarray(analysis.joints_ok))),
+        min_leg_clearance=float(np.min(np.asarray(analysis.leg_clearance))),
+        legs_clear=bool(np.all(np.asarray(analysis.legs_clear))),
+        limits_given=limits_given(platform),
+        drive=None if drive is None else _drive_sizing(drive, t, analysis),
+        calibrated=bool(np.any(np.asarray(platform.leg_offsets) != 0)),
+    )

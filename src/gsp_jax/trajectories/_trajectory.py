@@ -1,0 +1,499 @@
+"""Trajectories: C² cubic splines per pose coordinate, from waypoints or sampled data.
+
+A [`Spline`][gsp_jax.Spline] interpolates ``values[k]`` at ``knots[k]`` with a piecewise cubic whose
+first and second derivatives are continuous (C²). ``boundary="clamped"`` fixes the end velocities
+(default zero: rest to rest, for waypoints); ``"natural"`` sets the end accelerations to zero (for
+sampled data that starts or ends in motion). Derivatives come from the same cubic, so ρ, ρ̇ and ρ̈
+are consistent. Everything is jnp: differentiable in the waypoints and times, and
+``evaluate_spline`` is for one time (``jax.vmap`` it, or use
+[`sample_spline`][gsp_jax.sample_spline]).
+"""
+
+import csv
+import warnings
+from functools import partial
+from pathlib import Path
+from typing import Literal, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+
+from .._checks import check_count
+from ..platform._platform import paper_poses
+from ..poses._parametrisations import check_parametrisation
+
+#: The orientation columns of a trajectory CSV, by parametrisation (see
+#: `gsp_jax._parametrisations`); a file names exactly one set.
+ORIENTATION_COLUMNS = {
+    "zxz": ("psi", "theta", "phi"),
+    "xyz": ("roll", "pitch", "yaw"),
+    "quaternion": ("qw", "qx", "qy", "qz"),
+    "rotvec": ("rx", "ry", "rz"),
+}
+
+
+#: Column names for the parametrisations a CSV file is not read in: Z-Y-X as yaw, pitch, roll
+#: (read back as roll-pitch-yaw, the same rotation), a matrix's entries row by row.
+_WRITTEN_COLUMNS = {
+    "zyx": ("yaw", "pitch", "roll"),
+    "matrix": tuple(f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)),
+}
+
+
+def pose_columns(parametrisation: str) -> tuple[str, ...]:
+    """``x, y, z`` and the orientation columns of a CSV in ``parametrisation``: the ones
+    [`read_trajectory`][gsp_jax.read_trajectory] reads (`ORIENTATION_COLUMNS`), or for Z-Y-X ``yaw,
+    pitch, roll`` (which it reads back as roll-pitch-yaw: the same rotation) and for a matrix ``r11,
+    r12, ..., r33`` (row by row; written, not read)."""
+    check_parametrisation(parametrisation)
+    names = ORIENTATION_COLUMNS.get(parametrisation) or _WRITTEN_COLUMNS[parametrisation]
+    return ("x", "y", "z", *names)
+
+
+#: The optional rate columns of a trajectory CSV: each pose column's name with this suffix,
+#: for its velocity and its acceleration.
+RATE_SUFFIXES = {"velocities": "_dot", "accelerations": "_ddot"}
+#: Largest ``|‖q‖ - 1|`` of a logged quaternion: a unit quaternion printed to 3 decimals is
+#: within 2e-3; a column that is not a quaternion at all is far outside.
+QUATERNION_NORM_TOLERANCE = 0.02
+#: Orientation coordinates that tilt the plate (the others turn it about z).
+TILT_COORDINATES = ("theta", "roll", "pitch", "rx", "ry")
+#: Largest |theta| (rad) not suspected of being degrees read as radians. A Gough–Stewart
+#: platform tilts its plate by at most ~60° (1.05 rad) before legs hit their stroke or
+#: joint limits or the platform nears singularity; past 90° the plate would face sideways.
+#: 1.6 rad (92°) is therefore beyond any real tilt, while a tilt logged in degrees exceeds it
+#: as soon as it reaches 1.6°. psi and phi (turns about z) legitimately reach ±π, so they are
+#: judged only against 2π (roll and pitch are tilts, yaw a turn about z; likewise the
+#: rotation vector's rx, ry and rz).
+MAX_PLAUSIBLE_TILT = 1.6
+
+
+class Spline(NamedTuple):
+    """A C² cubic spline: knots ``(n,)``, values and slopes (derivatives) at them ``(n, d)``."""
+
+    knots: Array
+    values: Array
+    slopes: Array
+
+
+def fit_spline(
+    knots,
+    values,
+    *,
+    boundary: Literal["clamped", "natural"] = "clamped",
+    end_velocities=None,
+) -> Spline:
+    """The C² cubic spline through ``values`` (shape ``(n, d)``) at strictly increasing
+    ``knots`` (shape ``(n,)``, n >= 2).
+
+    Args:
+        knots: times, s.
+        values: one row per knot (e.g. poses ``(n, 6)``, metres and radians).
+        boundary: ``"clamped"`` (end velocities given, default zero) or ``"natural"``.
+        end_velocities: ``(2, d)`` start and end velocities for ``"clamped"`` (default zeros).
+    """
+    knots, values = jnp.asarray(knots), jnp.asarray(values)
+    _check_knots(knots, values)
+    if boundary not in ("clamped", "natural"):
+        raise ValueError(f"boundary: expected 'clamped' or 'natural', got {boundary!r}")
+    ends = jnp.zeros((2, values.shape[1]), values.dtype)
+    if end_velocities is not None:
+        ends = jnp.asarray(end_velocities, values.dtype)
+    return _fit(knots, values, ends, boundary)
+
+
+@partial(jax.jit, static_argnums=3)
+def _fit(knots, values, ends, boundary: str) -> Spline:
+    # Compiled: eagerly, a long log's every intermediate would be an array of its own.
+    h = jnp.diff(knots)
+    secant = jnp.diff(values, axis=0) / h[:, None]
+    # Continuity of the second derivative at the interior knots (tridiagonal in the slopes):
+    # h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i s_{i-1} + h_{i-1} s_i).
+    one, zero = jnp.ones(1, h.dtype), jnp.zeros(1, h.dtype)
+    interior_rhs = 3 * (h[1:, None] * secant[:-1] + h[:-1, None] * secant[1:])
+    if boundary == "clamped":
+        diag = jnp.concatenate([one, 2 * (h[:-1] + h[1:]), one])
+        lower = jnp.concatenate([zero, h[1:], zero])  # lower[i] multiplies m_{i-1}
+        upper = jnp.concatenate([zero, h[:-1], zero])  # upper[i] multiplies m_{i+1}
+        rhs = jnp.concatenate([ends[:1], interior_rhs, ends[1:]])
+    else:
+        diag = jnp.concatenate([2 * one, 2 * (h[:-1] + h[1:]), 2 * one])
+        lower = jnp.concatenate([zero, h[1:], one])
+        upper = jnp.concatenate([one, h[:-1], zero])
+        rhs = jnp.concatenate([3 * secant[:1], interior_rhs, 3 * secant[-1:]])
+    slopes = jax.lax.linalg.tridiagonal_solve(lower, diag, upper, rhs)
+    return Spline(knots, values, slopes)
+
+
+def _check_knots(knots, values) -> None:
+    if knots.ndim != 1 or knots.shape[0] < 2:
+        raise ValueError(f"knots: expected shape (n,) with n >= 2, got {knots.shape}")
+    if values.ndim != 2 or values.shape[0] != knots.shape[0]:
+        raise ValueError(
+            f"values: expected shape ({knots.shape[0]}, d) to match the knots, got {values.shape}"
+        )
+    if isinstance(knots, jax.core.Tracer) or isinstance(values, jax.core.Tracer):
+        return
+    if not (np.all(np.isfinite(np.asarray(knots))) and np.all(np.isfinite(np.asarray(values)))):
+        raise ValueError("knots or values contain NaN or inf")
+    steps = np.diff(np.asarray(knots))
+    if np.any(steps <= 0):
+        bad = int(np.flatnonzero(steps <= 0)[0])
+        raise ValueError(
+            f"knots: times must increase strictly; row {bad + 1} (t = {float(knots[bad + 1])}) "
+            f"does not follow row {bad} (t = {float(knots[bad])})"
+        )
+
+
+def evaluate_spline(spline: Spline, t) -> tuple[Array, Array, Array]:
+    """Value, first and second derivative of the spline at one time ``t``.
+
+    Outside ``[knots[0], knots[-1]]`` the end cubic is extended.
+    """
+    knots, y, m = spline
+    t = jnp.asarray(t, knots.dtype)
+    k = jnp.clip(jnp.searchsorted(knots, t, side="right") - 1, 0, knots.shape[0] - 2)
+    h = knots[k + 1] - knots[k]
+    s = (t - knots[k]) / h
+    y0, y1, m0, m1 = y[k], y[k + 1], m[k] * h, m[k + 1] * h
+    s2, s3 = s * s, s * s * s
+    value = (
+        (2 * s3 - 3 * s2 + 1) * y0
+        + (s3 - 2 * s2 + s) * m0
+        + (3 * s2 - 2 * s3) * y1
+        + (s3 - s2) * m1
+    )
+    d1 = (
+        (6 * s2 - 6 * s) * y0
+        + (3 * s2 - 4 * s + 1) * m0
+        + (6 * s - 6 * s2) * y1
+        + (3 * s2 - 2 * s) * m1
+    )
+    d2 = (12 * s - 6) * y0 + (6 * s - 4) * m0 + (6 - 12 * s) * y1 + (6 * s - 2) * m1
+    return value, d1 / h, d2 / (h * h)
+
+
+def sample_spline(spline: Spline, times) -> tuple[Array, Array, Array]:
+    """[`evaluate_spline`][gsp_jax.evaluate_spline] at many times ``(N,)``.
+
+    Returns:
+        values, velocities and accelerations, each ``(N, d)``.
+    """
+    return _sample(spline, jnp.asarray(times, spline.knots.dtype))
+
+
+@jax.jit
+def _sample(spline: Spline, times):
+    return jax.vmap(evaluate_spline, (None, 0))(spline, times)
+
+
+def dense_times(spline: Spline, samples_per_interval: int = 50) -> Array:
+    """Times covering every knot interval with ``samples_per_interval`` steps, knots included.
+
+    Raises ``ValueError`` unless ``samples_per_interval`` is an integer >= 1: with 0 or fewer
+    only the last knot would be returned and a dense check would pass unseen trouble.
+    """
+    return _dense_times(spline.knots, check_count("samples_per_interval", samples_per_interval))
+
+
+@partial(jax.jit, static_argnums=1)
+def _dense_times(knots, n: int):
+    # Compiled, so that the times of a long log are written once, without temporaries.
+    frac = jnp.arange(n, dtype=knots.dtype) / n
+    inner = knots[:-1, None] + jnp.diff(knots)[:, None] * frac[None, :]
+    return jnp.concatenate([inner.ravel(), knots[-1:]])
+
+
+def paper_track(duration: float = 5.0, dtype=None) -> Spline:
+    """The paper's six track points (Table 1) at equal times over ``duration`` seconds, rest to
+    rest (clamped). The paper gives no times; this is a built-in example, not its motion."""
+    poses = paper_poses(dtype)
+    return fit_spline(jnp.linspace(0.0, duration, 6, dtype=poses.dtype), poses)
+
+
+class TrajectoryLog(NamedTuple):
+    """A trajectory CSV as read by [`read_trajectory`][gsp_jax.read_trajectory].
+
+    Attributes:
+        times: ``(n,)`` s.
+        poses: ``(n, m)``: ``x, y, z`` (m) and the orientation coordinates in the file's
+            ``parametrisation`` (radians, converted from degrees if asked).
+        velocities, accelerations: the logged rates of those coordinates ``(n, m)``, or None
+            where the file has no such columns.
+        parametrisation: ``"zxz"``, ``"xyz"``, ``"quaternion"`` or ``"rotvec"``, from the
+            header.
+        columns: the pose's column names in the order of ``poses``.
+    """
+
+    times: np.ndarray
+    poses: np.ndarray
+    velocities: np.ndarray | None
+    accelerations: np.ndarray | None
+    parametrisation: str
+    columns: tuple[str, ...]
+
+
+def _read_table(path, *, degrees: bool, rates: bool) -> TrajectoryLog:
+    """The one reader behind the trajectory readers. Rows are numbered as lines of the file
+    (the header is row 1)."""
+    path = Path(path)
+    try:
+        # utf-8-sig: Excel's "CSV UTF-8" export starts with a byte-order mark, which would
+        # otherwise become part of the first column's name.
+        with path.open(newline="", encoding="utf-8-sig") as f:
+            reader = csv.reader(f)
+            header = [h.strip() for h in next(reader, [])]
+            parametrisation, names, groups = _columns(path, header, rates)
+            if degrees and parametrisation == "quaternion":
+                raise ValueError(f"{path}: degrees: a quaternion log has no angles to convert")
+            data, lines = read_rows(path, reader, header, names)
+    except (OSError, UnicodeDecodeError, csv.Error) as err:
+        raise ValueError(f"{path}: cannot read ({err})") from None
+    if len(data) < 2:
+        raise ValueError(f"{path}: need at least two rows of data, got {len(data)}")
+    bad = np.argwhere(~np.isfinite(data))
+    if len(bad):
+        r, j = bad[0]
+        raise ValueError(f"{path}: row {lines[r]}, column {names[j]}: NaN or inf")
+    steps = np.diff(data[:, 0])
+    if np.any(steps <= 0):
+        r = int(np.flatnonzero(steps <= 0)[0]) + 1
+        kind = "repeated" if steps[r - 1] == 0 else "decreasing"
+        raise ValueError(
+            f"{path}: row {lines[r]}: time {data[r, 0]} is {kind} (times must increase strictly)"
+        )
+    size = 3 + len(ORIENTATION_COLUMNS[parametrisation])
+    poses = data[:, 1 : 1 + size]
+    if parametrisation == "quaternion":
+        check_unit(path, poses[:, 3:], lines)
+    elif not degrees:
+        suspect_degrees(path, poses[:, 3:], names[4 : 1 + size])
+    blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_SUFFIXES]
+    if degrees:  # angles, angular rates and accelerations: degrees to radians
+        blocks = [
+            b if b is None else np.column_stack([b[:, :3], np.deg2rad(b[:, 3:])]) for b in blocks
+        ]
+    return TrajectoryLog(data[:, 0], *blocks, parametrisation, tuple(names[1 : 1 + size]))
+
+
+def _columns(path: Path, header: list[str], rates: bool) -> tuple[str, list[str], dict]:
+    """The file's parametrisation, the columns to read in order (the pose's, then the rate
+    groups present), and the slice of each rate group among them; ``ValueError`` for a
+    repeated, missing or partial column, or orientation columns of two parametrisations."""
+    repeated = sorted({h for h in header if h and header.count(h) > 1})
+    if repeated:
+        raise ValueError(
+            f"{path}: column(s) {', '.join(repeated)} appear more than once in the header; "
+            "which one holds the data is ambiguous"
+        )
+    named = [k for k, cols in ORIENTATION_COLUMNS.items() if any(c in header for c in cols)]
+    if len(named) > 1:
+        found = [c for k in named for c in ORIENTATION_COLUMNS[k] if c in header]
+        raise ValueError(
+            f"{path}: orientation columns of {len(named)} parametrisations ({', '.join(found)}): "
+            "a mixture is ambiguous; keep one set of "
+            + " | ".join(", ".join(c) for c in ORIENTATION_COLUMNS.values())
+        )
+    parametrisation = named[0] if named else "zxz"
+    pose = ("t", "x", "y", "z", *ORIENTATION_COLUMNS[parametrisation])
+    missing = [c for c in pose if c not in header]
+    if missing:
+        options = (
+            ""
+            if named
+            else (
+                "; the orientation is one of "
+                + " | ".join(", ".join(c) for c in ORIENTATION_COLUMNS.values())
+            )
+        )
+        raise ValueError(
+            f"{path}: missing column(s) {', '.join(missing)}; header is {header}{options}"
+        )
+    names = list(pose)
+    groups = {}
+    for group, suffix in RATE_SUFFIXES.items() if rates else ():
+        columns = [f"{c}{suffix}" for c in pose[1:]]
+        present = [c for c in columns if c in header]
+        if present and len(present) < len(columns):
+            absent = [c for c in columns if c not in header]
+            raise ValueError(
+                f"{path}: the {group} columns come all {len(columns)} or none: "
+                f"{', '.join(present)} given, missing column(s) {', '.join(absent)}"
+            )
+        if present:
+            groups[group] = slice(len(names), len(names) + len(columns))
+            names += columns
+    return parametrisation, names, groups
+
+
+def check_unit(path: Path, quaternions: np.ndarray, lines: np.ndarray) -> None:
+    """``ValueError`` naming the first row whose quaternion is not of unit norm."""
+    error = np.abs(np.linalg.norm(quaternions, axis=1) - 1)
+    if np.any(error > QUATERNION_NORM_TOLERANCE):
+        r = int(np.argmax(error > QUATERNION_NORM_TOLERANCE))
+        raise ValueError(
+            f"{path}: row {lines[r]}: quaternion (qw, qx, qy, qz) of norm "
+            f"{np.linalg.norm(quaternions[r]):.4g}, not a unit quaternion (tolerance "
+            f"{QUATERNION_NORM_TOLERANCE:g})"
+        )
+
+
+#: Rows converted per block while reading: the cells of a block are the only strings held.
+READ_BLOCK = 1 << 16
+
+
+def read_rows(path: Path, reader, header, names) -> tuple[np.ndarray, np.ndarray]:
+    """The numbers of the named columns in every non-blank row, ``(rows, len(names))``, and
+    each row's line in the file; converted block by block, so that memory holds floats rather
+    than a million rows of strings. ``ValueError`` naming the row and column otherwise."""
+    index = [header.index(c) for c in names]
+    blocks, line_blocks = [], []
+    block, block_lines = np.empty((READ_BLOCK, len(names))), np.empty(READ_BLOCK, np.int64)
+    filled = 0
+    for row in reader:
+        if not any(c.strip() for c in row):
+            continue
+        line = reader.line_num
+        if any(cell.strip() for cell in row[len(header) :]):
+            raise ValueError(
+                f"{path}: row {line}: {len(row)} cells but the header names {len(header)} "
+                "columns (cells without a column name: a comma too many, or one missing in "
+                "the header?)"
+            )
+        for j, col in enumerate(index):
+            try:
+                block[filled, j] = float(row[col])
+            except (ValueError, IndexError):
+                cell = row[col] if col < len(row) else "(missing)"
+                raise ValueError(
+                    f"{path}: row {line}, column {names[j]}: not a number: {cell!r}"
+                ) from None
+        block_lines[filled] = line
+        filled += 1
+        if filled == READ_BLOCK:
+            blocks.append(block)
+            line_blocks.append(block_lines)
+            block, block_lines = np.empty_like(block), np.empty_like(block_lines)
+            filled = 0
+    blocks.append(block[:filled])
+    line_blocks.append(block_lines[:filled])
+    return np.concatenate(blocks), np.concatenate(line_blocks)
+
+
+def suspect_degrees(path: Path, angles: np.ndarray, names) -> None:
+    """Warn when angles declared radians look like degrees: a tilt (theta, roll, pitch, rx,
+    ry) beyond any real tilt ([`MAX_PLAUSIBLE_TILT`][gsp_jax.MAX_PLAUSIBLE_TILT]) or a turn about z
+    beyond a full turn."""
+    peaks = np.abs(angles).max(axis=0)
+    tilts = TILT_COORDINATES
+    limits = np.array([MAX_PLAUSIBLE_TILT if n in tilts else 2 * np.pi for n in names])
+    if not np.any(peaks > limits):
+        return
+    j = int(np.argmax(peaks / limits))
+    name, peak = names[j], float(peaks[j])
+    why = "a full turn" if names[j] not in tilts else f"any real tilt ({MAX_PLAUSIBLE_TILT:g} rad)"
+    if peaks.max() <= 360:
+        advice = "were they degrees? use --degrees / degrees=True"
+    else:
+        advice = "beyond +-360 they are not degrees either: check the angle columns' units"
+    warnings.warn(
+        f"{path}: angles read as radians, and {name} reaches {peak:.3g} rad "
+        f"({np.rad2deg(peak):.0f} deg), beyond {why}: {advice}",
+        UserWarning,
+        stacklevel=4,
+    )
+
+
+def read_trajectory(path, *, degrees: bool = False) -> TrajectoryLog:
+    """Read a trajectory CSV with a header row: ``t, x, y, z`` and the orientation in one
+    parametrisation, read from the header: ``psi, theta, phi`` (the paper's Z-X-Z, "zxz"),
+    ``roll, pitch, yaw`` (about the fixed X, Y, Z axes, "xyz"), ``qw, qx, qy, qz`` (a unit
+    quaternion) or ``rx, ry, rz`` (a rotation vector). A header naming two sets is refused.
+
+    Optional rate columns, each group all or none: the velocities ``x_dot, ..., <c>_dot`` and
+    accelerations ``x_ddot, ..., <c>_ddot`` of the same coordinates (their time derivatives,
+    not the angular velocity), logged ones to use instead of a spline's derivatives.
+
+    Angles (and their rates) in radians, or degrees with ``degrees=True`` (converted to
+    radians; refused for quaternions). Columns may come in any order; extra columns are
+    ignored; a UTF-8 byte-order mark (Excel) is accepted. Raises ``ValueError`` naming the
+    file, the row (its line in the file) or the column for a missing or repeated column, a
+    non-number, NaN, a row with more cells than the header names, times that do not increase
+    strictly or a quaternion whose norm is not 1 (within
+    [`QUATERNION_NORM_TOLERANCE`][gsp_jax.QUATERNION_NORM_TOLERANCE]). Warns when radians were
+    declared but the angles look like degrees (a tilt beyond
+    [`MAX_PLAUSIBLE_TILT`][gsp_jax.MAX_PLAUSIBLE_TILT] or a turn beyond 2π).
+
+    Returns:
+        a [`TrajectoryLog`][gsp_jax.TrajectoryLog]; pass its ``parametrisation`` on to
+        [`trajectory_forces`][gsp_jax.trajectory_forces] or
+        [`force_analysis`][gsp_jax.force_analysis].
+    """
+    return _read_table(path, degrees=degrees, rates=True)
+
+
+def _zxz_only(log: TrajectoryLog, path, reader: str) -> TrajectoryLog:
+    if log.parametrisation != "zxz":
+        raise ValueError(
+            f"{path}: its orientation columns ({', '.join(log.columns[3:])}) are not the "
+            f"paper's psi, theta, phi, which {reader} returns; read it with "
+            "gsp_jax.read_trajectory, whose result names its parametrisation"
+        )
+    return log
+
+
+def read_trajectory_csv(path, *, degrees: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Read ``t, x, y, z, psi, theta, phi`` from a CSV file with a header row.
+
+    Angles are in radians, or degrees with ``degrees=True`` (converted to radians). Columns may
+    come in any order; extra columns are ignored (the rate columns too: see
+    [`read_trajectory_rates`][gsp_jax.read_trajectory_rates]); a UTF-8 byte-order mark (Excel) is
+    accepted. Raises ``ValueError`` naming the file, the row (its line in the file) or the column
+    for a missing or repeated column, a non-number, NaN, a row with more cells than the header
+    names, or times that do not increase strictly. Warns when radians were declared but the angles
+    look like degrees: theta beyond 1.6 rad (no platform tilts that far; see
+    [`MAX_PLAUSIBLE_TILT`][gsp_jax.MAX_PLAUSIBLE_TILT]) or psi/phi beyond 2π.
+
+    Files in another parametrisation (``roll, pitch, yaw``, ...) raise ``ValueError``: read
+    them with [`read_trajectory`][gsp_jax.read_trajectory].
+
+    Returns:
+        ``(t, poses)``: shapes ``(n,)`` and ``(n, 6)``, seconds, metres and radians.
+    """
+    log = _read_table(path, degrees=degrees, rates=False)
+    return _zxz_only(log, path, "read_trajectory_csv")[:2]
+
+
+def read_trajectory_rates(path, *, degrees: bool = False):
+    """[`read_trajectory_csv`][gsp_jax.read_trajectory_csv] with the optional rate columns:
+    velocities ``x_dot, y_dot, z_dot, psi_dot, theta_dot, phi_dot`` and accelerations ``x_ddot, ...,
+    phi_ddot``.
+
+    Each group comes all six or none (a partial group raises ``ValueError`` naming the missing
+    columns); they are the rates of the pose coordinates (Euler-angle rates, not the angular
+    velocity), m/s and rad/s (m/s², rad/s²), or degrees/s and degrees/s² with ``degrees=True``
+    (converted to radians like the angles). Given rates are measured ones, to be used instead
+    of a spline's derivatives of the poses.
+
+    Returns:
+        ``(t, poses, velocities, accelerations)``: ``(n,)``, ``(n, 6)`` and ``(n, 6)`` or None
+        where the file has no such columns; seconds, metres and radians. Z-X-Z files only,
+        like [`read_trajectory_csv`][gsp_jax.read_trajectory_csv].
+    """
+    return _zxz_only(_read_table(path, degrees=degrees, rates=True), path, "read_trajectory_rates")[
+        :4
+    ]
+
+
+def trajectory_from_csv(path, *, degrees: bool = False) -> Spline:
+    """A natural C² spline through the samples of a trajectory CSV.
+
+    See [`read_trajectory_csv`][gsp_jax.read_trajectory_csv] for the format and the checks (Z-X-Z
+    files; another parametrisation: ``fit_spline`` of [`read_trajectory`][gsp_jax.read_trajectory]'s
+    poses, in its
+        coordinates).
+    """
+    t, poses = read_trajectory_csv(path, degrees=degrees)
+    return fit_spline(t, poses, boundary="natural")
