@@ -4,8 +4,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _reference import CENTER, random_platform
 from jax.test_util import check_grads
+from reference import CENTER, random_platform
 
 import gsp_jax
 from gsp_jax import actuator_forces, actuator_forces_batch, force_analysis

@@ -4,7 +4,7 @@ the joints dissipate, computed here from the motion alone."""
 import jax
 import jax.numpy as jnp
 import numpy as np
-from _reference import CENTER, random_platform
+from reference import CENTER, random_platform
 
 import gsp_jax
 

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from _reference import build_fields
+from reference import build_fields
 
 import gsp_jax
 from gsp_jax import write_platform_json, write_workspace_csv

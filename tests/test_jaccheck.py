@@ -3,7 +3,7 @@
 import jax
 import numpy as np
 import pytest
-from _reference import random_poses
+from reference import random_poses
 from scipy.spatial.transform import Rotation
 
 import gsp_jax

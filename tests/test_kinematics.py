@@ -6,7 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _reference import CENTER, random_platform, random_poses
+from reference import CENTER, random_platform, random_poses
 
 import gsp_jax
 from gsp_jax import (

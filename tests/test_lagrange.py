@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _reference import random_platform, random_poses
+from reference import random_platform, random_poses
 
 import gsp_jax
 

@@ -5,7 +5,7 @@ transverse terms matter."""
 import jax
 import jax.numpy as jnp
 import numpy as np
-from _reference import random_platform, random_poses
+from reference import random_platform, random_poses
 
 import gsp_jax
 

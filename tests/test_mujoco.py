@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
-from _reference import random_platform
+from reference import random_platform
 
 import gsp_jax
 
@@ -24,7 +24,7 @@ DT = 1e-4
 HORIZON = 0.5
 
 
-def _trajectory(t):
+def planned_pose(t):
     center = jnp.array([0.1, -0.1, 2.2, 0.2, 0.3, -0.1])
     amplitude = jnp.array([0.05, 0.04, 0.06, 0.1, 0.08, 0.12])
     return center + amplitude * jnp.sin(jnp.array([3.0, 4.0, 5.0, 3.5, 4.5, 2.5]) * t)
@@ -32,9 +32,9 @@ def _trajectory(t):
 
 def _states(t):
     return (
-        jax.vmap(_trajectory)(t),
-        jax.vmap(jax.jacfwd(_trajectory))(t),
-        jax.vmap(jax.jacfwd(jax.jacfwd(_trajectory)))(t),
+        jax.vmap(planned_pose)(t),
+        jax.vmap(jax.jacfwd(planned_pose))(t),
+        jax.vmap(jax.jacfwd(jax.jacfwd(planned_pose)))(t),
     )
 
 
@@ -66,7 +66,7 @@ def _leg_wrench(platform, qpos, Q):
     return np.concatenate([Q @ u, np.sum(np.cross(arms_from_com, Q[:, None] * u), axis=0)])
 
 
-def _set_state(data, rho, rho_dot):
+def set_state(data, rho, rho_dot):
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, np.asarray(gsp_jax.rotation_matrix(rho[3:])).ravel())
     omega_body = gsp_jax.motion_from_euler(rho, rho_dot, jnp.zeros(6)).omega_body
@@ -81,14 +81,14 @@ def _simulate(platform, forces_on_half_steps):
     data = mujoco.MjData(model)
     body = model.body("platform").id
     rho, rho_dot, _ = _states(jnp.zeros(1))
-    _set_state(data, rho[0], rho_dot[0])
+    set_state(data, rho[0], rho_dot[0])
 
     def control(m, d):
         Q = forces_on_half_steps[int(round(d.time / (DT / 2)))]
         d.xfrc_applied[body] = _leg_wrench(platform, d.qpos, Q)
 
     steps = int(round(HORIZON / DT))
-    planned = np.asarray(jax.vmap(_trajectory)(np.arange(1, steps + 1) * DT))[:, :3]
+    planned = np.asarray(jax.vmap(planned_pose)(np.arange(1, steps + 1) * DT))[:, :3]
     drift = 0.0
     mujoco.set_mjcb_control(control)
     try:
@@ -129,7 +129,7 @@ def test_mujoco_accelerations_match_the_plan(planned):
     rho, rho_dot, rho_ddot = _states(t)
     Q = np.asarray(gsp_jax.actuator_forces_batch(platform, rho, rho_dot, rho_ddot))
     for i in range(len(t)):
-        _set_state(data, rho[i], rho_dot[i])
+        set_state(data, rho[i], rho_dot[i])
         data.xfrc_applied[body] = _leg_wrench(platform, data.qpos, Q[i])
         mujoco.mj_forward(model, data)
         motion = gsp_jax.motion_from_euler(rho[i], rho_dot[i], rho_ddot[i])

@@ -19,8 +19,8 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
-from _reference import random_platform
-from test_mujoco import _set_state, _trajectory
+from reference import random_platform
+from test_mujoco import planned_pose, set_state
 
 import gsp_jax
 
@@ -133,7 +133,7 @@ def _set_closed_state(model, data, platform, rho_of_t, t):
     rho_dot = jax.jacfwd(rho_of_t)(t)
     rho_ddot = jax.jacfwd(jax.jacfwd(rho_of_t))(t)
     u, q, u_dot, q_dot, u_ddot, q_ddot = _leg_rates(platform, rho_of_t, t)
-    _set_state(data, rho, rho_dot)  # the free joint: qpos[:7], qvel[:6]
+    set_state(data, rho, rho_dot)  # the free joint: qpos[:7], qvel[:6]
     qacc = np.zeros(model.nv)
     motion = gsp_jax.motion_from_euler(rho, rho_dot, rho_ddot)
     qacc[:6] = np.concatenate([motion.acceleration, motion.epsilon_body])
@@ -182,9 +182,9 @@ def _mujoco_slide_forces(model, data):
 def _simulate(platform, legs, forces_on_half_steps):
     """MuJoCo's RK4 run of the closed chain from the planned state at t = 0 under slide forces
     tabulated every DT/2 (the stage times). Returns the platform's qpos after every step."""
-    model = _model(platform, legs, _trajectory(jnp.zeros(())), dt=DT)
+    model = _model(platform, legs, planned_pose(jnp.zeros(())), dt=DT)
     data = mujoco.MjData(model)
-    _set_closed_state(model, data, platform, _trajectory, jnp.zeros(()))
+    _set_closed_state(model, data, platform, planned_pose, jnp.zeros(()))
 
     def control(m, d):
         d.ctrl[:] = forces_on_half_steps[int(round(d.time / (DT / 2)))]
@@ -210,9 +210,9 @@ def _rotations(quaternions):
 def _forces_along_plan(platform, legs):
     def forces(t):
         r, rd, rdd = (
-            _trajectory(t),
-            jax.jacfwd(_trajectory)(t),
-            jax.jacfwd(jax.jacfwd(_trajectory))(t),
+            planned_pose(t),
+            jax.jacfwd(planned_pose)(t),
+            jax.jacfwd(jax.jacfwd(planned_pose))(t),
         )
         return gsp_jax.actuator_forces(platform, r, rd, rdd, legs=legs)
 
@@ -232,9 +232,9 @@ def chain():
 def test_mujoco_inverse_dynamics_with_legs(chain, t):
     platform, legs, _, _ = chain
     t = jnp.asarray(t)
-    model = _model(platform, legs, _trajectory(t))
+    model = _model(platform, legs, planned_pose(t))
     data = mujoco.MjData(model)
-    rho, rho_dot, rho_ddot = _set_closed_state(model, data, platform, _trajectory, t)
+    rho, rho_dot, rho_ddot = _set_closed_state(model, data, platform, planned_pose, t)
     # The state closes the loops: the pistons' tips move with the platform's anchors.
     closure = _closure_jacobians(model, data)
     assert np.max(np.abs(closure @ data.qvel)) < 1e-12
@@ -250,7 +250,7 @@ def test_mujoco_inverse_dynamics_with_legs(chain, t):
 
 def test_planned_forces_drive_the_mujoco_chain_along_the_plan(chain):
     platform, legs, with_legs, legless = chain
-    planned = np.asarray(jax.vmap(_trajectory)(jnp.asarray(np.arange(1, STEPS + 1) * DT)))[:, :3]
+    planned = np.asarray(jax.vmap(planned_pose)(jnp.asarray(np.arange(1, STEPS + 1) * DT)))[:, :3]
 
     def drift(forces):
         return np.max(np.linalg.norm(_simulate(platform, legs, forces)[:, :3] - planned, axis=1))
@@ -267,15 +267,15 @@ def test_forward_dynamics_with_legs_matches_mujoco(chain):
     t0 = jnp.zeros(())
     _, rho, _ = gsp_jax.forward_dynamics(
         platform,
-        _trajectory(t0),
-        jax.jacfwd(_trajectory)(t0),
+        planned_pose(t0),
+        jax.jacfwd(planned_pose)(t0),
         _forces_along_plan(platform, None),
         dt=DT,
         steps=STEPS,
         legs=legs,
     )
     rho = np.asarray(rho[1:])
-    planned = np.asarray(jax.vmap(_trajectory)(jnp.asarray(np.arange(1, STEPS + 1) * DT)))
+    planned = np.asarray(jax.vmap(planned_pose)(jnp.asarray(np.arange(1, STEPS + 1) * DT)))
     assert np.max(np.abs(rho[:, :3] - planned[:, :3])) > 0.05  # far from the plan
     np.testing.assert_allclose(rho[:, :3], mujoco_qpos[:, :3], rtol=0, atol=1e-9)
     rotations = np.asarray(jax.vmap(gsp_jax.rotation_matrix)(rho[:, 3:]))
@@ -287,9 +287,9 @@ def test_mujoco_slide_damping_is_the_viscous_friction(chain):
     platform, legs, _, _ = chain
     damping = np.array([150.0, 300.0, 80.0, 220.0, 120.0, 260.0])
     t = jnp.asarray(0.37)
-    model = _model(platform, legs, _trajectory(t), damping=damping)
+    model = _model(platform, legs, planned_pose(t), damping=damping)
     data = mujoco.MjData(model)
-    rho, rho_dot, rho_ddot = _set_closed_state(model, data, platform, _trajectory, t)
+    rho, rho_dot, rho_ddot = _set_closed_state(model, data, platform, planned_pose, t)
     Q_mujoco, _ = _mujoco_slide_forces(model, data)
     friction = gsp_jax.JointFriction(viscous=damping)
     Q = np.asarray(

@@ -6,7 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _reference import world_rates
+from reference import world_rates
 from scipy.spatial.transform import Rotation
 
 import gsp_jax

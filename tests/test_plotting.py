@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 import gsp_jax
 from gsp_jax import plotting
-from gsp_jax.plotting import _condition_scale, _force_scale
+from gsp_jax.internal import condition_scale, force_scale
 
 T = np.linspace(0.0, 4.0, 81)
 #: Forces of a desktop machine: a narrow positive range, N, ``(81, 6)``.
@@ -75,13 +75,13 @@ def _tick_labels(axis) -> list[str]:
     ],
 )
 def test_force_scale(values, scale):
-    assert _force_scale(values) == scale
+    assert force_scale(values) == scale
 
 
 def test_condition_scale():
-    assert _condition_scale(LOW_CONDITION) == "linear"
-    assert _condition_scale(np.array([24.0, 1e3, 6e8])) == "log"
-    assert _condition_scale(np.array([3.0, 3.0])) == "linear"
+    assert condition_scale(LOW_CONDITION) == "linear"
+    assert condition_scale(np.array([24.0, 1e3, 6e8])) == "log"
+    assert condition_scale(np.array([3.0, 3.0])) == "linear"
 
 
 def test_narrow_forces_get_linear_axes_with_plain_ticks_and_no_threshold_stretch():

@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _reference import build_fields
+from reference import build_fields
 from scipy.spatial.transform import Rotation
 
 import gsp_jax

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import jax.monitoring
 import numpy as np
 import pytest
-from _reference import build_fields
+from reference import build_fields
 
 import gsp_jax
 from gsp_jax import cli

@@ -4,7 +4,7 @@ summary, the warnings of a logged trajectory's dense check, and the design compa
 import dataclasses
 
 import numpy as np
-from _reference import build_fields
+from reference import build_fields
 
 import gsp_jax
 

@@ -4,7 +4,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _reference import random_platform
+from reference import random_platform
 
 import gsp_jax
 

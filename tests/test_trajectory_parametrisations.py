@@ -7,7 +7,7 @@ import json
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _reference import world_rates
+from reference import world_rates
 from scipy.spatial.transform import Rotation
 
 import gsp_jax

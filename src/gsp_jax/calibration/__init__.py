@@ -1,18 +1,18 @@
 """Calibration of the kinematic parameters, its planning, and tolerance analysis."""
 
-from ._calibration import OBSERVABILITY_INDICES as OBSERVABILITY_INDICES
-from ._calibration import RANK_RTOL as RANK_RTOL
-from ._calibration import SUSPECT_SIGMA as SUSPECT_SIGMA
-from ._calibration import CalibrationResult as CalibrationResult
-from ._calibration import calibrate as calibrate
-from ._calibration import calibration_parameter_names as calibration_parameter_names
-from ._calibration import observability_indices as observability_indices
+from ._identifiability import observability_indices as observability_indices
 from ._measurements import Measurements as Measurements
 from ._measurements import read_measurements as read_measurements
 from ._measurements import write_poses_csv as write_poses_csv
+from ._model import OBSERVABILITY_INDICES as OBSERVABILITY_INDICES
+from ._model import RANK_RTOL as RANK_RTOL
+from ._model import SUSPECT_SIGMA as SUSPECT_SIGMA
+from ._model import calibration_parameter_names as calibration_parameter_names
 from ._plan import CalibrationPlan as CalibrationPlan
 from ._plan import mid_stroke_pose as mid_stroke_pose
 from ._plan import plan_calibration as plan_calibration
+from ._result import CalibrationResult as CalibrationResult
+from ._solver import calibrate as calibrate
 from ._tolerance import MonteCarloErrors as MonteCarloErrors
 from ._tolerance import ToleranceMap as ToleranceMap
 from ._tolerance import default_tolerance_grid as default_tolerance_grid

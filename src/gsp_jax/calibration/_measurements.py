@@ -13,8 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..io._io import replacing
-from ..trajectories._trajectory import (
+from ..io._atomic import replacing
+from ..trajectories._csv import (
     ORIENTATION_COLUMNS,
     check_unit,
     pose_columns,

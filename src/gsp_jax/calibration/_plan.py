@@ -32,13 +32,8 @@ from ..poses._parametrisations import (
     rotation_from_coordinates,
 )
 from ..sweeps._sweeps import workspace_map
-from ._calibration import (
-    OBSERVABILITY_INDICES,
-    CalibrationModel,
-    gauge_basis,
-    observability_indices,
-    pose_jacobians,
-)
+from ._identifiability import gauge_basis, observability_indices
+from ._model import OBSERVABILITY_INDICES, CalibrationModel, pose_jacobians
 
 #: Default half-width of the candidates' box in x, y and z, as a fraction of the platform's
 #: characteristic length (the RMS radius of its anchors): the stroke and joint limits, not

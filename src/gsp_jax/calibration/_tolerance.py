@@ -48,7 +48,7 @@ from ..kinematics._kinematics import (
 )
 from ..platform._platform import Platform, leg_readings
 from ..poses._parametrisations import Parametrisation, coordinates_from_rotation, pose_size
-from ._calibration import corrected_platform
+from ._model import corrected_platform
 from ._plan import TRANSLATION_SHARE, mid_stroke_pose
 
 

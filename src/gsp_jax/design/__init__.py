@@ -14,12 +14,12 @@ from ._layouts import layout_platform as layout_platform
 from ._layouts import semi_regular_platform as semi_regular_platform
 from ._objective import DesignObjective as DesignObjective
 from ._objective import DesignProblem as DesignProblem
-from ._objective import DesignTerms as DesignTerms
-from ._objective import design_objective as design_objective
 from ._objective import design_problem as design_problem
-from ._objective import design_terms as design_terms
-from ._objective import evaluate_design as evaluate_design
 from ._objective import smooth_max as smooth_max
 from ._report import check_designs as check_designs
 from ._report import design_summary as design_summary
 from ._report import format_design_comparison as format_design_comparison
+from ._terms import DesignTerms as DesignTerms
+from ._terms import design_objective as design_objective
+from ._terms import design_terms as design_terms
+from ._terms import evaluate_design as evaluate_design

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..kinematics._buildability import anchor_turns, limits_given
 from ..platform._platform import Platform
-from ._objective import pair_distances_sq
+from ._terms import pair_distances_sq
 
 if TYPE_CHECKING:
     from .. import DesignObjective

@@ -14,13 +14,8 @@ from tqdm import tqdm
 from .._checks import check_count
 from ..platform._platform import Platform
 from ._layouts import Layout, layout_platform, scale_lengths
-from ._objective import (
-    DesignObjective,
-    DesignProblem,
-    DesignTerms,
-    split_objective,
-    terms_from_numbers,
-)
+from ._objective import DesignObjective, DesignProblem, split_objective
+from ._terms import DesignTerms, terms_from_numbers
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ import jax
 import numpy as np
 
 from ..forces._loads import STANDARD_GRAVITY
-from ..io._io import platform_to_dict
+from ..io._platform_files import platform_to_dict
 from ..kinematics._buildability import layout_check, limits_given
 from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION
 from ..poses._parametrisations import Parametrisation

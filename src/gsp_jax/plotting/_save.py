@@ -10,7 +10,7 @@ def save(fig: Figure, path) -> Path:
     creating folders; returns the path. Atomic, like the result files: the image is written
     to a temporary file beside ``path`` and renamed onto it, so a failure or Ctrl-C part-way
     leaves neither a truncated image nor the temporary file."""
-    from ..io._io import replacing
+    from ..io._atomic import replacing
 
     path = Path(path)
     fmt = path.suffix[1:].lower() or "png"  # the temporary file's name has no say

@@ -92,12 +92,12 @@ def condition_scale(values) -> str:
     return "log" if v.max() > 10 * v.min() else "linear"
 
 
-def _spans_a_decade(values) -> bool:
+def spans_a_decade(values) -> bool:
     """A logarithmic colour scale for ``values``: `condition_scale`'s rule."""
     return condition_scale(values) == "log"
 
 
-def _plain_log_ticks(axis) -> None:
+def plain_log_ticks(axis) -> None:
     """Label ``axis`` (a log axis) with plain numbers, 3, 20, 500, where its view lies
     within [1e-3, 1e4], and with powers of ten beyond: ``3×10⁰`` or ``2.89446×10⁰`` reads
     worse than ``3``. Which ticks get a label is still matplotlib's choice (every one on an
@@ -135,7 +135,7 @@ def set_scale(ax, values, scale: str) -> str:
         return f"\n(symlog, linear within ±{linthresh:g})"
     if scale == "log":
         ax.set_yscale("log")
-        _plain_log_ticks(ax.yaxis)
+        plain_log_ticks(ax.yaxis)
         return " (log)"
     return ""
 

@@ -4,7 +4,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION
-from ._style import MAP_LOG_SPAN, _plain_log_ticks, _spans_a_decade, force_scale
+from ._style import MAP_LOG_SPAN, force_scale, plain_log_ticks, spans_a_decade
 
 
 def _heat_map(fig, ax, x, y, values, *, label: str, log, mask=None):
@@ -29,7 +29,7 @@ def _heat_map(fig, ax, x, y, values, *, label: str, log, mask=None):
     )
     bar = fig.colorbar(mesh, ax=ax, label=label)
     if norm is not None:
-        _plain_log_ticks(bar.ax.yaxis)
+        plain_log_ticks(bar.ax.yaxis)
     ax.set_aspect("auto")
     return values
 
@@ -56,7 +56,7 @@ def plot_workspace(
     fig = Figure(figsize=(6.5, 5), layout="constrained")
     ax = fig.subplots()
     if log is None:
-        log = _spans_a_decade
+        log = spans_a_decade
     _heat_map(fig, ax, x, y, values, label=label, log=log, mask=mask)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -96,7 +96,7 @@ def plot_workspace_maps(
     fig = Figure(figsize=(11, 4.8), layout="constrained")
     ax_c, ax_q = fig.subplots(1, 2, sharey=True)
     cond = _heat_map(
-        fig, ax_c, x, y, condition_number, label="condition number", log=_spans_a_decade, mask=mask
+        fig, ax_c, x, y, condition_number, label="condition number", log=spans_a_decade, mask=mask
     )
     finite = cond[np.isfinite(cond)]
     condition_title = "condition number"

@@ -34,7 +34,7 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 from ._motion import RigidMotion, motion_from_euler
-from ._rotations import _rot_x, _rot_z, _wrap, euler_angles, rotation_matrix, so3_exp
+from ._rotations import euler_angles, rot_x, rot_z, rotation_matrix, so3_exp, wrap_angle
 
 Parametrisation = Literal["zxz", "xyz", "zyx", "quaternion", "rotvec", "matrix"]
 
@@ -106,9 +106,9 @@ def rotation_from_coordinates(
     if parametrisation == "zxz":
         return rotation_matrix(c)
     if parametrisation == "xyz":
-        return _rot_z(c[2]) @ _rot_y(c[1]) @ _rot_x(c[0])
+        return rot_z(c[2]) @ _rot_y(c[1]) @ rot_x(c[0])
     if parametrisation == "zyx":
-        return _rot_z(c[0]) @ _rot_y(c[1]) @ _rot_x(c[2])
+        return rot_z(c[0]) @ _rot_y(c[1]) @ rot_x(c[2])
     if parametrisation == "quaternion":
         return _quaternion_matrix(c)
     if parametrisation == "rotvec":
@@ -130,12 +130,12 @@ def _roll_pitch_yaw(R: Array, reference: Array, principal: bool) -> Array:
 
     def yaw_of(roll_pitch):
         # Rz(yaw) = R Rx(roll)ᵀ Ry(pitch)ᵀ.
-        M = R @ _rot_x(roll_pitch[0]).T @ _rot_y(roll_pitch[1]).T
+        M = R @ rot_x(roll_pitch[0]).T @ _rot_y(roll_pitch[1]).T
         return jnp.arctan2(M[1, 0], M[0, 0])
 
     yaws = jax.vmap(yaw_of)(candidates)
     triples = jnp.concatenate([candidates, yaws[:, None]], axis=1)
-    triples = reference[None, :] + _wrap(triples - reference[None, :])
+    triples = reference[None, :] + wrap_angle(triples - reference[None, :])
     distance = jnp.sum((triples - reference[None, :]) ** 2, axis=1)
     if principal:
         return triples[0]
@@ -221,7 +221,7 @@ def coordinates_from_rotation(
         angles = euler_angles(R, ref)
         if not principal:
             return angles
-        flipped = _wrap(jnp.stack([angles[0] + jnp.pi, -angles[1], angles[2] + jnp.pi]))
+        flipped = wrap_angle(jnp.stack([angles[0] + jnp.pi, -angles[1], angles[2] + jnp.pi]))
         return jnp.where(angles[1] < 0, flipped, angles)
     if parametrisation == "xyz":
         return _roll_pitch_yaw(R, ref, principal)

@@ -15,7 +15,7 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 
-def _rot_x(angle: Array) -> Array:
+def rot_x(angle: Array) -> Array:
     c, s = jnp.cos(angle), jnp.sin(angle)
     one, zero = jnp.ones_like(c), jnp.zeros_like(c)
     return jnp.stack(
@@ -23,7 +23,7 @@ def _rot_x(angle: Array) -> Array:
     )
 
 
-def _rot_z(angle: Array) -> Array:
+def rot_z(angle: Array) -> Array:
     c, s = jnp.cos(angle), jnp.sin(angle)
     one, zero = jnp.ones_like(c), jnp.zeros_like(c)
     return jnp.stack(
@@ -46,7 +46,7 @@ def rotation_matrix(angles: Float[ArrayLike, "3"]) -> Float[Array, "3 3"]:
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     """
     psi, theta, phi = jnp.asarray(angles)
-    return _rot_z(psi) @ _rot_x(theta) @ _rot_z(phi)
+    return rot_z(psi) @ rot_x(theta) @ rot_z(phi)
 
 
 def euler_rate_matrix(angles: Float[ArrayLike, "3"]) -> Float[Array, "3 3"]:
@@ -95,7 +95,7 @@ def so3_exp(rotation_vector: Float[ArrayLike, "3"]) -> Float[Array, "3 3"]:
     return jnp.eye(3, dtype=w.dtype) + a * W + b * (W @ W)
 
 
-def _wrap(angle: Array) -> Array:
+def wrap_angle(angle: Array) -> Array:
     """Angle wrapped to (-π, π]."""
     return jnp.arctan2(jnp.sin(angle), jnp.cos(angle))
 
@@ -132,20 +132,20 @@ def euler_angles(
     psi, phi = guarded(R[0, 2], -R[1, 2]), guarded(R[2, 0], R[2, 1])
     # At θ = 0 the rotation is Rz(ψ + φ): split the change of ψ + φ evenly.
     total = jnp.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1])
-    half_shift = 0.5 * _wrap(total - ref[0] - ref[2])
+    half_shift = 0.5 * wrap_angle(total - ref[0] - ref[2])
     branches = jnp.stack(
         [
-            jnp.where(degenerate, ref[0] + half_shift, ref[0] + _wrap(psi - ref[0])),
-            jnp.where(degenerate, ref[0] + half_shift, ref[0] + _wrap(psi + jnp.pi - ref[0])),
+            jnp.where(degenerate, ref[0] + half_shift, ref[0] + wrap_angle(psi - ref[0])),
+            jnp.where(degenerate, ref[0] + half_shift, ref[0] + wrap_angle(psi + jnp.pi - ref[0])),
         ]
     )
     thetas = jnp.stack([theta, -theta])
     phis = jnp.stack(
         [
-            jnp.where(degenerate, ref[2] + half_shift, ref[2] + _wrap(phi - ref[2])),
-            jnp.where(degenerate, ref[2] + half_shift, ref[2] + _wrap(phi + jnp.pi - ref[2])),
+            jnp.where(degenerate, ref[2] + half_shift, ref[2] + wrap_angle(phi - ref[2])),
+            jnp.where(degenerate, ref[2] + half_shift, ref[2] + wrap_angle(phi + jnp.pi - ref[2])),
         ]
     )
     candidates = jnp.stack([branches, thetas, phis], axis=1)
-    distance = jnp.sum(_wrap(candidates - ref[None, :]) ** 2, axis=1)
+    distance = jnp.sum(wrap_angle(candidates - ref[None, :]) ** 2, axis=1)
     return candidates[jnp.argmin(distance)]

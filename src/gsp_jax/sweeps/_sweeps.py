@@ -25,7 +25,7 @@ from ..kinematics._buildability import limits_given
 from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation, pose_size
-from ..trajectories._trajectory import Spline, dense_times, sample_spline
+from ..trajectories._splines import Spline, dense_times, sample_spline
 from ._workspace_goal import DEFAULT_SOFTNESS, log_good_fraction, pose_margins
 
 

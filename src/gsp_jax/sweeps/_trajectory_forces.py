@@ -11,9 +11,10 @@ from ..forces._analysis import ForceAnalysis
 from ..forces._loads import STANDARD_GRAVITY
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation
+from ..trajectories._csv import pose_columns
 from ..trajectories._derivative_noise import derivative_noise
 from ..trajectories._smoothing import continuous_orientation, printed_resolution, rates_from_samples
-from ..trajectories._trajectory import Spline, fit_spline, pose_columns
+from ..trajectories._splines import Spline, fit_spline
 from ._sweeps import TrajectoryCheck, check_trajectory, sweep
 
 #: Rows above which the solve at the rows shows a progress bar when asked for one.

@@ -13,7 +13,7 @@ integrate the density to within their spacing.
 import numpy as np
 
 from .._checks import check_count
-from ._trajectory import Spline, dense_times, sample_spline
+from ._splines import Spline, dense_times, sample_spline
 
 #: Points per knot interval at which the density is evaluated.
 RESOLUTION = 16

@@ -13,7 +13,7 @@ import numpy as np
 
 from .._checks import check_count
 from ..poses._parametrisations import pose_size
-from ._trajectory import fit_spline, sample_spline
+from ._splines import fit_spline, sample_spline
 
 COORDINATES = ("x", "y", "z", "psi", "theta", "phi")
 

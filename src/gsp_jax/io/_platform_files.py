@@ -14,56 +14,28 @@ numbers or six numbers per field, SI units. A section can also stand alone in it
 object of its fields. A ``calibration`` section ([`CalibrationSection`][gsp_jax.CalibrationSection],
 written by ``gsp-jax calibrate``) holds the leg encoders' offsets, which the platform takes as
 ``Platform.leg_offsets``, and how well they and the anchors are known. Numbers must be numbers: a
-boolean (``true`` would read as 1), a string or a null is refused, naming the file and the key.
-"""
+boolean (``true`` would read as 1), a string or a null is refused, naming the file and the key."""
 
-import csv
 import json
-import os
 import tomllib
-import uuid
 import warnings
-from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
-from ..dynamics._drives import BallScrewDrive, check_drive, drive_requirements
+from ..dynamics._drives import BallScrewDrive, check_drive
 from ..dynamics._friction import JointFriction
 from ..dynamics._legs import Legs
+from ..platform._calibration_section import CalibrationSection
 from ..platform._platform import FIELDS, Platform
-from ..trajectories._trajectory import pose_columns
+from ._atomic import replacing
 
 REQUIRED = ("base_anchors", "platform_anchors")
 SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive}
 #: The platform fields a file gives at its top level; ``leg_offsets`` comes from the
 #: ``calibration`` section, with its standard deviations.
 FILE_FIELDS = tuple(f for f in FIELDS if f != "leg_offsets")
-
-
-class CalibrationSection(NamedTuple):
-    """The ``calibration`` section of a platform file: what [`calibrate`][gsp_jax.calibrate] found.
-
-    Attributes:
-        leg_offsets: encoder reading minus true leg length, per leg, m, ``(6,)`` (required).
-        leg_offset_std: their standard deviations, m, ``(6,)``.
-        base_anchor_std, platform_anchor_std: standard deviations of the identified anchors,
-            m, ``(6, 3)`` (base in the world frame, platform in the platform frame).
-        residual_rms: RMS residual of the fit, m (leg readings, or positions for a
-            position-only instrument).
-        poses: how many measured poses the fit used.
-        instrument_frame: where the fit placed the measuring instrument, ``(t, r)`` in the
-            world frame (m, rotation vector in rad), ``(6,)``, if it estimated it.
-    """
-
-    leg_offsets: np.ndarray
-    leg_offset_std: np.ndarray | None = None
-    base_anchor_std: np.ndarray | None = None
-    platform_anchor_std: np.ndarray | None = None
-    residual_rms: float | None = None
-    poses: int | None = None
-    instrument_frame: np.ndarray | None = None
 
 
 _CALIBRATION_SHAPES = {
@@ -329,155 +301,3 @@ def write_platform_json(path, platform: Platform | Machine) -> Path:
     with replacing(path) as f:
         f.write(json.dumps(data, indent=2))
     return path
-
-
-@contextmanager
-def replacing(path: Path, newline: str | None = None, *, binary: bool = False):
-    """A file that replaces ``path`` only once it is fully written: it is written beside
-    ``path`` (same folder, so same file system) and renamed onto it with ``os.replace``, so a
-    failure part-way, Ctrl-C included, leaves an existing file as it was and no partial file
-    behind. Text unless ``binary``; ``newline`` as for `open` (``""`` for the csv
-    module)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.tmp")
-    # 0o666 less the umask, as open() would give; tempfile's files are private (0o600).
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb" if binary else "w", newline=None if binary else newline) as f:
-            yield f
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-#: The buildability columns of a forces CSV, after ``within_stroke``: two flags (0/1), then
-#: the largest base and platform joint angles (rad) and the leg clearance (m) of each row.
-BUILD_COLUMNS = (
-    "joints_ok",
-    "legs_clear",
-    "max_base_joint_angle",
-    "max_platform_joint_angle",
-    "leg_clearance",
-)
-
-
-def _build_values(analysis) -> list[np.ndarray]:
-    """The `BUILD_COLUMNS` of a [`ForceAnalysis`][gsp_jax.ForceAnalysis] or a workspace map."""
-    return [
-        np.asarray(analysis.joints_ok).ravel().astype(int),
-        np.asarray(analysis.legs_clear).ravel().astype(int),
-        np.max(np.asarray(analysis.base_joint_angles), axis=-1).ravel(),
-        np.max(np.asarray(analysis.platform_joint_angles), axis=-1).ravel(),
-        np.asarray(analysis.leg_clearance).ravel(),
-    ]
-
-
-def _write_columns(path: Path, header: list[str], columns: list[np.ndarray]) -> Path:
-    """Rows of the 1-D ``columns`` under ``header``, atomically: integer columns (flags) as
-    integers, the others as shortest round-trip floats."""
-
-    def as_int(v):
-        return str(int(v))
-
-    def as_float(v):
-        return repr(float(v))
-
-    formats = [as_int if np.issubdtype(c.dtype, np.integer) else as_float for c in columns]
-    with replacing(path, newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(header)
-        # Row by row: a log of millions of rows is never held as text.
-        for row in zip(*columns, strict=True):
-            writer.writerow([fmt(v) for fmt, v in zip(formats, row, strict=True)])
-    return path
-
-
-def write_forces_csv(path, times, analysis, drive: BallScrewDrive | None = None) -> Path:
-    """Write ``t, Q1..Q6, condition_number, near_singular, within_stroke`` and the
-    `BUILD_COLUMNS` (flags 0/1), one row per time; with a ``drive``, also each motor's
-    torque ``tau1..tau6`` (N m), speed ``omega1..omega6`` (rad/s) and current ``I1..I6`` (A).
-    ``within_stroke`` is every leg within its stroke limits, ``joints_ok`` every passive joint
-    within its limit, ``legs_clear`` no two legs closer than ``leg_diameter``: a force at a
-    pose the machine cannot reach is no sizing case. Atomic: an existing file is replaced only
-    by a complete one."""
-    forces = np.asarray(analysis.forces)
-    header = ["t", *[f"Q{i + 1}" for i in range(6)], "condition_number", "near_singular"]
-    header += ["within_stroke", *BUILD_COLUMNS]
-    columns = [np.asarray(times, dtype=float), *forces.T]
-    columns.append(np.asarray(analysis.condition_number))
-    columns += [np.asarray(analysis.near_singular).astype(int)]
-    columns += [np.asarray(analysis.within_stroke).astype(int), *_build_values(analysis)]
-    if drive is not None:
-        req = drive_requirements(
-            drive, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
-        )
-        for name, values in [("tau", req.torque), ("omega", req.speed), ("I", req.current)]:
-            header += [f"{name}{i + 1}" for i in range(6)]
-            columns += list(np.asarray(values).T)
-    return _write_columns(Path(path), header, columns)
-
-
-#: The columns of a workspace CSV after the pose's ([`pose_columns`][gsp_jax.pose_columns]).
-WORKSPACE_COLUMNS = (
-    "condition_number",
-    "max_abs_force",
-    "within_stroke",
-    "near_singular",
-    *BUILD_COLUMNS,
-)
-
-
-def write_workspace_csv(path, poses, result) -> Path:
-    """Write a workspace map ([`workspace_map`][gsp_jax.workspace_map] at ``poses``, ``(..., m)``)
-    as the pose columns of its parametrisation (``x, y, z`` in m, then ``psi, theta, phi`` in rad
-    for Z-X-Z, ``qw, qx, qy, qz`` for a quaternion, ...: [`pose_columns`][gsp_jax.pose_columns]),
-    then ``condition_number``, ``max_abs_force`` (N), ``within_stroke`` and ``near_singular`` (0/1)
-    and the `BUILD_COLUMNS`, one row per pose in C order. Atomic: an existing file is replaced only
-    by a complete one."""
-    names = pose_columns(result.parametrisation)
-    poses = np.asarray(poses)
-    if poses.shape[-1] != len(names):
-        raise ValueError(
-            f"poses: expected (..., {len(names)}) for {result.parametrisation!r} poses, "
-            f"got {poses.shape}"
-        )
-    columns = [*poses.reshape(-1, len(names)).T]
-    columns += [np.asarray(result.condition_number).ravel()]
-    columns += [np.asarray(result.max_abs_force).ravel()]
-    columns += [np.asarray(result.within_stroke).ravel().astype(int)]
-    columns += [np.asarray(result.near_singular).ravel().astype(int), *_build_values(result)]
-    return _write_columns(Path(path), [*names, *WORKSPACE_COLUMNS], columns)
-
-
-#: The columns of a tolerance CSV after the pose's: the worst case of each coordinate of the
-#: pose error (m, rad), of its position and rotation (m, rad) and their RMS, the worst leg
-#: force change at rest (N), then the pose's condition number and flags (0/1).
-TOLERANCE_COLUMNS = (
-    *(f"worst_{c}" for c in ("x", "y", "z", "rx", "ry", "rz")),
-    "worst_position_error",
-    "rms_position_error",
-    "worst_rotation_error",
-    "rms_rotation_error",
-    "worst_force_change",
-    "condition_number",
-    "near_singular",
-    "within_stroke",
-)
-
-
-def write_tolerance_csv(path, poses, result, parametrisation: str = "zxz") -> Path:
-    """Write a tolerance map ([`tolerance_map`][gsp_jax.tolerance_map] at ``poses`` ``(..., m)``) as
-    the pose columns of ``parametrisation`` and the `TOLERANCE_COLUMNS`, one row per pose in C
-    order, atomically."""
-    names = pose_columns(parametrisation)
-    poses = np.asarray(poses)
-    if poses.shape[-1] != len(names):
-        raise ValueError(f"poses: expected (..., {len(names)}), got {poses.shape}")
-    worst = np.concatenate([result.worst_position, result.worst_rotation], axis=-1)
-    columns = [*poses.reshape(-1, len(names)).T, *worst.reshape(-1, 6).T]
-    for name in TOLERANCE_COLUMNS[6:11] + ("condition_number",):
-        columns.append(np.asarray(getattr(result, name), float).ravel())
-    for name in ("near_singular", "within_stroke"):
-        columns.append(np.asarray(getattr(result, name)).ravel().astype(int))
-    return _write_columns(Path(path), [*names, *TOLERANCE_COLUMNS], columns)
