@@ -3,6 +3,8 @@
 from importlib.metadata import PackageNotFoundError, version
 
 from ._batching._map import EntrywiseFallbackWarning as EntrywiseFallbackWarning
+from .actuation import Actuation as Actuation
+from .actuation import Prismatic as Prismatic
 from .calibration._identifiability import observability_indices as observability_indices
 from .calibration._measurements import Measurements as Measurements
 from .calibration._measurements import read_measurements as read_measurements
@@ -82,6 +84,7 @@ from .jacobians._check import check_jacobian as check_jacobian
 from .jacobians._reference import JACOBIAN_CONVENTIONS as JACOBIAN_CONVENTIONS
 from .jacobians._reference import jacobian_rate as jacobian_rate
 from .jacobians._reference import reference_jacobian as reference_jacobian
+from .kinematics import actuator_coordinates as actuator_coordinates
 from .kinematics._buildability import LayoutCheck as LayoutCheck
 from .kinematics._buildability import layout_check as layout_check
 from .kinematics._buildability import polygon_crossings as polygon_crossings
@@ -108,6 +111,7 @@ from .paper._example import paper_example as paper_example
 from .paper._example import paper_motion as paper_motion
 from .paper._report import format_paper_report as format_paper_report
 from .paper._report import paper_report as paper_report
+from .platform import actuator_limits as actuator_limits
 from .platform._calibration_section import CalibrationSection as CalibrationSection
 from .platform._platform import Platform as Platform
 from .platform._platform import leg_readings as leg_readings

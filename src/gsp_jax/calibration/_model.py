@@ -124,7 +124,8 @@ def pose_residual(model, theta, measured, readings, guess, *, parametrisation):
     p_world = t + R_world_instrument @ measured[:3]
     R_world_platform = R_world_instrument @ rotation_from_coordinates(measured[3:], parametrisation)
     legs_world = leg_vectors_pose(platform, p_world, R_world_platform)
-    return jnp.linalg.norm(legs_world, axis=-1) + platform.leg_offsets - readings
+    actuation = platform.actuation
+    return actuation.readings(platform, actuation.coordinates(platform, legs_world)) - readings
 
 
 def position_residual(model, theta, measured, readings, guess, *, parametrisation):
@@ -132,9 +133,8 @@ def position_residual(model, theta, measured, readings, guess, *, parametrisatio
     position (both in the world frame), m, (3,). ``guess``: the pose ``(p, R.ravel())`` that
     starts the Newton iteration."""
     platform, t, R_world_instrument = corrected(model, theta)
-    fk = forward_kinematics(
-        platform, readings - platform.leg_offsets, guess, parametrisation="matrix"
-    )
+    q = platform.actuation.from_readings(platform, readings)
+    fk = forward_kinematics(platform, q, guess, parametrisation="matrix")
     predicted = fk.position + fk.rotation @ model.target_platform
     return predicted - (t + R_world_instrument @ measured)
 

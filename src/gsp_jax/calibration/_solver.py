@@ -302,5 +302,7 @@ def _fk_converged(model, theta, data) -> bool:
         return forward_kinematics(platform, q, guess, parametrisation="matrix").converged
 
     return bool(
-        np.all(np.asarray(jax.vmap(one)(readings - platform.leg_offsets[None, :], guesses)))
+        np.all(
+            np.asarray(jax.vmap(one)(platform.actuation.from_readings(platform, readings), guesses))
+        )
     )

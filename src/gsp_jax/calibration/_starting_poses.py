@@ -39,7 +39,7 @@ def _fitted_forward_kinematics(model, theta, measured, readings):
             platform, q, jnp.concatenate([p, R.ravel()]), parametrisation="matrix"
         )
 
-    return jax.vmap(one)(positions, readings - platform.leg_offsets[None, :])
+    return jax.vmap(one)(positions, platform.actuation.from_readings(platform, readings))
 
 
 def starting_poses(model, theta, measured, readings):

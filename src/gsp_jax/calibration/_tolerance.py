@@ -38,6 +38,7 @@ from ..forces._forces import actuator_forces
 from ..forces._loads import STANDARD_GRAVITY
 from ..kinematics._kinematics import (
     NEAR_SINGULAR_CONDITION,
+    actuator_coordinates_pose,
     characteristic_length,
     forward_kinematics,
     leg_lengths,
@@ -68,7 +69,7 @@ def pose_sensitivity(
         offset1..6), per metre.
     """
     p_world, R_world_platform = split_pose(rho, parametrisation)
-    q = jnp.linalg.norm(leg_vectors_pose(platform, p_world, R_world_platform), axis=-1)
+    q = actuator_coordinates_pose(platform, p_world, R_world_platform)
 
     def psi_of(delta):
         built = corrected_platform(platform, delta)
@@ -295,13 +296,12 @@ class MonteCarloErrors(NamedTuple):
 def _monte_carlo(platform, poses, deltas, *, parametrisation):
     def one(delta, rho):
         p_nominal, R_nominal = split_pose(rho, parametrisation)
-        legs = leg_vectors_pose(platform, p_nominal, R_nominal)
-        readings = jnp.linalg.norm(legs, axis=-1) + platform.leg_offsets
+        q = actuator_coordinates_pose(platform, p_nominal, R_nominal)
+        readings = platform.actuation.readings(platform, q)
         built = corrected_platform(platform, delta)
         start = jnp.concatenate([p_nominal, R_nominal.ravel()])
-        fk = forward_kinematics(
-            built, readings - built.leg_offsets, start, parametrisation="matrix"
-        )
+        q_built = built.actuation.from_readings(built, readings)
+        fk = forward_kinematics(built, q_built, start, parametrisation="matrix")
         turn = coordinates_from_rotation(R_nominal.T @ fk.rotation, "rotvec")
         return jnp.linalg.norm(fk.position - p_nominal), jnp.linalg.norm(turn), fk.converged
 

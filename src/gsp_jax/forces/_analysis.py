@@ -19,7 +19,7 @@ from ..kinematics._kinematics import (
     homogenised_condition,
     leg_accelerations,
 )
-from ..platform._platform import Platform, leg_readings
+from ..platform._platform import Platform, actuator_limits, leg_readings
 from ..poses._parametrisations import Parametrisation
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
 from ._solve import Method, solve_state, solved_matrix
@@ -101,7 +101,8 @@ def analyse_state(
     # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
     q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
     readings = leg_readings(platform, q)
-    within = jnp.all((readings >= platform.leg_min) & (readings <= platform.leg_max))
+    lower, upper = actuator_limits(platform)
+    within = jnp.all((readings >= lower) & (readings <= upper))
     wrench = () if loads.external_wrench is None else (loads.external_wrench,)
     inputs = jnp.concatenate([rho, rho_dot, rho_ddot, *wrench])
     finite = jnp.all(jnp.isfinite(forces)) & jnp.all(jnp.isfinite(inputs))

@@ -32,7 +32,7 @@ from ..kinematics._kinematics import (
     homogenised_condition,
     homogenised_jacobian,
 )
-from ..platform._platform import leg_readings
+from ..platform._platform import actuator_limits, leg_readings
 from ..poses._motion import RigidMotion
 from ..poses._parametrisations import motion_from_pose
 from ._solve import legs_and_jacobian, solved_matrix
@@ -61,7 +61,8 @@ def screen(platform, q, solved) -> tuple:
     """Per state: ``(within_stroke, cond_F)`` from the leg lengths and the matrix solved with,
     for `check_batch`; part of a force program, it shares their computation."""
     readings = leg_readings(platform, q)
-    within = jnp.all((readings >= platform.leg_min) & (readings <= platform.leg_max))
+    lower, upper = actuator_limits(platform)
+    within = jnp.all((readings >= lower) & (readings <= upper))
     homogenised = homogenised_jacobian(solved, q, characteristic_length(platform))
     return within, frobenius_condition(homogenised)
 

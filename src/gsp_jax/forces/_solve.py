@@ -24,8 +24,6 @@ import jax.numpy as jnp
 from jax import Array
 
 from .._linalg import solve, solve_columns
-from ..dynamics._friction import friction_terms
-from ..dynamics._legs import legs_wrench
 from ..kinematics._kinematics import jacobians, leg_vectors_pose, twist_jacobian_pose
 from ..platform._platform import Platform
 from ..poses._motion import RigidMotion, k1_matrix
@@ -38,10 +36,11 @@ METHODS = ("twist", "paper")
 
 
 def legs_and_jacobian(platform: Platform, motion: RigidMotion) -> tuple[Array, Array]:
-    """Leg lengths q (m, ``(6,)``) and the twist Jacobian J (``(6, 6)``) at the motion's pose."""
+    """The actuator coordinates q (``(6,)``; prismatic legs: their lengths, m) and the twist
+    Jacobian J (``(6, 6)``) at the motion's pose."""
     legs = leg_vectors_pose(platform, motion.position, motion.rotation)
     J = twist_jacobian_pose(platform, motion.position, motion.rotation)
-    return jnp.linalg.norm(legs, axis=-1), J
+    return platform.actuation.coordinates(platform, legs), J
 
 
 def forces_for_motion(
@@ -60,14 +59,20 @@ def forces_for_motion(
     F1 = platform_wrench(
         platform, motion, external_wrench=loads.external_wrench, gravity=loads.gravity
     )
+    actuation = platform.actuation
     if loads.legs is not None:
-        F1 = F1 + legs_wrench(platform, motion, loads.legs, loads.gravity)
+        F1 = F1 + actuation.moving_bodies_wrench(platform, motion, loads.legs, loads.gravity)
     prismatic = 0.0
     if loads.friction is not None:
-        spherical_wrench, prismatic = friction_terms(platform, motion, q, J, loads.friction)
+        spherical_wrench, prismatic = actuation.friction_terms(
+            platform, motion, q, J, loads.friction
+        )
         F1 = F1 + spherical_wrench
     if method == "twist":
-        return -2 * q * solve(J.T, F1) + prismatic
+        # Q = diag(∂Ψ/∂q) J⁻ᵀ F1 (prismatic: ∂Ψ/∂q = -2q).
+        legs = leg_vectors_pose(platform, motion.position, motion.rotation)
+        dpsi_dq = actuation.psi_q_derivative(platform, q, legs)
+        return dpsi_dq * solve(J.T, F1) + prismatic
     # eq. (15) literally: Q = [(∂Ψ/∂ρ)⁻¹ (∂Ψ/∂q)]ᵀ K1ᵀ F1.
     dpsi_dq, dpsi_drho = jacobians(platform, q, rho, parametrisation=parametrisation)
     Q = solve_columns(dpsi_drho, dpsi_dq).T @ rate_map(rho, parametrisation).T @ F1

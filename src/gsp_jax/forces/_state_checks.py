@@ -14,7 +14,7 @@ from ..kinematics._kinematics import (
     characteristic_length,
     measures_from_twist_jacobian,
 )
-from ..platform._platform import leg_readings
+from ..platform._platform import actuator_limits, leg_readings
 from ..poses._parametrisations import check_parametrisation, pose_size
 from ._solve import METHODS
 
@@ -174,7 +174,7 @@ def warn_if_eager_and_unsafe(platform, q, J, forces) -> None:
     if not is_concrete(forces, platform):
         return
     readings = np.asarray(leg_readings(platform, q))
-    low, high = np.asarray(platform.leg_min), np.asarray(platform.leg_max)
+    low, high = (np.asarray(x) for x in actuator_limits(platform))
     if np.any((readings < low) | (readings > high)):
         raise ValueError(
             f"pose outside the stroke limits: leg readings {np.round(readings, 4)} m, "

@@ -6,6 +6,7 @@ from ._buildability import polygon_crossings as polygon_crossings
 from ._kinematics import NEAR_SINGULAR_CONDITION as NEAR_SINGULAR_CONDITION
 from ._kinematics import ForwardKinematicsResult as ForwardKinematicsResult
 from ._kinematics import SingularityMeasures as SingularityMeasures
+from ._kinematics import actuator_coordinates as actuator_coordinates
 from ._kinematics import analytic_jacobian as analytic_jacobian
 from ._kinematics import characteristic_length as characteristic_length
 from ._kinematics import forward_kinematics as forward_kinematics

@@ -38,9 +38,17 @@ def leg_vectors_pose(platform: Platform, p_world: Array, R_world_platform: Array
 
 
 def psi_pose(platform: Platform, q: Array, p_world: Array, R_world_platform: Array) -> Array:
-    """Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i², the paper's eq. (1) expanded, at a pose (p, R)."""
+    """Ψ(q, ρ) of the paper's eq. (1) at a pose (p, R), by the platform's actuation (prismatic:
+    Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i²)."""
     legs_world = leg_vectors_pose(platform, p_world, R_world_platform)
-    return jnp.sum(legs_world**2, axis=-1) - q**2
+    return platform.actuation.psi(platform, q, legs_world)
+
+
+def actuator_coordinates_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
+    """The actuator coordinates q (``(6,)``) at a pose (p, R), in closed form by the platform's
+    actuation (prismatic: the leg lengths, m)."""
+    legs_world = leg_vectors_pose(platform, p_world, R_world_platform)
+    return platform.actuation.coordinates(platform, legs_world)
 
 
 def split_pose(rho, parametrisation: Parametrisation = "zxz", name: str = "rho"):
@@ -108,6 +116,15 @@ def leg_lengths(
     """Inverse kinematics: the leg lengths ``q_i = |l_i|``, metres, shape ``(6,)`` (``rho``
     as in [`psi`][gsp_jax.psi])."""
     return jnp.linalg.norm(leg_vectors(platform, rho, parametrisation=parametrisation), axis=-1)
+
+
+def actuator_coordinates(
+    platform: Platform, rho: Float[ArrayLike, " m"], *, parametrisation: Parametrisation = "zxz"
+) -> Float[Array, "6"]:
+    """Inverse kinematics through the platform's actuation: the actuator coordinates q,
+    ``(6,)``, in its unit (prismatic legs: the leg lengths, m, as
+    [`leg_lengths`][gsp_jax.leg_lengths]; ``rho`` as in [`psi`][gsp_jax.psi])."""
+    return actuator_coordinates_pose(platform, *split_pose(rho, parametrisation))
 
 
 def twist_jacobian_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
@@ -264,7 +281,7 @@ class ForwardKinematicsResult(NamedTuple):
 @partial(jax.custom_jvp, nondiff_argnums=(0,))
 def _newton(max_iter, tol, platform, q, p0, R0):
     def residual(p, R):
-        return jnp.max(jnp.abs(jnp.linalg.norm(leg_vectors_pose(platform, p, R), axis=-1) - q))
+        return jnp.max(jnp.abs(actuator_coordinates_pose(platform, p, R) - q))
 
     def cond(state):
         p, R, it, res = state
@@ -342,7 +359,7 @@ def _forward_kinematics(
 ) -> ForwardKinematicsResult:
     R0 = rotation_from_coordinates(rho0[3:], parametrisation)
     p, R, it = _newton(max_iter, tol, platform, q, rho0[:3], R0)
-    residual = jnp.max(jnp.abs(jnp.linalg.norm(leg_vectors_pose(platform, p, R), axis=-1) - q))
+    residual = jnp.max(jnp.abs(actuator_coordinates_pose(platform, p, R) - q))
     converged = residual <= tol
     rho = jnp.concatenate([p, coordinates_from_rotation(R, parametrisation, rho0[3:])])
     return ForwardKinematicsResult(rho, p, R, converged, residual, it)

@@ -11,6 +11,9 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
+from ..actuation._actuation import Actuation
+from ..actuation._prismatic import Prismatic
+
 
 def _leaf(shape: tuple[int, ...]):
     """A Platform field: an array leaf of the pytree with the shape it must have."""
@@ -57,6 +60,11 @@ class Platform:
             by [`calibrate`][gsp_jax.calibrate]; a platform file holds it in its ``calibration``
             section.
 
+        actuation: how each leg is driven ([`Actuation`][gsp_jax.Actuation]): default
+            [`Prismatic`][gsp_jax.Prismatic], the paper's legs whose lengths are the
+            actuator coordinates. A pytree of its own: its kind is static, its parameters are
+            leaves like the fields above.
+
     Axes given as non-unit vectors are normalised; a zero axis is refused.
     """
 
@@ -90,6 +98,7 @@ class Platform:
         platform_joint_limit=None,
         leg_diameter=None,
         leg_offsets=None,
+        actuation: Actuation | None = None,
     ):
         # New fields' defaults take the anchors' dtype, so a float32 platform stays float32.
         dtype = jnp.result_type(jnp.asarray(base_anchors))
@@ -125,21 +134,28 @@ class Platform:
             object.__setattr__(self, name, jnp.asarray(value))
         if all(_is_concrete(v) for v in values.values()):
             _check_physics(values)
+        if actuation is None:
+            actuation = Prismatic()
+        if not isinstance(actuation, Actuation):
+            raise ValueError(f"Platform.actuation: an Actuation, got {type(actuation).__name__}")
+        object.__setattr__(self, "actuation", actuation)
 
     def tree_flatten(self):
-        return tuple(getattr(self, f) for f in FIELDS), None
+        # The actuation last: a pytree of its own (its kind in the structure, its parameters
+        # leaves), so a prismatic platform's leaves are the fields alone.
+        return (*(getattr(self, f) for f in FIELDS), self.actuation), None
 
     @classmethod
     def tree_unflatten(cls, aux, children):
         # Bypasses __init__: jax transformations rebuild platforms from tracers or placeholders.
         obj = object.__new__(cls)
-        for name, child in zip(FIELDS, children, strict=True):
+        for name, child in zip((*FIELDS, "actuation"), children, strict=True):
             object.__setattr__(obj, name, child)
         return obj
 
     def replace(self, **changes) -> "Platform":
         """A copy with some fields changed (validated like a new platform)."""
-        values = {f: getattr(self, f) for f in FIELDS} | changes
+        values = {f: getattr(self, f) for f in FIELDS} | {"actuation": self.actuation} | changes
         return Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
 
     def __repr__(self) -> str:
@@ -210,10 +226,16 @@ def _check_physics(values: dict) -> None:
 
 
 def leg_readings(platform: Platform, q: Array) -> Array:
-    """What the leg encoders read at true leg lengths ``q`` (m, ``(..., 6)``): ``q +
-    leg_offsets``, m; the numbers ``leg_min`` and ``leg_max`` bound."""
-    offsets = platform.leg_offsets
-    return q + jnp.reshape(offsets, (1,) * (jnp.ndim(q) - jnp.ndim(offsets)) + offsets.shape)
+    """What the encoders read at actuator coordinates ``q`` (``(..., 6)``), by the platform's
+    actuation: for prismatic legs ``q + leg_offsets``, m, the numbers ``leg_min`` and
+    ``leg_max`` bound."""
+    return platform.actuation.readings(platform, q)
+
+
+def actuator_limits(platform: Platform) -> tuple[Array, Array]:
+    """The allowed readings ``(lower, upper)``, ``(6,)`` each, by the platform's actuation
+    (``(leg_min, leg_max)`` for prismatic legs)."""
+    return platform.actuation.limits(platform)
 
 
 def paper_platform(dtype=None) -> Platform:

@@ -1,0 +1,4 @@
+"""How a leg is driven: the seam that Ψ, inverse kinematics, limits and readings go through."""
+
+from ._actuation import Actuation as Actuation
+from ._prismatic import Prismatic as Prismatic

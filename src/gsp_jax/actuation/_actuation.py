@@ -1,0 +1,77 @@
+"""The actuation seam: everything that depends on how a leg is driven, behind one interface.
+
+A leg joins the base anchor A_i (world frame) to the platform anchor B_i; its actuator has one
+coordinate q_i. How q_i enters the position equation Ψ (1), how it follows from a pose in
+closed form, what the actuator's encoder reads, which readings are allowed, and what the
+actuator's own moving bodies add to the virtual work, is the actuation's. Everything else —
+the forces of (15) by both methods, forward kinematics, singularity measures, sweeps, design,
+calibration, tolerance and the command line — is written once against this interface, and
+`jax.jacfwd` of `Actuation.psi` gives ∂Ψ/∂q wherever a subclass does not say it in closed
+form.
+
+An actuation is a pytree carried by the [`Platform`][gsp_jax.Platform]: its class is static
+(part of the tree's structure, so a jitted function compiles once per kind), its parameters
+are array leaves, so gradients reach them. Subclass it as a frozen dataclass registered with
+`jax.tree_util.register_dataclass` (see `Prismatic`).
+"""
+
+import jax
+import jax.numpy as jnp
+from jax import Array
+
+
+class Actuation:
+    """How a leg is driven. Every method acts on one pose (batch with ``jax.vmap``).
+
+    Class attributes:
+        name: the kind's name, as platform files write it.
+        coordinate_unit: the unit of q (``"m"``, ``"rad"``).
+        force_unit: the unit of the actuator's generalised force Q, dual to q (``"N"``,
+            ``"N m"``).
+    """
+
+    name: str = "actuation"
+    coordinate_unit: str = "m"
+    force_unit: str = "N"
+
+    def psi(self, platform, q: Array, legs_world: Array) -> Array:
+        """Ψ_i(q, ρ) of the paper's eq. (1), ``(6,)``, given q ``(6,)`` and the leg vectors
+        ``legs_world = p + R b_i - a_i`` (world frame, m, ``(6, 3)``); zero where they agree."""
+        raise NotImplementedError
+
+    def coordinates(self, platform, legs_world: Array) -> Array:
+        """Inverse kinematics in closed form: the q ``(6,)`` at which Ψ vanishes for these leg
+        vectors (on the branch the kind documents)."""
+        raise NotImplementedError
+
+    def psi_q_derivative(self, platform, q: Array, legs_world: Array) -> Array:
+        """The diagonal of ∂Ψ/∂q, ``(6,)`` (Ψ_i depends on q_i alone), by `jax.jvp` of
+        `psi`; a subclass may give it in closed form."""
+        return jax.jvp(lambda c: self.psi(platform, c, legs_world), (q,), (jnp.ones_like(q),))[1]
+
+    def readings(self, platform, q: Array) -> Array:
+        """What the actuators' encoders read at coordinates q (``(..., 6)``): the numbers
+        the controller limits and calibration fits."""
+        raise NotImplementedError
+
+    def from_readings(self, platform, readings: Array) -> Array:
+        """The coordinates q at which the encoders read ``readings`` (`readings`' inverse)."""
+        raise NotImplementedError
+
+    def limits(self, platform) -> tuple[Array, Array]:
+        """The allowed readings ``(lower, upper)``, each ``(6,)``, in the readings' unit."""
+        raise NotImplementedError
+
+    def moving_bodies_wrench(self, platform, motion, legs, gravity) -> Array:
+        """The wrench F1 ``(6,)`` (twist coordinates, as `platform_wrench`) that the
+        actuators' own moving bodies (``legs``: their masses and inertias) add to the virtual
+        work at a motion."""
+        raise ValueError(
+            f"legs: a {self.name!r} actuation models no moving bodies of its legs; give legs=None"
+        )
+
+    def friction_terms(self, platform, motion, q, J, friction):
+        """``(F1 of the joints' friction, the actuators' own friction forces)`` at a motion."""
+        raise ValueError(
+            f"friction: a {self.name!r} actuation models no joint friction; give friction=None"
+        )

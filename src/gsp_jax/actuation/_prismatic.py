@@ -1,0 +1,56 @@
+"""Prismatic legs, the paper's: the actuator coordinate is the leg's length.
+
+``q_i = |p + R b_i - a_i|`` (m), ``Ψ_i = |l_i|² - q_i²`` (1), ``∂Ψ_i/∂q_i = -2 q_i``; the
+encoder reads ``q_i + leg_offsets_i`` and ``[leg_min, leg_max]`` bounds the readings
+([`Platform`][gsp_jax.Platform]'s fields); Q_i is the force along the leg, N, positive when it
+pushes B_i away from A_i. Legs with mass ([`Legs`][gsp_jax.Legs]) and joint friction
+([`JointFriction`][gsp_jax.JointFriction]) model this kind of leg.
+"""
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+from jax import Array
+
+from ._actuation import Actuation
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class Prismatic(Actuation):
+    """A leg whose length is driven (a screw, a hydraulic cylinder): no parameters of its own
+    beyond the platform's stroke limits and encoder offsets."""
+
+    name = "prismatic"
+    coordinate_unit = "m"
+    force_unit = "N"
+
+    def psi(self, platform, q: Array, legs_world: Array) -> Array:
+        return jnp.sum(legs_world**2, axis=-1) - q**2
+
+    def coordinates(self, platform, legs_world: Array) -> Array:
+        return jnp.linalg.norm(legs_world, axis=-1)
+
+    def psi_q_derivative(self, platform, q: Array, legs_world: Array) -> Array:
+        return -2 * q
+
+    def readings(self, platform, q: Array) -> Array:
+        offsets = platform.leg_offsets
+        return q + jnp.reshape(offsets, (1,) * (jnp.ndim(q) - jnp.ndim(offsets)) + offsets.shape)
+
+    def from_readings(self, platform, readings: Array) -> Array:
+        return readings - platform.leg_offsets
+
+    def limits(self, platform) -> tuple[Array, Array]:
+        return platform.leg_min, platform.leg_max
+
+    def moving_bodies_wrench(self, platform, motion, legs, gravity) -> Array:
+        from ..dynamics._legs import legs_wrench  # the legs' model sits above the platform
+
+        return legs_wrench(platform, motion, legs, gravity)
+
+    def friction_terms(self, platform, motion, q, J, friction):
+        from ..dynamics._friction import friction_terms
+
+        return friction_terms(platform, motion, q, J, friction)
