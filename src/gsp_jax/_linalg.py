@@ -28,7 +28,7 @@ def solve(A: Array, b: Array) -> Array:
 
     Backward stable without pivoting, so every system runs the same multiply-adds: there is no
     data-dependent row choice, which keeps the code elementwise when evaluated entry by entry
-    over a batch (`gsp_jax._entrywise`). Error about ``cond(A) * eps`` relative, like
+    over a batch (`gsp_jax._batching._entrywise`). Error about ``cond(A) * eps`` relative, like
     LAPACK's pivoted LU (tested to cond 1e8). Differentiated as a second solve with the same
     matrix, ``dx = A⁻¹ (db - dA x)``, not through the reflections (a smaller program and fewer
     operations); forward derivatives of every order keep to that rule, while a derivative of
@@ -200,7 +200,7 @@ def singular_values(A: Array) -> Array:
 def descending(x: Array) -> Array:
     """``x`` (static length n) sorted largest first by an odd-even transposition network of
     ``max``/``min``: n rounds of compare-exchanges, the same for every input, so elementwise
-    (in `gsp_jax._entrywise`'s subset, unlike ``sort``). NaN propagates through the pairs
+    (in `gsp_jax._batching._entrywise`'s subset, unlike ``sort``). NaN propagates through the pairs
     it meets instead of sorting last."""
     v = [x[i] for i in range(x.shape[0])]
     for r in range(len(v)):

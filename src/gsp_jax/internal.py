@@ -33,7 +33,7 @@ from .cli import _compile_cache as compile_cache
 from .cli._compile_cache import CACHE_ENV as CACHE_ENV
 from .cli._compile_cache import cache_dir as cache_dir
 from .cli._compile_cache import default_cache_dir as default_cache_dir
-from .cli._main import map_fixed as map_fixed
+from .cli._maps import map_fixed as map_fixed
 from .design._bounds import least_spacing as least_spacing
 from .design._design import run_steps as run_steps
 from .design._report import choose_design as choose_design

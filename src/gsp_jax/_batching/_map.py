@@ -9,7 +9,7 @@ a progress bar (`map_chunks`) and the sharding over devices. It chooses the eval
 * ``"vmap"``: ``jax.vmap`` of the per-state program over blocks of `BLOCK` states (one
   block's temporaries stay in cache, and memory is bounded);
 * ``"entrywise"``: the per-state program traced once and evaluated entry by entry over blocks of
-  `ENTRYWISE_BLOCK` states (`gsp_jax._entrywise`), its derivatives those of the
+  `ENTRYWISE_BLOCK` states (`gsp_jax._batching._entrywise`), its derivatives those of the
   vmapped blocks (a ``custom_jvp``). A program outside its subset falls back to ``"vmap"`` with
   an [`EntrywiseFallbackWarning`][gsp_jax.EntrywiseFallbackWarning] naming the primitives, or raises
   under ``strict=True``;
@@ -22,8 +22,8 @@ a progress bar (`map_chunks`) and the sharding over devices. It chooses the eval
 
 Either way the values are vmap's, up to the order of sums.
 
-Blocks, chunks, device shards and process pieces (`gsp_jax._processes`) all cut a batch
-by one padding policy (`gsp_jax._pieces`): no filler state is ever invented. An eager batch
+Blocks, chunks, device shards and process pieces (`gsp_jax._batching._processes`) all cut a batch
+by one padding policy (`gsp_jax._batching._pieces`): no filler state is ever invented. An eager batch
 of up to `SHARED_SIZE_MAX_STATES` states is padded by it to a size of a few per octave, and at
 least `SMALLEST_BUCKET` (`bucket_size`), so that batches of nearby sizes, and all small ones,
 run one compiled program.
@@ -64,7 +64,7 @@ ENTRYWISE_MIN_STATES = 4096
 #: The same for programs whose entrywise form compiles seconds longer (``compile_heavy``: the
 #: force analyses, 3.5–4.7 s more than vmapped for about 1.8 µs saved per state, so that one
 #: call pays from about 2e6 states), unless the command line keeps compiled programs across
-#: runs (`gsp_jax._compile_cache`), which pays that compilation once per installation.
+#: runs (`gsp_jax.cli._compile_cache`), which pays that compilation once per installation.
 HEAVY_ENTRYWISE_MIN_STATES = 1_000_000
 
 
@@ -175,7 +175,7 @@ def map_states(
         name = getattr(fn, "__qualname__", repr(fn))
         message = (
             f"entrywise evaluation of {name}: primitives {sorted(missing)} are outside the "
-            "supported subset (see gsp_jax._entrywise)"
+            "supported subset (see gsp_jax._batching._entrywise)"
         )
         if strict:
             raise ValueError(message)
@@ -344,7 +344,7 @@ def map_batch(
 
     With several devices, the states are cut into one piece per device and sharded over them;
     with several processes (``jax.distributed``), into one piece per process first
-    (`gsp_jax._processes`).
+    (`gsp_jax._batching._processes`).
     """
     check_backend(backend)
     batch_shape = tuple(states[0].shape[:-1])
@@ -388,7 +388,7 @@ def _on_devices(fn, platform, states, shared, batch_shape, **options):
 
 def _eager_kernel(fn, platform, states, shared, batch_shape, **options):
     """`kernel` on concrete arguments; under the command line, traced once per installation
-    (see `gsp_jax._compile_cache`)."""
+    (see `gsp_jax.cli._compile_cache`)."""
     name = programs.stable_name(fn) if programs.keeping_programs() else None
     if name is None:
         return kernel(fn, platform, states, shared, None, batch_shape=batch_shape, **options)

@@ -2,7 +2,7 @@
 
 The controller turns a pose into leg readings with the nominal geometry (``q_nominal +
 leg_offsets``). A machine whose anchors and encoder offsets are off by ``delta`` (the 42
-parameters of `gsp_jax._calibration`: A_i, B_i, offsets) reaches the pose where its own
+parameters of `gsp_jax.calibration`: A_i, B_i, offsets) reaches the pose where its own
 legs, ``reading - (offset + delta_offset)`` long, close the loop Ψ = 0. To first order the
 pose error is ``S delta`` with ``S = -J_twist^-1 ∂Ψ/∂delta`` (the implicit function theorem
 on Ψ, as in forward kinematics' derivative): a twist ``(dp_world, dtheta_body)``, m and rad.

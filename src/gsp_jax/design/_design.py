@@ -1,5 +1,5 @@
 """Gradient-based design: an optax loop over layouts, several starts side by side, on the
-objective of `gsp_jax._design_objective`."""
+objective of `gsp_jax.design`."""
 
 from dataclasses import dataclass
 from functools import partial

@@ -43,7 +43,7 @@ class ForceAnalysis(NamedTuple):
         leg_accelerations: q̈ in m/s², ``(..., 6)``.
         power: mechanical power of each actuator ``Q_i q̇_i`` in W, ``(..., 6)``.
         base_joint_angles, platform_joint_angles: angle of each passive joint from its
-            mounting axis, rad, ``(..., 6)`` (see `gsp_jax._buildability`).
+            mounting axis, rad, ``(..., 6)`` (see `gsp_jax.kinematics`).
         leg_clearance: least distance between two legs' axes, m, ``(...)``.
         joints_ok: every joint within ``Platform.base_joint_limit`` and
             ``Platform.platform_joint_limit`` (always, where the platform gives no limit),
@@ -179,7 +179,7 @@ def force_analysis(
     Never raises on values: a NaN, an out-of-stroke pose or a singular one comes back as the
     ``finite``, ``within_stroke`` and ``near_singular`` flags (``ok`` combines them).
     Arguments as in [`actuator_forces`][gsp_jax.actuator_forces]; ``threshold`` on the homogenised
-    condition number; ``backend`` chooses the evaluator (see `gsp_jax._batching`: the
+    condition number; ``backend`` chooses the evaluator (see the batching layer: the
     same values either way). With ``friction``, ``power`` is the actuators' (friction losses
     included). ``parametrisation`` as in [`actuator_forces`][gsp_jax.actuator_forces]: the flags
     judge the mechanism (the twist Jacobian), whatever writes the pose.

@@ -1,8 +1,8 @@
 """The actuator forces' entry points: one state given by pose rates, one state given as a
 twist, and a batch of states. Each checks its inputs, builds the `_loads.Loads`
-and hands the per-state program of `gsp_jax._solve` to `gsp_jax._batching`.
+and hands the per-state program of `gsp_jax.forces._solve` to the batching layer.
 
-Conventions (as in `gsp_jax._solve`): ``Q_i`` pushes the platform along A_i -> B_i when
+Conventions (as in `gsp_jax.forces._solve`): ``Q_i`` pushes the platform along A_i -> B_i when
 positive; gravity along -z of the world; ``external_wrench = (f_world, m_world)`` at P.
 """
 
@@ -66,7 +66,7 @@ def actuator_forces(
 
     Single state; jit-able and differentiable in every argument, the platform included; batch
     with ``jax.vmap`` (whose rule maps this same per-state program in blocks, evaluated
-    entry by entry, see `gsp_jax._batching`; derivatives come from the plain program) or
+    entry by entry, see the batching layer; derivatives come from the plain program) or
     [`actuator_forces_batch`][gsp_jax.actuator_forces_batch]. Called eagerly
     (outside ``jit``) it raises ``ValueError`` for NaN/inf inputs or a pose outside the stroke
     limits, and warns [`NearSingularWarning`][gsp_jax.NearSingularWarning] with the condition number
@@ -89,7 +89,7 @@ def actuator_forces(
             each prismatic joint, the legs' own weight and inertia included.
         parametrisation: how ``rho`` and its rates write the orientation (default the
             paper's Z-X-Z; ``"xyz"`` roll-pitch-yaw, ``"zyx"``, ``"quaternion"`` (7 entries),
-            ``"rotvec"``, ``"matrix"`` (12): see `gsp_jax._parametrisations`). The rates
+            ``"rotvec"``, ``"matrix"`` (12): see `gsp_jax.poses`). The rates
             are the time derivatives of those coordinates.
 
     Returns:
@@ -246,7 +246,7 @@ def actuator_forces_batch(
     """[`actuator_forces`][gsp_jax.actuator_forces] over states with any leading dimensions,
     compiled once per shape (eagerly, batches of nearby sizes share one program).
     ``external_wrench`` may be one wrench or one per state; ``backend`` chooses the evaluator
-    (`gsp_jax._batching`: the same values either way); ``parametrisation`` as in
+    (the batching layer: the same values either way); ``parametrisation`` as in
     [`actuator_forces`][gsp_jax.actuator_forces] (``rho`` then ``(..., m)``, m entries of its
     pose).
 

@@ -2,14 +2,14 @@
 the library computes.
 
 The virtual work of everything but the actuators is ``δA1 = F1ᵀ δx`` with ``δx = (δp_world,
-δγ_body)`` (F1 of (12), `gsp_jax._wrench`); in Euler coordinates ``δx = K1 δρ``.
+δγ_body)`` (F1 of (12), `gsp_jax.forces._wrench`); in Euler coordinates ``δx = K1 δρ``.
 d'Alembert's principle ``δA1 + Qᵀ δq = 0`` with the constraint ``Ψ(q, ρ) = 0`` gives (15).
 With ``∂Ψ/∂ρ = J K1`` (J: the twist Jacobian) and ``∂Ψ/∂q = diag(-2q)`` it reads
 ``Q = -2q ⊙ solve(Jᵀ, F1)``: one 6x6 system, regular at θ = 0 (``method="twist"``).
 ``method="paper"`` evaluates (15) literally, with jacfwd's ∂Ψ/∂ρ and K1: singular at θ = 0,
 where the Euler angles are.
 
-A pose in another parametrisation (`gsp_jax._parametrisations`) enters through its
+A pose in another parametrisation (`gsp_jax.poses`) enters through its
 motion, ``motion_from_pose``; ``"paper"`` then uses that parametrisation's ∂Ψ/∂ρ and
 ``K = blockdiag(I3, Γ)``, which needs three orientation coordinates.
 

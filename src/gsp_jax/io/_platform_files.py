@@ -6,7 +6,7 @@ optionally, ``mass`` (kg), ``inertia`` (3x3, kg m², about the centre of mass, p
 ``com`` (``[x, y, z]``, m, platform frame), ``leg_min``, ``leg_max`` (m, one number or six),
 ``base_joint_limit``, ``platform_joint_limit`` (rad, one number or six), ``base_joint_axes``
 (world frame), ``platform_joint_axes`` (platform frame) and ``leg_diameter`` (m): what the
-machine needs to be built, see `gsp_jax._buildability`.
+machine needs to be built, see `gsp_jax.kinematics`.
 It may also hold the sections ``legs`` ([`Legs`][gsp_jax.Legs] fields), ``friction``
 ([`JointFriction`][gsp_jax.JointFriction] fields) and ``drive``
 ([`BallScrewDrive`][gsp_jax.BallScrewDrive] fields, all required), each an object (a TOML table) of

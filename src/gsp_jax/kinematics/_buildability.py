@@ -19,7 +19,7 @@ are judged from the geometry of the pose alone:
   below every platform anchor.
 
 Angles in radians, lengths in metres. The per-pose measures are written in the entrywise
-subset (`gsp_jax._entrywise`): they run inside every force analysis.
+subset (`gsp_jax._batching._entrywise`): they run inside every force analysis.
 """
 
 from typing import NamedTuple

@@ -73,7 +73,7 @@ def psi(
         q: leg lengths, metres, shape ``(6,)``.
         rho: pose ``(x, y, z, psi, theta, phi)``, metres and radians, shape ``(6,)``; or
             ``(x, y, z, c...)`` in another ``parametrisation`` (see
-            `gsp_jax._parametrisations`: ``"xyz"`` roll-pitch-yaw, ``"quaternion"``, ...).
+            `gsp_jax.poses`: ``"xyz"`` roll-pitch-yaw, ``"quaternion"``, ...).
 
     Returns:
         ``Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i²`` in m², shape ``(6,)``.
@@ -337,7 +337,7 @@ def forward_kinematics(
             ``1e3 · eps · max(q)`` of the dtype: ~2e-13 m per metre of leg in float64).
         max_iter: Newton step limit.
         parametrisation: how ``rho0`` and the returned ``rho`` write the orientation (see
-            `gsp_jax._parametrisations`); the solve itself never uses it.
+            `gsp_jax.poses`); the solve itself never uses it.
 
     Returns:
         a [`ForwardKinematicsResult`][gsp_jax.ForwardKinematicsResult]; an unreachable leg set gives

@@ -50,7 +50,7 @@ class Platform:
         base_joint_limit, platform_joint_limit: cone half-angle of each joint, rad, ``(6,)``
             (a scalar is broadcast), in ``(0, π]``: the angle between the leg (u_i from A_i
             to B_i at the base, -u_i at the platform) and the joint's axis may not exceed it.
-            Default π: no limit (see `gsp_jax._buildability`).
+            Default π: no limit (see `gsp_jax.kinematics`).
         leg_diameter: least distance two legs' axes (the segments A_iB_i) may come to, m,
             ``()``; default 0: not checked.
         leg_offsets: what each leg's encoder reads beyond the leg's true length (the A_i–B_i

@@ -1,7 +1,7 @@
 """Sweeps: forces and singularity margins over batches of states, trajectories, platforms and
 workspace grids.
 
-Every sweep is a force analysis through `gsp_jax._batching` (flattened, sharded over
+Every sweep is a force analysis through the batching layer (flattened, sharded over
 the devices, solved by one compiled kernel per shape, reshaped back; chunked with a progress
 bar where asked).
 """

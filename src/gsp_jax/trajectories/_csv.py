@@ -19,7 +19,7 @@ from ..poses._parametrisations import check_parametrisation
 from ._splines import Spline, fit_spline
 
 #: The orientation columns of a trajectory CSV, by parametrisation (see
-#: `gsp_jax._parametrisations`); a file names exactly one set.
+#: `gsp_jax.poses`); a file names exactly one set.
 ORIENTATION_COLUMNS = {
     "zxz": ("psi", "theta", "phi"),
     "xyz": ("roll", "pitch", "yaw"),

@@ -14,7 +14,7 @@ The contract is ``jax.vmap``'s: same values up to the order of sums, never a dif
 answer (``tests/test_entrywise.py`` checks every per-state program the library ships against
 the per-state program one state at a time). Derivatives are not taken through this
 evaluation: callers give it a ``custom_jvp`` whose rule differentiates the vmapped program
-(`gsp_jax._batching`).
+(`gsp_jax._batching._map`).
 
 The subset of JAX a per-state program may use to be evaluated here:
 
