@@ -182,7 +182,7 @@ def _load_or_trace(path: Path, fn, leaves, in_tree):
 def _write(path: Path, data: bytes) -> None:
     """Atomically (`_io.replacing`); a cache that cannot be written is only
     slower."""
-    from ..io._io import replacing  # here: the command line's --help should not wait for it
+    from ..io._atomic import replacing
 
     try:
         with replacing(path, binary=True) as f:

@@ -221,7 +221,7 @@ def check_workspace_options(args) -> None:
     orientation with as many coordinates as its parametrisation has, and radians that do not
     look like degrees."""
     from .. import MAX_PLAUSIBLE_TILT, pose_columns
-    from ..trajectories._trajectory import TILT_COORDINATES
+    from ..trajectories._csv import TILT_COORDINATES
 
     check_parametrisation_option(args)
     check_option(args, "grid", "n")
