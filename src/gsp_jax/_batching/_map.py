@@ -22,11 +22,11 @@ a progress bar (`map_chunks`) and the sharding over devices. It chooses the eval
 
 Either way the values are vmap's, up to the order of sums.
 
-Blocks, chunks, device shards and process pieces (`gsp_jax._batching._processes`) all cut a batch
-by one padding policy (`gsp_jax._batching._pieces`): no filler state is ever invented. An eager batch
-of up to `SHARED_SIZE_MAX_STATES` states is padded by it to a size of a few per octave, and at
-least `SMALLEST_BUCKET` (`bucket_size`), so that batches of nearby sizes, and all small ones,
-run one compiled program.
+Blocks, chunks, device shards and process pieces (`gsp_jax._batching._processes`) all cut
+a batch by one padding policy (`gsp_jax._batching._pieces`): no filler state is ever
+invented. An eager batch of up to `SHARED_SIZE_MAX_STATES` states is padded by it to a size
+of a few per octave, and at least `SMALLEST_BUCKET` (`gsp_jax._batching._buckets`), so that
+batches of nearby sizes, and all small ones, run one compiled program.
 """
 
 import warnings
