@@ -41,10 +41,10 @@ class LinearTransmission(Actuation):
         return self.k * jnp.linalg.norm(legs_world, axis=-1)
 
     def readings(self, platform, q):
-        return q + platform.leg_offsets
+        return q + jnp.broadcast_to(platform.leg_offsets, jnp.shape(q))
 
     def from_readings(self, platform, readings):
-        return readings - platform.leg_offsets
+        return readings - jnp.broadcast_to(platform.leg_offsets, jnp.shape(readings))
 
     def limits(self, platform):
         return self.k * platform.leg_min, self.k * platform.leg_max
@@ -138,3 +138,14 @@ def test_legs_and_friction_are_the_prismatic_kind_s():
     rho, zeros = gsp_jax.paper_poses()[0], jnp.zeros(6)
     with pytest.raises(ValueError, match="legs"):
         gsp_jax.actuator_forces(platform, rho, zeros, zeros, legs=gsp_jax.ILLUSTRATIVE_LEGS)
+
+
+def test_lagrange_with_legs_refuses_an_actuation_without_leg_bodies():
+    platform = geared(gsp_jax.paper_platform())
+    rho, zeros = gsp_jax.paper_poses()[0], jnp.zeros(6)
+    with pytest.raises(ValueError, match="legs"):
+        gsp_jax.mass_matrix(platform, rho, legs=gsp_jax.ILLUSTRATIVE_LEGS)
+    # without legs the Lagrange forces are the prismatic ones over k, as the virtual work's
+    Q = gsp_jax.actuator_forces_lagrange(gsp_jax.paper_platform(), rho, zeros, zeros)
+    Q_geared = gsp_jax.actuator_forces_lagrange(platform, rho, zeros, zeros)
+    np.testing.assert_allclose(np.asarray(Q_geared), np.asarray(Q) / K, rtol=RTOL)

@@ -33,6 +33,9 @@ class Actuation:
     name: str = "actuation"
     coordinate_unit: str = "m"
     force_unit: str = "N"
+    #: Whether the legs are a cylinder and a piston on the line A_i B_i, the bodies
+    #: [`Legs`][gsp_jax.Legs] gives masses to (the Lagrange dynamics read them so).
+    leg_bodies: bool = False
 
     def psi(self, platform, q: Array, legs_world: Array) -> Array:
         """Ψ_i(q, ρ) of the paper's eq. (1), ``(6,)``, given q ``(6,)`` and the leg vectors

@@ -25,6 +25,7 @@ class Prismatic(Actuation):
     name = "prismatic"
     coordinate_unit = "m"
     force_unit = "N"
+    leg_bodies = True
 
     def psi(self, platform, q: Array, legs_world: Array) -> Array:
         return jnp.sum(legs_world**2, axis=-1) - q**2
@@ -36,11 +37,10 @@ class Prismatic(Actuation):
         return -2 * q
 
     def readings(self, platform, q: Array) -> Array:
-        offsets = platform.leg_offsets
-        return q + jnp.reshape(offsets, (1,) * (jnp.ndim(q) - jnp.ndim(offsets)) + offsets.shape)
+        return q + _per_leg(platform.leg_offsets, q)
 
     def from_readings(self, platform, readings: Array) -> Array:
-        return readings - platform.leg_offsets
+        return readings - _per_leg(platform.leg_offsets, readings)
 
     def limits(self, platform) -> tuple[Array, Array]:
         return platform.leg_min, platform.leg_max
@@ -54,3 +54,9 @@ class Prismatic(Actuation):
         from ..dynamics._friction import friction_terms
 
         return friction_terms(platform, motion, q, J, friction)
+
+
+def _per_leg(values: Array, like: Array) -> Array:
+    """``values`` ``(6,)`` shaped ``(1, ..., 1, 6)`` against a batch ``like`` ``(..., 6)``
+    (explicit, for strict rank promotion)."""
+    return jnp.reshape(values, (1,) * (jnp.ndim(like) - jnp.ndim(values)) + values.shape)

@@ -20,11 +20,11 @@ import numpy as np
 from .._checks import check_array, check_count
 from ..kinematics._kinematics import (
     NEAR_SINGULAR_CONDITION,
+    actuator_coordinates,
     characteristic_length,
-    leg_lengths,
     sample_poses,
 )
-from ..platform._platform import Platform, leg_readings
+from ..platform._platform import Platform, actuator_limits, leg_readings
 from ..poses._parametrisations import (
     Parametrisation,
     coordinates_from_rotation,
@@ -77,7 +77,7 @@ class CalibrationPlan(NamedTuple):
 def mid_stroke_pose(platform: Platform, parametrisation: Parametrisation = "zxz") -> np.ndarray:
     """The level pose above the base centre whose mean leg reading is mid-stroke, m and rad;
     ``ValueError`` for a platform without stroke limits (the defaults)."""
-    low, high = np.asarray(platform.leg_min, float), np.asarray(platform.leg_max, float)
+    low, high = (np.asarray(x, float) for x in actuator_limits(platform))
     if np.all(high >= 1e3):
         raise ValueError(
             "the platform has no stroke limits (leg_max is the default) to find its "
@@ -87,7 +87,7 @@ def mid_stroke_pose(platform: Platform, parametrisation: Parametrisation = "zxz"
 
     def mean_reading(z):
         pose = jnp.asarray(np.concatenate([[0.0, 0.0, z], level]))
-        q = leg_lengths(platform, pose, parametrisation=parametrisation)
+        q = actuator_coordinates(platform, pose, parametrisation=parametrisation)
         return float(np.mean(np.asarray(leg_readings(platform, q))))
 
     target = float(np.mean((low + high) / 2))
@@ -109,7 +109,9 @@ def _jacobians(platform, poses, kind, instrument, target, parametrisation) -> np
     model = CalibrationModel(
         platform, characteristic_length(platform), jnp.zeros(6, dtype), jnp.asarray(target, dtype)
     )
-    q = jax.vmap(lambda r: leg_lengths(platform, r, parametrisation=parametrisation))(poses)
+    q = jax.vmap(lambda r: actuator_coordinates(platform, r, parametrisation=parametrisation))(
+        poses
+    )
     readings = leg_readings(platform, q)
     if kind == "position":
         R = jax.vmap(lambda c: rotation_from_coordinates(c, parametrisation))(poses[:, 3:])

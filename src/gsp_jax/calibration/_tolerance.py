@@ -38,16 +38,16 @@ from ..forces._forces import actuator_forces
 from ..forces._loads import STANDARD_GRAVITY
 from ..kinematics._kinematics import (
     NEAR_SINGULAR_CONDITION,
+    actuator_coordinates,
     actuator_coordinates_pose,
     characteristic_length,
     forward_kinematics,
-    leg_lengths,
     leg_vectors_pose,
     singularity_measures,
     split_pose,
     twist_jacobian_pose,
 )
-from ..platform._platform import Platform, leg_readings
+from ..platform._platform import Platform, actuator_limits, leg_readings
 from ..poses._parametrisations import Parametrisation, coordinates_from_rotation, pose_size
 from ._model import corrected_platform
 from ._plan import TRANSLATION_SHARE, mid_stroke_pose
@@ -214,7 +214,7 @@ def _pose_figures(platform, poses, wrench, gravity, legs, *, parametrisation):
         S = pose_sensitivity(platform, rho, **options)
         dQ = jax.jacfwd(forces_of)(jnp.zeros(36, rho.dtype), rho)
         condition = singularity_measures(platform, rho, **options).condition_number
-        readings = leg_readings(platform, leg_lengths(platform, rho, **options))
+        readings = leg_readings(platform, actuator_coordinates(platform, rho, **options))
         return S, dQ, condition, readings
 
     return jax.vmap(one)(poses)
@@ -256,7 +256,7 @@ def tolerance_map(
     wrench = None if external_wrench is None else jnp.asarray(external_wrench, dtype)
     figures = _pose_figures(platform, flat, wrench, gravity, legs, parametrisation=parametrisation)
     S, dQ, condition, readings = (np.asarray(x) for x in figures)
-    low, high = np.asarray(platform.leg_min), np.asarray(platform.leg_max)
+    low, high = (np.asarray(x) for x in actuator_limits(platform))
     variance = tol**2 / 3
     worst = np.abs(S) @ tol
     rms = np.sqrt(np.einsum("krn,n->kr", S**2, variance))

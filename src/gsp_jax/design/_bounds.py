@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..kinematics._buildability import anchor_turns, limits_given
-from ..platform._platform import Platform
+from ..platform._platform import Platform, actuator_limits
 from ._terms import pair_distances_sq
 
 if TYPE_CHECKING:
@@ -91,7 +91,8 @@ def default_objective(
     if min_spacing is None:
         min_spacing = SPACING_FRACTION * least_spacing(platform)
     if stroke_margin is None:
-        stroke = np.asarray(platform.leg_max) - np.asarray(platform.leg_min)
+        low, high = (np.asarray(x) for x in actuator_limits(platform))
+        stroke = high - low
         stroke_margin = STROKE_MARGIN_FRACTION * float(np.min(stroke))
     return DesignObjective(
         peak_force_weight=peak_force_weight,

@@ -10,6 +10,7 @@ from ..forces._loads import STANDARD_GRAVITY
 from ..io._platform_files import platform_to_dict
 from ..kinematics._buildability import layout_check, limits_given
 from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION
+from ..platform._platform import actuator_limits
 from ..poses._parametrisations import Parametrisation
 from ..sweeps._sizing import SizingReport, sizing_report
 from ..sweeps._sweeps import TrajectoryCheck, check_trajectory, workspace_map
@@ -155,7 +156,7 @@ def constraint_report(design, objective, summary: dict) -> dict:
             report[f"{name}_{kind}"] = _judged(
                 [float(values.min()), float(values.max())], low, high, high - low
             )
-    low, high = np.asarray(design.leg_min), np.asarray(design.leg_max)
+    low, high = (np.asarray(x) for x in actuator_limits(design))
     used = np.asarray(summary["leg_min_used"]), np.asarray(summary["leg_max_used"])
     margin = max(objective.stroke_margin, ACTIVE_FRACTION * float(np.min(high - low)))
     report["stroke"] = {

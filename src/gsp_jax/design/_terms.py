@@ -19,7 +19,7 @@ from ..kinematics._kinematics import (
     homogenised_jacobian,
     leg_vectors_pose,
 )
-from ..platform._platform import Platform, leg_readings
+from ..platform._platform import Platform, actuator_limits, leg_readings
 from ..poses._parametrisations import motion_from_pose
 from ..sweeps._workspace_goal import good_poses, log_good_fraction, pose_margins
 from ._layouts import Layout, layout_platform
@@ -197,7 +197,7 @@ def terms_from_numbers(layout, problem, shape: DesignObjective, numbers: dict) -
     smooth_force = smooth_max(log_abs_Q, T)
     log_rms = 0.5 * jnp.log(jnp.mean(Q**2))
 
-    low, high = platform.leg_min[None, :], platform.leg_max[None, :]
+    low, high = (x[None, :] for x in actuator_limits(platform))
     q = leg_readings(platform, q)  # the limits bound the encoders' readings
     span = high - low
     margin = n["stroke_margin"]

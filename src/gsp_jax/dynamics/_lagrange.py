@@ -34,7 +34,7 @@ from .._checks import check_array, is_concrete
 from .._linalg import solve
 from ..forces._loads import STANDARD_GRAVITY, Loads
 from ..forces._solve import legs_and_jacobian, rate_map
-from ..kinematics._kinematics import leg_lengths
+from ..kinematics._kinematics import actuator_coordinates
 from ..platform._platform import Platform
 from ..poses._parametrisations import (
     Parametrisation,
@@ -167,8 +167,10 @@ def bias_forces(
 
 
 def _leg_jacobian(platform, rho, parametrisation):
-    """∂q/∂ρ by jacfwd of the leg lengths."""
-    return jax.jacfwd(lambda r: leg_lengths(platform, r, parametrisation=parametrisation))(rho)
+    """∂q/∂ρ by jacfwd of the actuator coordinates (the leg lengths for prismatic legs)."""
+    return jax.jacfwd(lambda r: actuator_coordinates(platform, r, parametrisation=parametrisation))(
+        rho
+    )
 
 
 def _external(rho, external_wrench, parametrisation):

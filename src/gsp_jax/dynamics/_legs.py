@@ -59,7 +59,13 @@ def leg_geometry(platform, p_world, R_world_platform):
 
 def centres_of_mass(platform, legs, u_world, B_world):
     """The cylinders' and pistons' centres of mass, ``A_i + e1 u_i`` and ``B_i - e2 u_i``,
-    world frame, ``(6, 3)`` each (``legs`` broadcast per leg)."""
+    world frame, ``(6, 3)`` each (``legs`` broadcast per leg); ``ValueError`` for an actuation
+    whose legs are not cylinder and piston (`Actuation.leg_bodies`)."""
+    if not platform.actuation.leg_bodies:
+        raise ValueError(
+            f"legs: cylinder-and-piston legs, which a {platform.actuation.name!r} actuation "
+            "does not have; give legs=None"
+        )
     c1 = platform.base_anchors + legs.e1[:, None] * u_world
     return c1, B_world - legs.e2[:, None] * u_world
 

@@ -180,7 +180,8 @@ def check_batch(
         raise ValueError(
             f"states outside the stroke limits: {describe_states(outside)}; the first has leg "
             f"readings {np.round(np.asarray(leg_readings(one_platform, q)), 4)} m, limits "
-            f"[{np.min(one_platform.leg_min):g}, {np.max(one_platform.leg_max):g}] m "
+            f"[{np.min(actuator_limits(one_platform)[0]):g}, "
+            f"{np.max(actuator_limits(one_platform)[1]):g}] m "
             "(force_analysis flags each state instead of raising)"
         )
     suspect = np.flatnonzero(~(bound <= threshold))

@@ -4,12 +4,13 @@ analysis, and what a ball-screw drive's motor must deliver."""
 from dataclasses import dataclass
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from ..dynamics._drives import BallScrewDrive, drive_requirements
 from ..forces._analysis import ForceAnalysis
 from ..kinematics._buildability import limits_given
-from ..platform._platform import Platform
+from ..platform._platform import Platform, actuator_limits, leg_readings
 
 
 @dataclass(frozen=True)
@@ -195,7 +196,7 @@ def sizing_report(
     exact at the samples (q̈ from the analysis, not differenced)."""
     t = np.asarray(times)
     Q = np.asarray(analysis.forces)
-    q = np.asarray(analysis.leg_lengths) + np.asarray(platform.leg_offsets)  # readings
+    q = np.asarray(leg_readings(platform, jnp.asarray(analysis.leg_lengths)))  # readings
     if Q.ndim != 2 or Q.shape[0] != t.shape[0]:
         raise ValueError(
             f"analysis: expected one trajectory of shape ({t.shape[0]}, 6), got {Q.shape}"
@@ -204,7 +205,8 @@ def sizing_report(
     cond = np.asarray(analysis.condition_number)
     dt = np.gradient(t) if len(t) > 1 else np.zeros(1)
     lo, hi = q.min(0), q.max(0)
-    span = np.asarray(platform.leg_max) - np.asarray(platform.leg_min)
+    low, high = (np.asarray(x) for x in actuator_limits(platform))
+    span = high - low
     return SizingReport(
         peak_force=np.abs(Q).max(0),
         peak_force_time=t[np.abs(Q).argmax(0)],

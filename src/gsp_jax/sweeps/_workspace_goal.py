@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 from jax import Array
 
-from ..platform._platform import Platform
+from ..platform._platform import Platform, actuator_limits, leg_readings
 
 #: Default softness of the smooth measure, in margin units (5 % of the stroke, of the
 #: condition limit's log, of a joint's cone).
@@ -45,8 +45,8 @@ def pose_margins(
     def per_leg(x):  # (6,) to (1, ..., 1, 6), as the batch of legs
         return jnp.reshape(x, (1,) * (jnp.ndim(leg_lengths) - 1) + (6,))
 
-    low, high = per_leg(platform.leg_min), per_leg(platform.leg_max)
-    leg_lengths = leg_lengths + per_leg(platform.leg_offsets)  # the limits bound readings
+    low, high = (per_leg(x) for x in actuator_limits(platform))
+    leg_lengths = leg_readings(platform, leg_lengths)  # the limits bound readings
     stroke = [(leg_lengths - low) / (high - low), (high - leg_lengths) / (high - low)]
     condition = jnp.log(condition_limit) - jnp.log(condition_number)
     joints = []
