@@ -2,17 +2,15 @@
 several starts side by side, optionally enlarging a workspace goal), the best start checked
 independently and written to ``--out`` only if better, with its comparison printed (or as JSON);
 `add_parser` adds the command and its options, `run` executes it and returns the exit status
-(1 where no design was better). The policies before and after the optimiser are in
-``_optimise_setup`` and ``_optimise_report``.
+(1 where no design was better). The run itself is one library call,
+[`design_study`][gsp_jax.design_study]; reading the inputs and writing and printing its
+result are in ``_optimise_setup`` and ``_optimise_report``.
 """
 
+from ..design._study import CHECK_STATES, MAX_CHECK_SAMPLES, MAX_SAMPLES, OBJECTIVE_STATES
 from ._inputs import WORKSPACE_BOX_POINTS, add_section_options, workspace_goal_poses
-from ._optimise_report import payload, print_results, verdict, write_design
+from ._optimise_report import print_results, verdict, write_design
 from ._optimise_setup import (
-    CHECK_STATES,
-    MAX_CHECK_SAMPLES,
-    MAX_SAMPLES,
-    OBJECTIVE_STATES,
     check_options,
     default_wrench,
     print_objective,
@@ -20,7 +18,6 @@ from ._optimise_setup import (
     read_track,
     start_machine,
     start_objective,
-    state_counts,
     with_workspace_goal,
 )
 from ._options import add_command, add_load_options
@@ -184,61 +181,41 @@ def add_workspace_goal_options(optimise) -> None:
 
 def run(args) -> int:
     """The design optimised, checked, written if better and reported; 1 if no better."""
-    from .. import (
-        Optimiser,
-        characteristic_length,
-        design_problem,
-        initial_layout,
-        optimise_design,
-    )
-    from ..design._report import choose_design
+    from .. import Optimiser, characteristic_length
+    from ..design import design_study
 
     check_options(args)
     machine, model = start_machine(args)
     platform = machine.platform
     objective = start_objective(args, platform)
     track = read_track(args)
-    wrench = default_wrench(args)
-    states, check_samples = state_counts(args, len(track.spline.knots) - 1)
     workspace = workspace_goal_poses(args, track.parametrisation)
     objective = with_workspace_goal(objective, args, workspace)
-    loads = {"external_wrench": wrench, "gravity": args.gravity}
-    model_options = {"legs": machine.legs, "friction": machine.friction}
-    problem = design_problem(
+
+    def on_start(problem, layout, states):
+        print_plan(args, layout, track, problem, states)
+        length = float(characteristic_length(platform))
+        print_objective(args, model, length, objective, platform, workspace)
+
+    study = design_study(
         platform,
         track.spline,
-        samples_per_interval=args.samples,
-        states=states,
-        **loads,
-        **model_options,
-        workspace=workspace,
-        parametrisation=track.parametrisation,
-    )
-    layout = initial_layout(args.layout, platform, problem.home_z)
-    print_plan(args, layout, track, problem, states)
-    length = float(characteristic_length(platform))
-    print_objective(args, model, length, objective, platform, workspace)
-    result = optimise_design(
-        problem,
-        layout,
         objective,
         Optimiser(learning_rate=args.learning_rate, steps=args.steps),
-        num_starts=args.starts,
+        layout=args.layout,
+        starts=args.starts,
         seed=args.seed,
-        progress=True,
-        length_scale=length,
-    )
-    choice = choose_design(
-        result,
-        problem,
-        objective,
-        track.spline,
-        samples_per_interval=check_samples,
-        **loads,
-        **model_options,
+        samples_per_interval=args.samples,
+        check_samples_per_interval=args.check_samples,
+        external_wrench=default_wrench(args),
+        gravity=args.gravity,
+        legs=machine.legs,
+        friction=machine.friction,
+        workspace=workspace,
         parametrisation=track.parametrisation,
+        progress=True,
+        on_start=on_start,
     )
-    files = write_design(args, machine, choice, result, track.name)
-    data = payload(args, problem, states, check_samples, choice, files)
-    print_results(args, data, choice, track.name, check_samples)
-    return verdict(choice, objective, workspace)
+    files = write_design(args, machine, study.choice, study.result, track.name)
+    print_results(args, study, files, track.name)
+    return verdict(study)

@@ -1,7 +1,8 @@
-"""The policies of ``gsp-jax optimise`` after the optimiser ran, one function each: the files
+"""What ``gsp-jax optimise`` writes and prints of its design study, one function each: the files
 written for a better design only (the platform file, the before-and-after plot, the
-optimiser's history), the JSON payload, the printed comparison, and the verdict (the exit
-status, with a note on stderr where the good workspace shrank or no design was better).
+optimiser's history), the printed summary or the JSON (the study's ``to_dict()`` and the
+files), and the exit status (with a note on stderr where the good workspace shrank or no
+design was better).
 """
 
 import json
@@ -51,72 +52,35 @@ def write_design(args, machine, choice, result, name: str) -> DesignFiles:
     return DesignFiles(platform_file, plot_path, history_path)
 
 
-def payload(args, problem, states, check_samples: int, choice, files: DesignFiles) -> dict:
-    """The ``--json`` output: the run's settings, the chosen start, the verdict, the checks'
-    summaries before and after, the objective's terms and constraints, and the files."""
-    terms = choice.terms
-    return {
-        "layout": args.layout,
-        "steps": args.steps,
-        "starts": args.starts,
-        "best_start": choice.start,
-        "candidates_checked": choice.candidates_checked,
-        "seed": args.seed,
-        "states": len(problem.rho),
-        "sampling": "per interval" if states is None else "by content",
-        "samples_per_interval": args.samples,
-        "check_samples_per_interval": check_samples,
-        "improved": choice.improved,
-        "verdict": choice.verdict,
-        **choice.summaries,
-        "terms": terms,
-        "constraints": choice.constraints,
-        "optimiser_reported": {
-            "max_condition_number": terms["worst_condition"]["final"],
-            "peak_force": terms["peak_force"]["final"],
-            "objective_start": terms["objective"]["start"],
-            "objective_final": terms["objective"]["final"],
-        },
-        "platform_file": files.platform_file,
-        "plot": files.plot,
-        "history_plot": files.history_plot,
-    }
-
-
-def print_results(args, data: dict, choice, name: str, check_samples: int) -> None:
-    """The payload as JSON with ``--json``, else the comparison, the terms and the files."""
-    from .. import format_design_comparison
-    from ..design._report import format_terms
-
+def print_results(args, study, files: DesignFiles, name: str) -> None:
+    """The study and its files as JSON with ``--json``, else its summary and the files."""
     if args.json:
-        json.dump(data, sys.stdout, indent=2)
+        json.dump({**study.to_dict(), **files._asdict()}, sys.stdout, indent=2)
         print()
         return
-    print(format_design_comparison(choice.summaries, name, check_samples))
-    print(format_terms(choice.terms, choice.constraints))
-    if data["platform_file"]:
-        print(f"Optimised platform: {data['platform_file']}")
-    if data["plot"]:
-        print(f"Plot: {data['plot']}")
-    if data["history_plot"]:
-        print(f"Optimiser history: {data['history_plot']}")
+    print(study.summary(name))
+    if files.platform_file:
+        print(f"Optimised platform: {files.platform_file}")
+    if files.plot:
+        print(f"Plot: {files.plot}")
+    if files.history_plot:
+        print(f"Optimiser history: {files.history_plot}")
 
 
-def verdict(choice, objective, workspace) -> int:
+def verdict(study) -> int:
     """The exit status: 0 for a better design, else 1 with the reason on stderr; a note where
     the good workspace shrank, traded for the other terms."""
-    if workspace is not None:
-        good = [choice.summaries[k]["workspace_good_fraction"] for k in ("before", "after")]
-        if good[1] < good[0]:
-            print(
-                f"gsp-jax optimise: note: the good workspace shrank, {good[0]:.1%} -> "
-                f"{good[1]:.1%}, traded for the other terms: raise --workspace-weight (now "
-                f"{objective.workspace_weight:g}) to favour it",
-                file=sys.stderr,
-            )
-    if not choice.improved:
+    good = study.good_workspace()
+    if good is not None and good[1] < good[0]:
         print(
-            f"gsp-jax optimise: no better design: {choice.verdict}; nothing written",
+            f"gsp-jax optimise: note: the good workspace shrank, {good[0]:.1%} -> "
+            f"{good[1]:.1%}, traded for the other terms: raise --workspace-weight (now "
+            f"{study.objective.workspace_weight:g}) to favour it",
+            file=sys.stderr,
+        )
+    if not study.improved:
+        print(
+            f"gsp-jax optimise: no better design: {study.choice.verdict}; nothing written",
             file=sys.stderr,
         )
         return 1

@@ -1,8 +1,7 @@
-"""The policies of ``gsp-jax optimise`` before the optimiser runs, one function each: the
-option checks, the machine (the paper's platform by default), the default objective, the
-trajectory read and smoothed into a spline (the paper's track by default), the default wrench,
-the objective's and the check's state counts, the workspace goal's terms, and the run's
-description on stderr; each raises ``InputError`` on bad input and writes nothing.
+"""The inputs of ``gsp-jax optimise``, one function each: the option checks, the machine (the
+paper's platform by default), the default objective, the trajectory read and smoothed into a
+spline (the paper's track by default), the default wrench, the workspace goal's terms, and
+the run's description on stderr; each raises ``InputError`` on bad input and writes nothing.
 """
 
 import sys
@@ -26,10 +25,6 @@ if TYPE_CHECKING:
 
 #: The files ``optimise`` writes into ``--out`` (the platform alone with ``--no-plot``).
 OPTIMISE_FILES = ("optimised_platform.json", "optimise.png", "optimise_history.png")
-#: Default state budgets of ``optimise``: the objective's states, placed by the trajectory's
-#: content, and the independent check's, spread over its knot intervals.
-OBJECTIVE_STATES, MAX_SAMPLES = 1000, 40
-CHECK_STATES, MAX_CHECK_SAMPLES = 20_000, 200
 
 
 class Track(NamedTuple):
@@ -39,13 +34,6 @@ class Track(NamedTuple):
     spline: "Spline"
     name: str
     parametrisation: str
-
-
-def samples_per_interval(given, intervals: int, budget: int, most: int) -> int:
-    """``given``, or about ``budget`` states over ``intervals``, between 1 and ``most`` each."""
-    if given is not None:
-        return given
-    return max(1, min(most, -(-budget // intervals)))
 
 
 def check_options(args) -> None:
@@ -118,19 +106,6 @@ def default_wrench(args):
     if args.wrench is not None:
         return np.asarray(args.wrench, float)
     return PAPER_EXTERNAL_WRENCH if args.trajectory is None else np.zeros(6)
-
-
-def state_counts(args, intervals: int):
-    """``(states, check_samples)``: the objective's states placed by content (None with
-    ``--samples``), and the independent check's samples per knot interval."""
-    # The objective's states: --samples per interval, or about OBJECTIVE_STATES placed by
-    # the trajectory's content (as many for a 10,000-row log as for a 1,000-row one), never
-    # more than MAX_SAMPLES per interval (the paper's 5-interval track: 200).
-    states = None if args.samples is not None else min(OBJECTIVE_STATES, MAX_SAMPLES * intervals)
-    check_samples = samples_per_interval(
-        args.check_samples, intervals, CHECK_STATES, MAX_CHECK_SAMPLES
-    )
-    return states, check_samples
 
 
 def with_workspace_goal(objective, args, workspace):

@@ -19,6 +19,8 @@ from ._objective import smooth_max as smooth_max
 from ._report import check_designs as check_designs
 from ._report import design_summary as design_summary
 from ._report import format_design_comparison as format_design_comparison
+from ._study import DesignStudy as DesignStudy
+from ._study import design_study as design_study
 from ._terms import DesignTerms as DesignTerms
 from ._terms import design_objective as design_objective
 from ._terms import design_terms as design_terms
