@@ -50,8 +50,6 @@ from .design import semi_regular_platform as semi_regular_platform
 from .design import smooth_max as smooth_max
 from .dynamics import BallScrewDrive as BallScrewDrive
 from .dynamics import DriveRequirements as DriveRequirements
-from .dynamics import JointFriction as JointFriction
-from .dynamics import Legs as Legs
 from .dynamics import actuator_forces_lagrange as actuator_forces_lagrange
 from .dynamics import bias_forces as bias_forces
 from .dynamics import cartesian_compliance as cartesian_compliance
@@ -104,6 +102,8 @@ from .kinematics import psi as psi
 from .kinematics import sample_poses as sample_poses
 from .kinematics import singularity_measures as singularity_measures
 from .kinematics import twist_jacobian as twist_jacobian
+from .legs import JointFriction as JointFriction
+from .legs import Legs as Legs
 from .paper import ILLUSTRATIVE_LEGS as ILLUSTRATIVE_LEGS
 from .paper import PAPER_EXTERNAL_WRENCH as PAPER_EXTERNAL_WRENCH
 from .paper import PAPER_TABLE2 as PAPER_TABLE2

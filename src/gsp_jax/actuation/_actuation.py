@@ -2,8 +2,8 @@
 
 A leg joins the base anchor A_i (world frame) to the platform anchor B_i; its actuator has one
 coordinate q_i. How q_i enters the position equation Ψ (1), how it follows from a pose in
-closed form, what the actuator's encoder reads, which readings are allowed, and what the
-actuator's own moving bodies add to the virtual work, is the actuation's. Everything else —
+closed form, what the actuator's encoder reads, which readings are allowed, and which moving
+bodies the leg has (`Actuation.leg_bodies`), is the actuation's. Everything else —
 the forces of (15) by both methods, forward kinematics, singularity measures, sweeps, design,
 calibration, tolerance and the command line — is written once against this interface, and
 `jax.jacfwd` of `Actuation.psi` gives ∂Ψ/∂q wherever a subclass does not say it in closed
@@ -33,8 +33,10 @@ class Actuation:
     name: str = "actuation"
     coordinate_unit: str = "m"
     force_unit: str = "N"
-    #: Whether the legs are a cylinder and a piston on the line A_i B_i, the bodies
-    #: [`Legs`][gsp_jax.Legs] gives masses to (the Lagrange dynamics read them so).
+    #: Whether each leg is a cylinder and a piston on the line A_i B_i, joined by a prismatic
+    #: joint: the bodies [`Legs`][gsp_jax.Legs] gives masses to and the joints
+    #: [`JointFriction`][gsp_jax.JointFriction] models (their models, in ``gsp_jax.legs``,
+    #: refuse a platform whose actuation says otherwise).
     leg_bodies: bool = False
 
     def psi(self, platform, q: Array, legs_world: Array) -> Array:
@@ -64,17 +66,3 @@ class Actuation:
     def limits(self, platform) -> tuple[Array, Array]:
         """The allowed readings ``(lower, upper)``, each ``(6,)``, in the readings' unit."""
         raise NotImplementedError
-
-    def moving_bodies_wrench(self, platform, motion, legs, gravity) -> Array:
-        """The wrench F1 ``(6,)`` (twist coordinates, as `platform_wrench`) that the
-        actuators' own moving bodies (``legs``: their masses and inertias) add to the virtual
-        work at a motion."""
-        raise ValueError(
-            f"legs: a {self.name!r} actuation models no moving bodies of its legs; give legs=None"
-        )
-
-    def friction_terms(self, platform, motion, q, J, friction):
-        """``(F1 of the joints' friction, the actuators' own friction forces)`` at a motion."""
-        raise ValueError(
-            f"friction: a {self.name!r} actuation models no joint friction; give friction=None"
-        )

@@ -45,16 +45,6 @@ class Prismatic(Actuation):
     def limits(self, platform) -> tuple[Array, Array]:
         return platform.leg_min, platform.leg_max
 
-    def moving_bodies_wrench(self, platform, motion, legs, gravity) -> Array:
-        from ..dynamics._legs import legs_wrench  # the legs' model sits above the platform
-
-        return legs_wrench(platform, motion, legs, gravity)
-
-    def friction_terms(self, platform, motion, q, J, friction):
-        from ..dynamics._friction import friction_terms
-
-        return friction_terms(platform, motion, q, J, friction)
-
 
 def _per_leg(values: Array, like: Array) -> Array:
     """``values`` ``(6,)`` shaped ``(1, ..., 1, 6)`` against a batch ``like`` ``(..., 6)``

@@ -33,7 +33,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._checks import check_array, check_count
-from ..dynamics._legs import Legs
 from ..forces._forces import actuator_forces
 from ..forces._loads import STANDARD_GRAVITY
 from ..kinematics._kinematics import (
@@ -47,6 +46,7 @@ from ..kinematics._kinematics import (
     split_pose,
     twist_jacobian_pose,
 )
+from ..legs._legs import Legs
 from ..platform._platform import Platform, actuator_limits, leg_readings
 from ..poses._parametrisations import Parametrisation, coordinates_from_rotation, pose_size
 from ._model import corrected_platform

@@ -182,7 +182,7 @@ def add_workspace_goal_options(optimise) -> None:
 def run(args) -> int:
     """The design optimised, checked, written if better and reported; 1 if no better."""
     from .. import Optimiser, characteristic_length
-    from ..design import design_study
+    from ..design._study import design_study
 
     check_options(args)
     machine, model = start_machine(args)

@@ -21,7 +21,7 @@ from ._inputs import (
 )
 
 if TYPE_CHECKING:
-    from ..trajectories import Spline
+    from ..trajectories._splines import Spline
 
 #: The files ``optimise`` writes into ``--out`` (the platform alone with ``--no-plot``).
 OPTIMISE_FILES = ("optimised_platform.json", "optimise.png", "optimise_history.png")

@@ -4,16 +4,13 @@ default is a fraction of the start (its anchors' radii and spacing, its stroke, 
 characteristic length L), never a length in metres: the same defaults fit a 0.1 m desktop
 hexapod and a 2.5 m motion simulator."""
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from ..kinematics._buildability import anchor_turns, limits_given
+from ..kinematics._kinematics import characteristic_length
 from ..platform._platform import Platform, actuator_limits
+from ._objective import DesignObjective
 from ._terms import pair_distances_sq
-
-if TYPE_CHECKING:
-    from .. import DesignObjective
 
 #: Default radius bounds, as fractions of the starting anchors' least and greatest radius.
 RADIUS_SHRINK = 0.5
@@ -84,8 +81,6 @@ def default_objective(
 
     Raises ``ValueError`` for bounds the objective rejects (e.g. ``low >= high``).
     """
-    from .. import DesignObjective, characteristic_length  # at call time: modules may move
-
     if height_tolerance is None:
         height_tolerance = HEIGHT_TOLERANCE_FRACTION * float(characteristic_length(platform))
     if min_spacing is None:

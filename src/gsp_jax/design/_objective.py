@@ -33,12 +33,12 @@ import jax.numpy as jnp
 from jax import Array
 
 from .._checks import check_array
-from ..dynamics._friction import JointFriction
-from ..dynamics._legs import Legs
 from ..forces._loads import STANDARD_GRAVITY
 from ..kinematics._kinematics import (
     NEAR_SINGULAR_CONDITION,
 )
+from ..legs._friction import JointFriction
+from ..legs._legs import Legs
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation, pose_size
 from ..sweeps._workspace_goal import DEFAULT_SOFTNESS

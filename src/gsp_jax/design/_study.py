@@ -12,10 +12,10 @@ about `CHECK_STATES` spread over the intervals, at most `MAX_CHECK_SAMPLES` each
 from collections.abc import Callable
 from typing import NamedTuple
 
-from ..dynamics._friction import JointFriction
-from ..dynamics._legs import Legs
 from ..forces._loads import STANDARD_GRAVITY
 from ..kinematics._kinematics import characteristic_length
+from ..legs._friction import JointFriction
+from ..legs._legs import Legs
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation
 from ..trajectories._splines import Spline

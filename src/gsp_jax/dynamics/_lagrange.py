@@ -35,6 +35,8 @@ from .._linalg import solve
 from ..forces._loads import STANDARD_GRAVITY, Loads
 from ..forces._solve import legs_and_jacobian, rate_map
 from ..kinematics._kinematics import actuator_coordinates
+from ..legs._friction import JointFriction, friction_terms
+from ..legs._legs import Legs, centres_of_mass, leg_geometry, per_leg
 from ..platform._platform import Platform
 from ..poses._parametrisations import (
     Parametrisation,
@@ -43,8 +45,6 @@ from ..poses._parametrisations import (
     motion_from_pose,
     rotation_from_coordinates,
 )
-from ._friction import JointFriction, friction_terms
-from ._legs import Legs, centres_of_mass, leg_geometry, per_leg
 
 
 def check_minimal(parametrisation) -> None:

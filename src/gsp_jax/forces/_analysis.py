@@ -10,8 +10,6 @@ from jax import Array
 from jaxtyping import ArrayLike, Float
 
 from .._batching._map import Backend, map_batch
-from ..dynamics._friction import JointFriction
-from ..dynamics._legs import Legs
 from ..kinematics._buildability import pose_buildability
 from ..kinematics._kinematics import (
     NEAR_SINGULAR_CONDITION,
@@ -19,6 +17,8 @@ from ..kinematics._kinematics import (
     homogenised_condition,
     leg_accelerations,
 )
+from ..legs._friction import JointFriction
+from ..legs._legs import Legs
 from ..platform._platform import Platform, actuator_limits, leg_readings
 from ..poses._parametrisations import Parametrisation
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of

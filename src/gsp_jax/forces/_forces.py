@@ -16,8 +16,8 @@ from jaxtyping import Array, ArrayLike, Float
 
 from .._batching._map import Backend, map_batch, vmap_in_blocks
 from .._checks import check_array, is_concrete
-from ..dynamics._friction import JointFriction
-from ..dynamics._legs import Legs
+from ..legs._friction import JointFriction
+from ..legs._legs import Legs
 from ..platform._platform import Platform
 from ..poses._motion import RigidMotion
 from ..poses._parametrisations import Parametrisation

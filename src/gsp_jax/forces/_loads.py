@@ -11,8 +11,8 @@ from typing import NamedTuple
 from jax import Array
 from jaxtyping import ArrayLike
 
-from ..dynamics._friction import JointFriction
-from ..dynamics._legs import Legs
+from ..legs._friction import JointFriction
+from ..legs._legs import Legs
 
 #: Standard gravity, m/s².
 STANDARD_GRAVITY = 9.80665

@@ -25,6 +25,8 @@ from jax import Array
 
 from .._linalg import solve, solve_columns
 from ..kinematics._kinematics import jacobians, leg_vectors_pose, twist_jacobian_pose
+from ..legs._friction import friction_terms
+from ..legs._legs import legs_wrench
 from ..platform._platform import Platform
 from ..poses._motion import RigidMotion, k1_matrix
 from ..poses._parametrisations import Parametrisation, body_rate_matrix, motion_from_pose
@@ -59,19 +61,16 @@ def forces_for_motion(
     F1 = platform_wrench(
         platform, motion, external_wrench=loads.external_wrench, gravity=loads.gravity
     )
-    actuation = platform.actuation
     if loads.legs is not None:
-        F1 = F1 + actuation.moving_bodies_wrench(platform, motion, loads.legs, loads.gravity)
+        F1 = F1 + legs_wrench(platform, motion, loads.legs, loads.gravity)
     prismatic = 0.0
     if loads.friction is not None:
-        spherical_wrench, prismatic = actuation.friction_terms(
-            platform, motion, q, J, loads.friction
-        )
+        spherical_wrench, prismatic = friction_terms(platform, motion, q, J, loads.friction)
         F1 = F1 + spherical_wrench
     if method == "twist":
         # Q = diag(∂Ψ/∂q) J⁻ᵀ F1 (prismatic: ∂Ψ/∂q = -2q).
         legs = leg_vectors_pose(platform, motion.position, motion.rotation)
-        dpsi_dq = actuation.psi_q_derivative(platform, q, legs)
+        dpsi_dq = platform.actuation.psi_q_derivative(platform, q, legs)
         return dpsi_dq * solve(J.T, F1) + prismatic
     # eq. (15) literally: Q = [(∂Ψ/∂ρ)⁻¹ (∂Ψ/∂q)]ᵀ K1ᵀ F1.
     dpsi_dq, dpsi_drho = jacobians(platform, q, rho, parametrisation=parametrisation)

@@ -25,8 +25,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ..dynamics._drives import BallScrewDrive, check_drive
-from ..dynamics._friction import JointFriction
-from ..dynamics._legs import Legs
+from ..legs._friction import JointFriction
+from ..legs._legs import Legs
 from ..platform._calibration_section import CalibrationSection
 from ..platform._platform import FIELDS, Platform
 from ._atomic import replacing

@@ -15,10 +15,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._batching._programs import call_program
-from ..dynamics._legs import Legs
 from ..forces._forces import actuator_forces_twist
 from ..forces._loads import STANDARD_GRAVITY
 from ..kinematics._kinematics import jacobians, leg_lengths, singularity_measures
+from ..legs._legs import Legs
 from ..platform._platform import paper_platform, paper_poses
 from ..poses._motion import RigidMotion
 from ..poses._rotations import rotation_matrix

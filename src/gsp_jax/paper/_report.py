@@ -5,8 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dynamics._legs import Legs
 from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION
+from ..legs._legs import Legs
 from ..sweeps._sweeps import intervals
 from ._example import ILLUSTRATIVE_LEGS, SINGULAR_POINT, paper_example
 

@@ -16,13 +16,13 @@ import numpy as np
 from .._batching._chunks import map_chunks
 from .._batching._map import Backend
 from .._checks import check_array
-from ..dynamics._friction import JointFriction
-from ..dynamics._legs import Legs
 from ..forces._analysis import ForceAnalysis, analyse_batch, force_analysis
 from ..forces._loads import STANDARD_GRAVITY, Loads
 from ..forces._state_checks import as_array, batch_inputs, check_threshold
 from ..kinematics._buildability import limits_given
 from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION
+from ..legs._friction import JointFriction
+from ..legs._legs import Legs
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation, pose_size
 from ..trajectories._splines import Spline, dense_times, sample_spline

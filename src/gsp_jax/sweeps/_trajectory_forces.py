@@ -5,10 +5,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics._friction import JointFriction
-from ..dynamics._legs import Legs
 from ..forces._analysis import ForceAnalysis
 from ..forces._loads import STANDARD_GRAVITY
+from ..legs._friction import JointFriction
+from ..legs._legs import Legs
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation
 from ..trajectories._csv import pose_columns

@@ -41,8 +41,14 @@ def friction_terms(platform, motion, q, J, friction: JointFriction) -> tuple[Arr
     """The spherical joints' friction wrench (twist coordinates, like F1 of (12)) and the
     prismatic joints' friction forces along the legs, N, ``(6,)``, at one state.
 
-    ``q``: leg lengths, m; ``J``: the twist Jacobian of Ψ at the motion's pose.
+    ``q``: leg lengths, m; ``J``: the twist Jacobian of Ψ at the motion's pose. ``ValueError``
+    for an actuation without a prismatic joint in each leg (`Actuation.leg_bodies`).
     """
+    if not platform.actuation.leg_bodies:
+        raise ValueError(
+            f"friction: prismatic joints' friction, which a {platform.actuation.name!r} "
+            "actuation's legs do not have; give friction=None"
+        )
     c_v, f_c, v_s, c_s = per_leg(friction, q.dtype)
     R, arms_body = motion.rotation, platform.platform_anchors
     legs_world = leg_vectors_pose(platform, motion.position, R)

@@ -61,11 +61,7 @@ def centres_of_mass(platform, legs, u_world, B_world):
     """The cylinders' and pistons' centres of mass, ``A_i + e1 u_i`` and ``B_i - e2 u_i``,
     world frame, ``(6, 3)`` each (``legs`` broadcast per leg); ``ValueError`` for an actuation
     whose legs are not cylinder and piston (`Actuation.leg_bodies`)."""
-    if not platform.actuation.leg_bodies:
-        raise ValueError(
-            f"legs: cylinder-and-piston legs, which a {platform.actuation.name!r} actuation "
-            "does not have; give legs=None"
-        )
+    _check_bodies(platform)
     c1 = platform.base_anchors + legs.e1[:, None] * u_world
     return c1, B_world - legs.e2[:, None] * u_world
 
@@ -76,6 +72,7 @@ def legs_wrench(platform, motion, legs: Legs, gravity) -> Array:
     Dual to ``δx = (δp_world, δθ_body)`` like F1 of (12): its virtual work is that of the
     legs' gravity and inertia forces under the leg motion that ``δx`` induces.
     """
+    _check_bodies(platform)
     R, dtype = motion.rotation, motion.rotation.dtype
     legs = per_leg(legs, dtype)
 
@@ -117,3 +114,13 @@ def legs_wrench(platform, motion, legs: Legs, gravity) -> Array:
     # Virtual work of a moment M on the leg rotation δθ = u × δu is δu · (M × u).
     (wrench,) = pullback((f1, f2, jnp.cross(moments, u)))
     return wrench
+
+
+def _check_bodies(platform) -> None:
+    """``ValueError`` naming ``legs`` for an actuation whose legs are not a cylinder and a
+    piston (`Actuation.leg_bodies`); checked while tracing (the actuation's kind is static)."""
+    if not platform.actuation.leg_bodies:
+        raise ValueError(
+            f"legs: cylinder-and-piston legs, which a {platform.actuation.name!r} actuation "
+            "does not have; give legs=None"
+        )
