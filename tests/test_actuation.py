@@ -87,6 +87,33 @@ def test_force_analysis_reads_the_limits_through_the_seam(motion):
     assert np.array_equal(np.asarray(flags_geared), np.asarray(flags))
 
 
+def test_force_analysis_rates_and_measures_through_the_seam(motion):
+    """q̇ and q̈ are k times the lengths' rates, the power and the condition number the
+    prismatic ones (the same machine and motion, the same Jacobian)."""
+    prismatic = gsp_jax.paper_platform()
+    a = gsp_jax.force_analysis(prismatic, *motion)
+    b = gsp_jax.force_analysis(geared(prismatic), *motion)
+    np.testing.assert_allclose(np.asarray(b.leg_lengths), K * np.asarray(a.leg_lengths), rtol=RTOL)
+    for name in ("leg_velocities", "leg_accelerations"):
+        np.testing.assert_allclose(
+            np.asarray(getattr(b, name)), K * np.asarray(getattr(a, name)), rtol=RTOL, atol=1e-12
+        )
+    np.testing.assert_allclose(np.asarray(b.power), np.asarray(a.power), rtol=RTOL, atol=1e-9)
+    np.testing.assert_allclose(
+        np.asarray(b.condition_number), np.asarray(a.condition_number), rtol=RTOL
+    )
+
+
+def test_pose_sensitivity_through_the_seam():
+    """Anchor columns the prismatic ones; an offset of one coordinate unit is 1/k metres."""
+    prismatic = gsp_jax.paper_platform()
+    rho = gsp_jax.paper_poses()[0]
+    S = np.asarray(gsp_jax.pose_sensitivity(prismatic, rho))
+    S_geared = np.asarray(gsp_jax.pose_sensitivity(geared(prismatic), rho))
+    np.testing.assert_allclose(S_geared[:, :36], S[:, :36], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(S_geared[:, 36:], S[:, 36:] / K, rtol=1e-9, atol=1e-12)
+
+
 def test_gradients_reach_the_actuation_parameters(motion):
     """d/dk of Q = Q_prismatic / k is -Q_prismatic / k² (a leaf of the platform's pytree)."""
     prismatic = gsp_jax.paper_platform()
@@ -149,3 +176,14 @@ def test_lagrange_with_legs_refuses_an_actuation_without_leg_bodies():
     Q = gsp_jax.actuator_forces_lagrange(gsp_jax.paper_platform(), rho, zeros, zeros)
     Q_geared = gsp_jax.actuator_forces_lagrange(platform, rho, zeros, zeros)
     np.testing.assert_allclose(np.asarray(Q_geared), np.asarray(Q) / K, rtol=RTOL)
+
+
+def test_an_unregistered_actuation_and_a_file_for_one_are_refused(tmp_path):
+    class Unregistered(Actuation):
+        pass
+
+    with pytest.raises(ValueError, match="Platform.actuation: Unregistered is not registered"):
+        gsp_jax.paper_platform().replace(actuation=Unregistered())
+    with pytest.raises(ValueError, match="no platform-file form"):
+        gsp_jax.write_platform_json(tmp_path / "geared.json", geared(gsp_jax.paper_platform()))
+    assert not (tmp_path / "geared.json").exists()

@@ -140,3 +140,15 @@ def test_frobenius_condition_brackets_the_condition_number(condition):
     rtol = 1e-12 + 100 * np.finfo(float).eps * condition  # an inverse's rounding, cond · eps
     assert exact * (1 - rtol) <= bound <= 6 * exact * (1 + rtol)
     assert not np.isfinite(float(frobenius_condition(jnp.zeros((6, 6)))))
+
+
+def test_the_vmapped_warning_points_at_the_caller(paper):
+    """Under an eager ``jax.vmap(actuator_forces)`` the warning names the user's line, not a
+    file of the library's (its subpackages included)."""
+    rho = np.asarray(gsp_jax.paper_poses())[[2, 3]]  # the paper's point 4 is singular
+    zeros = np.zeros_like(rho)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        jax.vmap(gsp_jax.actuator_forces, in_axes=(None, 0, 0, 0))(paper, rho, zeros, zeros)
+    near = [w for w in caught if issubclass(w.category, gsp_jax.NearSingularWarning)]
+    assert len(near) == 1 and near[0].filename == __file__

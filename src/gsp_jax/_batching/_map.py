@@ -2,9 +2,9 @@
 faster.
 
 Every batched route of the library goes through this module: the custom vmap rule behind
-``jax.vmap(actuator_forces)`` (`vmap_in_blocks`), the compiled batch calls
-(`map_batch`: forces, analyses, sweeps over states and platforms), the chunked calls with
-a progress bar (`map_chunks`) and the sharding over devices. It chooses the evaluator:
+``jax.vmap(actuator_forces)`` (`vmap_in_blocks`), the compiled batch calls (`map_batch`:
+forces, analyses, sweeps over states and platforms) and the sharding over devices (chunked
+calls with a progress bar are ``_chunks``'s). It chooses the evaluator:
 
 * ``"vmap"``: ``jax.vmap`` of the per-state program over blocks of `BLOCK` states (one
   block's temporaries stay in cache, and memory is bounded);
@@ -175,7 +175,7 @@ def map_states(
         name = getattr(fn, "__qualname__", repr(fn))
         message = (
             f"entrywise evaluation of {name}: primitives {sorted(missing)} are outside the "
-            "supported subset (see gsp_jax._batching._entrywise)"
+            "supported subset (see the documentation's Performance page, design choices)"
         )
         if strict:
             raise ValueError(message)

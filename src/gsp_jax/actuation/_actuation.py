@@ -6,7 +6,7 @@ closed form, what the actuator's encoder reads, which readings are allowed, and 
 bodies the leg has (`Actuation.leg_bodies`), is the actuation's. Everything else —
 the forces of (15) by both methods, forward kinematics, singularity measures, sweeps, design,
 calibration, tolerance and the command line — is written once against this interface, and
-`jax.jacfwd` of `Actuation.psi` gives ∂Ψ/∂q wherever a subclass does not say it in closed
+`jax.jvp` of `Actuation.psi` gives ∂Ψ/∂q wherever a subclass does not say it in closed
 form.
 
 An actuation is a pytree carried by the [`Platform`][gsp_jax.Platform]: its class is static
@@ -38,6 +38,9 @@ class Actuation:
     #: [`JointFriction`][gsp_jax.JointFriction] models (their models, in ``gsp_jax.legs``,
     #: refuse a platform whose actuation says otherwise).
     leg_bodies: bool = False
+    #: Whether every actuator coordinate is positive (a length): forward kinematics then
+    #: refuses coordinates that are not.
+    positive_coordinates: bool = False
 
     def psi(self, platform, q: Array, legs_world: Array) -> Array:
         """Ψ_i(q, ρ) of the paper's eq. (1), ``(6,)``, given q ``(6,)`` and the leg vectors

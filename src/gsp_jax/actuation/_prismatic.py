@@ -26,6 +26,7 @@ class Prismatic(Actuation):
     coordinate_unit = "m"
     force_unit = "N"
     leg_bodies = True
+    positive_coordinates = True
 
     def psi(self, platform, q: Array, legs_world: Array) -> Array:
         return jnp.sum(legs_world**2, axis=-1) - q**2

@@ -76,7 +76,8 @@ def calibrate(
             instrument's frame (the base frame unless ``instrument``), m and rad, in
             ``parametrisation``; or ``(K, 3)`` positions of the target alone.
         leg_readings: ``(K, 6)`` what each leg's encoder read at that pose, m.
-        parametrisation: of the measured orientations (see `gsp_jax.poses`).
+        parametrisation: of the measured orientations (see
+            [`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]).
         instrument: also estimate the instrument's frame relative to the base (6 parameters).
         instrument_guess: ``(t, r)`` of it, ``(6,)``, m and rad (rotation vector), the start
             of the estimate and, without ``instrument``, its known value (default identity).

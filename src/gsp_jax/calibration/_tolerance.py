@@ -2,7 +2,8 @@
 
 The controller turns a pose into leg readings with the nominal geometry (``q_nominal +
 leg_offsets``). A machine whose anchors and encoder offsets are off by ``delta`` (the 42
-parameters of `gsp_jax.calibration`: A_i, B_i, offsets) reaches the pose where its own
+parameters of [`calibration_parameter_names`][gsp_jax.calibration_parameter_names]: A_i, B_i,
+offsets) reaches the pose where its own
 legs, ``reading - (offset + delta_offset)`` long, close the loop Ψ = 0. To first order the
 pose error is ``S delta`` with ``S = -J_twist^-1 ∂Ψ/∂delta`` (the implicit function theorem
 on Ψ, as in forward kinematics' derivative): a twist ``(dp_world, dtheta_body)``, m and rad.
@@ -70,11 +71,13 @@ def pose_sensitivity(
     """
     p_world, R_world_platform = split_pose(rho, parametrisation)
     q = actuator_coordinates_pose(platform, p_world, R_world_platform)
+    readings = platform.actuation.readings(platform, q)  # what the controller commands
 
     def psi_of(delta):
+        # The machine as built, at the commanded readings: its Ψ through its actuation.
         built = corrected_platform(platform, delta)
         legs = leg_vectors_pose(built, p_world, R_world_platform)
-        return jnp.sum(legs**2, axis=-1) - (q - delta[36:42]) ** 2
+        return built.actuation.psi(built, built.actuation.from_readings(built, readings), legs)
 
     dpsi = jax.jacfwd(psi_of)(jnp.zeros(42, q.dtype))
     return -jnp.linalg.solve(twist_jacobian_pose(platform, p_world, R_world_platform), dpsi)

@@ -180,7 +180,7 @@ def _load_or_trace(path: Path, fn, leaves, in_tree):
 
 
 def _write(path: Path, data: bytes) -> None:
-    """Atomically (`_io.replacing`); a cache that cannot be written is only
+    """Atomically (``replacing`` of ``gsp_jax.io._atomic``); a cache that cannot be written is only
     slower."""
     from ..io._atomic import replacing
 

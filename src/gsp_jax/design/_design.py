@@ -1,5 +1,5 @@
 """Gradient-based design: an optax loop over layouts, several starts side by side, on the
-objective of `gsp_jax.design`."""
+objective of [`design_objective`][gsp_jax.design_objective]."""
 
 from dataclasses import dataclass
 from functools import partial

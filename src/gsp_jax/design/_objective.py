@@ -1,8 +1,8 @@
-"""Gradient-based design: objectives over a set of states, and an optax loop over layouts.
+"""Gradient-based design: the problem (a template, states, loads) and the objective's spec.
 
 A design problem is a template platform (mass, inertia, stroke limits), a set of states (the
 dense samples of a trajectory, static poses of a workspace, or both) and the loads on them.
-The objective of a layout (see `gsp_jax.design`) is differentiable end to end through
+The objective of a layout (see [`LAYOUTS`][gsp_jax.LAYOUTS]) is differentiable end to end through
 Ψ, the twist Jacobian, its singular values and the force solve:
 
 ``f = w_c · smax_T(log κ) + w_p · smax_T(log |Q|) + w_r · log rms(Q) + w_pen · penalties
@@ -15,14 +15,14 @@ units: ``smax_T(log κ) = log ‖κ‖_p`` with ``p = 1/T``; it exceeds the true
 ``w_c = w_p = 1`` halving the worst condition number is worth as much as halving the peak force.
 Penalties are squared, normalised violations of the stroke limits (with a margin), of a minimum
 spacing between anchors on each body, of bounds on the anchors' radii and heights, and of what
-the machine needs to be built (`gsp_jax.kinematics`): the passive joints' cone limits
-and the legs' clearance (the template platform's ``base_joint_limit``,
+the machine needs to be built ([`layout_check`][gsp_jax.layout_check]): the passive joints' cone
+limits and the legs' clearance (the template platform's ``base_joint_limit``,
 ``platform_joint_limit`` and ``leg_diameter``, with margins) at every state, and anchor
 polygons that keep turning one way around their body's axis. The last term, where the problem
 has a workspace (a set of poses held at rest), is the smooth fraction of it that the design
 reaches with every constraint met and a condition number within a bound
-(`gsp_jax.sweeps`): the design that maximises it has the largest good workspace,
-while the states' penalties keep the trajectory itself inside every bound."""
+([`workspace_map`][gsp_jax.workspace_map]): the design that maximises it has the largest good
+workspace, while the states' penalties keep the trajectory itself inside every bound."""
 
 from dataclasses import dataclass, fields
 from functools import partial
@@ -90,7 +90,7 @@ class DesignObjective:
             [`workspace_map`][gsp_jax.workspace_map]). The report's independent map judges the
             homogenised condition number: with ``condition="raw"`` the two differ.
         workspace_softness: s of the smooth fraction, in margin units
-            (`gsp_jax.sweeps`).
+            ([`workspace_map`][gsp_jax.workspace_map]).
     """
 
     condition_weight: float = 1.0

@@ -24,7 +24,7 @@ def design_summary(
     """Anchors (m), worst condition number, peak force (N), stroke used, the largest joint
     angles (rad), the least leg clearance (m), the stretches (s) near-singular, beyond a joint
     limit or with legs clashing of one design along one trajectory, and (given the height
-    ``home_z`` of its home pose, m) its layout check (`_buildability.layout_check`),
+    ``home_z`` of its home pose, m) its layout check ([`layout_check`][gsp_jax.layout_check]),
     JSON-ready."""
     anchors = platform_to_dict(platform)
     layout = {} if home_z is None else layout_check(platform, home_z)._asdict()

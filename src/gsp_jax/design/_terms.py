@@ -82,7 +82,7 @@ def _pose_figures(platform, motion, q, J, kind):
     """The geometry of one pose the objective judges: the singular values of J (homogenised
     or raw, as ``kind``), the joint angles' cosines and the squared leg-axis distances."""
     if kind == "homogenised":
-        J = homogenised_jacobian(J, q, characteristic_length(platform))
+        J = homogenised_jacobian(J, characteristic_length(platform))
     legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
     cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation)
     distances = segment_distances_sq(platform.base_anchors, platform.base_anchors + legs_world)
@@ -91,7 +91,7 @@ def _pose_figures(platform, motion, q, J, kind):
 
 def _state_figures(platform, problem, kind) -> _StateFigures:
     """What the objective needs of each state, mapped over the states by
-    `_batching.map_states`."""
+    the batching layer's ``map_states``."""
 
     def one(platform, rho, rho_dot, rho_ddot, loads):
         motion, q, J, Q = solve_state(
@@ -108,7 +108,7 @@ def _state_figures(platform, problem, kind) -> _StateFigures:
 
 
 def _workspace_margins(platform, problem, kind, condition_limit) -> Array:
-    """The workspace poses' margins ``(M, 26)`` (`_workspace_goal.pose_margins`),
+    """The workspace poses' margins ``(M, 26)`` (``pose_margins`` of the workspace goal),
     at rest, from the geometry alone."""
 
     def one(platform, rho):

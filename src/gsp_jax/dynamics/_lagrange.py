@@ -4,8 +4,8 @@ forward dynamics by integrating them.
 The platform's kinetic and potential energy are written once, in generalised coordinates
 ``rho = (x, y, z, psi, theta, phi)`` or the position and three orientation coordinates of
 another minimal parametrisation (roll-pitch-yaw, yaw-pitch-roll, the rotation vector; see
-`gsp_jax.poses`); the mass matrix, the Coriolis, centrifugal and gravity
-terms all come from autodiff of the Lagrangian ``L = T - V``:
+[`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]); the mass matrix, the Coriolis, centrifugal and
+gravity terms all come from autodiff of the Lagrangian ``L = T - V``:
 
 ``M(ρ) ρ̈ + h(ρ, ρ̇) = τ``,  ``M = ∂²T/∂ρ̇²``,  ``h = (∂²L/∂ρ̇∂ρ) ρ̇ - ∂L/∂ρ``,
 
@@ -13,7 +13,7 @@ with the generalised forces of the actuators ``τ_Q = (∂q/∂ρ)ᵀ Q`` (virtu
 of the working wrench ``τ_H = Kᵀ (f_world, Rᵀ m_world)`` (K = K1 of (12), or
 ``blockdiag(I, Γ)`` in another parametrisation) and, optionally, of the joints' friction
 ``τ_F``. The legs are massless, as in the paper, unless ``legs`` are given (cylinder
-and piston per leg, Tsai's no-spin model, see `gsp_jax.dynamics`). Three coordinates cannot
+and piston per leg, Tsai's no-spin model, see [`Legs`][gsp_jax.Legs]). Three coordinates cannot
 cover all orientations: M is singular where Γ is (Z-X-Z at θ = 0, roll-pitch-yaw at pitch =
 ±π/2, the rotation vector at a full turn), and these functions are for poses away from
 there; the virtual-work route ([`actuator_forces`][gsp_jax.actuator_forces]) is regular everywhere.

@@ -16,6 +16,7 @@ from ..kinematics._kinematics import (
     characteristic_length,
     homogenised_condition,
     leg_accelerations,
+    leg_vectors_pose,
 )
 from ..legs._friction import JointFriction
 from ..legs._legs import Legs
@@ -38,12 +39,13 @@ class ForceAnalysis(NamedTuple):
         near_singular: ``condition_number > threshold`` or non-finite, ``(...)``.
         within_stroke: every leg within ``[leg_min, leg_max]``, ``(...)``.
         finite: every input and force finite, ``(...)``.
-        leg_lengths: q in m, ``(..., 6)``.
-        leg_velocities: q̇ in m/s, ``(..., 6)``.
-        leg_accelerations: q̈ in m/s², ``(..., 6)``.
+        leg_lengths: the actuator coordinates q (prismatic legs: their lengths, m),
+            ``(..., 6)``.
+        leg_velocities: q̇ (m/s), ``(..., 6)``.
+        leg_accelerations: q̈ (m/s²), ``(..., 6)``.
         power: mechanical power of each actuator ``Q_i q̇_i`` in W, ``(..., 6)``.
         base_joint_angles, platform_joint_angles: angle of each passive joint from its
-            mounting axis, rad, ``(..., 6)`` (see `gsp_jax.kinematics`).
+            mounting axis, rad, ``(..., 6)`` (see [`layout_check`][gsp_jax.layout_check]).
         leg_clearance: least distance between two legs' axes, m, ``(...)``.
         joints_ok: every joint within ``Platform.base_joint_limit`` and
             ``Platform.platform_joint_limit`` (always, where the platform gives no limit),
@@ -96,10 +98,12 @@ def analyse_state(
     solution = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
     motion, q, J, forces = solution
     condition = homogenised_condition(
-        solved_matrix(platform, rho, q, J, **options), q, characteristic_length(platform)
+        solved_matrix(platform, rho, q, J, **options), characteristic_length(platform)
     )
-    # Ψ = 0 along the motion: 2q q̇ = J (v, ω_body).
-    q_dot = J @ jnp.concatenate([motion.velocity, motion.omega_body]) / (2 * q)
+    # Ψ = 0 along the motion: J (v, ω_body) + ∂Ψ/∂q q̇ = 0 (prismatic: 2q q̇ = J (v, ω_body)).
+    legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
+    dpsi_dq = platform.actuation.psi_q_derivative(platform, q, legs_world)
+    q_dot = -(J @ jnp.concatenate([motion.velocity, motion.omega_body])) / dpsi_dq
     readings = leg_readings(platform, q)
     lower, upper = actuator_limits(platform)
     within = jnp.all((readings >= lower) & (readings <= upper))
@@ -146,7 +150,7 @@ def analyse_batch(
     parametrisation: Parametrisation = "zxz",
 ) -> ForceAnalysis:
     """`analyse_state` over states ``(..., m)`` (and platforms along a leading axis if
-    ``platform_axis``), through `_batching.map_batch`; inputs already checked."""
+    ``platform_axis``), through the batching layer's ``map_batch``; inputs already checked."""
     states, shared_loads = batch_states(rho, rho_dot, rho_ddot, loads)
     return map_batch(
         row_program(method, parametrisation),

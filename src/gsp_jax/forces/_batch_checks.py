@@ -63,7 +63,7 @@ def screen(platform, q, solved) -> tuple:
     readings = leg_readings(platform, q)
     lower, upper = actuator_limits(platform)
     within = jnp.all((readings >= lower) & (readings <= upper))
-    homogenised = homogenised_jacobian(solved, q, characteristic_length(platform))
+    homogenised = homogenised_jacobian(solved, characteristic_length(platform))
     return within, frobenius_condition(homogenised)
 
 
@@ -75,7 +75,7 @@ def _condition(platform, pose, *, method, parametrisation):
     """The condition number force_analysis judges (the same function computes both)."""
     q, solved = _solved(platform, pose, method, parametrisation)
     length = characteristic_length(platform)
-    return homogenised_condition(solved, q, length)
+    return homogenised_condition(solved, length)
 
 
 @cache
@@ -103,7 +103,8 @@ def _map(kind, method, platform, platform_batched, pose, parametrisation="zxz"):
     return _mapped(kind, method, parametrisation, treedef, flags)(*leaves)
 
 
-_LIBRARIES = (os.path.dirname(jax.__file__), os.path.dirname(__file__))
+#: Warnings point past these folders: JAX's and the whole package's (not this subpackage's).
+_LIBRARIES = (os.path.dirname(jax.__file__), os.path.dirname(os.path.dirname(__file__)))
 
 
 def _caller_level() -> int:
@@ -177,11 +178,12 @@ def check_batch(
         )
         first_pose = tuple(x[first] for x in flat)
         q, _ = legs_and_jacobian(one_platform, _motion(first_pose, parametrisation))
+        low, high = actuator_limits(one_platform)
+        unit = one_platform.actuation.coordinate_unit
         raise ValueError(
             f"states outside the stroke limits: {describe_states(outside)}; the first has leg "
-            f"readings {np.round(np.asarray(leg_readings(one_platform, q)), 4)} m, limits "
-            f"[{np.min(actuator_limits(one_platform)[0]):g}, "
-            f"{np.max(actuator_limits(one_platform)[1]):g}] m "
+            f"readings {np.round(np.asarray(leg_readings(one_platform, q)), 4)} {unit}, limits "
+            f"[{np.min(low):g}, {np.max(high):g}] {unit} "
             "(force_analysis flags each state instead of raising)"
         )
     suspect = np.flatnonzero(~(bound <= threshold))
@@ -208,7 +210,8 @@ def check_batch(
     amplified = ""
     if forces is not None:
         peak = np.max(np.abs(np.asarray(forces).reshape(n, -1)[near]))
-        amplified = f"; their forces, up to {peak:.3g} N, are amplified by it"
+        unit = platform.actuation.force_unit
+        amplified = f"; their forces, up to {peak:.3g} {unit}, are amplified by it"
     warnings.warn(
         f"near-singular states ({method} method): {describe_states(near.reshape(batch_shape))}: "
         f"condition numbers up to {worst:.3g} (threshold {threshold:g}){amplified}; "
@@ -227,7 +230,7 @@ def check_vmapped(
 ) -> None:
     """`check_batch` after an eager ``jax.vmap`` of a per-state force function whose
     arguments are ``(platform, rho, ...)`` (Euler poses) or ``(platform, motion, ...)`` (a
-    `_motion.RigidMotion`)."""
+    [`RigidMotion`][gsp_jax.RigidMotion])."""
     platform, pose = args[0], args[1]
     platform_batched, pose_batched = in_batched[0], in_batched[1]
     if isinstance(pose, RigidMotion):

@@ -89,8 +89,8 @@ def actuator_forces(
             each prismatic joint, the legs' own weight and inertia included.
         parametrisation: how ``rho`` and its rates write the orientation (default the
             paper's Z-X-Z; ``"xyz"`` roll-pitch-yaw, ``"zyx"``, ``"quaternion"`` (7 entries),
-            ``"rotvec"``, ``"matrix"`` (12): see `gsp_jax.poses`). The rates
-            are the time derivatives of those coordinates.
+            ``"rotvec"``, ``"matrix"`` (12): see [`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]).
+            The rates are the time derivatives of those coordinates.
 
     Returns:
         Q in N, shape ``(6,)``, positive when the actuator pushes the platform away from A_i.

@@ -9,8 +9,8 @@ With ``∂Ψ/∂ρ = J K1`` (J: the twist Jacobian) and ``∂Ψ/∂q = diag(-2q)
 ``method="paper"`` evaluates (15) literally, with jacfwd's ∂Ψ/∂ρ and K1: singular at θ = 0,
 where the Euler angles are.
 
-A pose in another parametrisation (`gsp_jax.poses`) enters through its
-motion, ``motion_from_pose``; ``"paper"`` then uses that parametrisation's ∂Ψ/∂ρ and
+A pose in another parametrisation ([`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]) enters through
+its motion, ``motion_from_pose``; ``"paper"`` then uses that parametrisation's ∂Ψ/∂ρ and
 ``K = blockdiag(I3, Γ)``, which needs three orientation coordinates.
 
 ``Q_i`` is the force actuator i exerts on the platform along the leg, from A_i towards B_i,

@@ -5,7 +5,6 @@ raise, a near-singular pose warns with its condition number)."""
 import warnings
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from .._checks import check_array, is_concrete
@@ -175,19 +174,20 @@ def warn_if_eager_and_unsafe(platform, q, J, forces) -> None:
         return
     readings = np.asarray(leg_readings(platform, q))
     low, high = (np.asarray(x) for x in actuator_limits(platform))
+    unit, force_unit = platform.actuation.coordinate_unit, platform.actuation.force_unit
     if np.any((readings < low) | (readings > high)):
         raise ValueError(
-            f"pose outside the stroke limits: leg readings {np.round(readings, 4)} m, "
-            f"limits [{low.min():g}, {high.max():g}] m"
+            f"pose outside the stroke limits: leg readings {np.round(readings, 4)} {unit}, "
+            f"limits [{low.min():g}, {high.max():g}] {unit}"
         )
     measures = measures_from_twist_jacobian(
-        J, jnp.asarray(q), characteristic_length(platform), NEAR_SINGULAR_CONDITION
+        J, characteristic_length(platform), NEAR_SINGULAR_CONDITION
     )
     if bool(measures.near_singular):
         warnings.warn(
             f"near-singular pose: condition number {float(measures.condition_number):.3g} "
             f"(threshold {NEAR_SINGULAR_CONDITION:g}); forces up to "
-            f"{float(np.max(np.abs(np.asarray(forces)))):.3g} N are amplified by it",
+            f"{float(np.max(np.abs(np.asarray(forces)))):.3g} {force_unit} are amplified by it",
             NearSingularWarning,
             stacklevel=3,
         )

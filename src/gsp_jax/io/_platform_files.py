@@ -1,4 +1,4 @@
-"""Platform files (JSON or TOML) and result files (CSV, written atomically).
+"""Platform files (JSON or TOML): read with every value checked, written atomically.
 
 A platform file holds one object whose keys are the [`Platform`][gsp_jax.Platform] field names:
 ``base_anchors`` and ``platform_anchors`` (six ``[x, y, z]`` rows each, metres; required) and,
@@ -6,7 +6,7 @@ optionally, ``mass`` (kg), ``inertia`` (3x3, kg m², about the centre of mass, p
 ``com`` (``[x, y, z]``, m, platform frame), ``leg_min``, ``leg_max`` (m, one number or six),
 ``base_joint_limit``, ``platform_joint_limit`` (rad, one number or six), ``base_joint_axes``
 (world frame), ``platform_joint_axes`` (platform frame) and ``leg_diameter`` (m): what the
-machine needs to be built, see `gsp_jax.kinematics`.
+machine needs to be built, see [`layout_check`][gsp_jax.layout_check].
 It may also hold the sections ``legs`` ([`Legs`][gsp_jax.Legs] fields), ``friction``
 ([`JointFriction`][gsp_jax.JointFriction] fields) and ``drive``
 ([`BallScrewDrive`][gsp_jax.BallScrewDrive] fields, all required), each an object (a TOML table) of
@@ -262,7 +262,14 @@ def load_platform(path) -> Platform:
 
 def platform_to_dict(platform: Platform) -> dict:
     """The platform-file object of a platform (lists of floats); its leg offsets, where any is
-    not 0, in a ``calibration`` section."""
+    not 0, in a ``calibration`` section. ``ValueError`` for an actuation platform files have no
+    keys for (they describe prismatic legs), rather than a file that reads back as another
+    machine."""
+    if platform.actuation.name != "prismatic":
+        raise ValueError(
+            f"platform: a {platform.actuation.name!r} actuation has no platform-file form; "
+            "platform files describe prismatic legs"
+        )
     data = {name: np.asarray(getattr(platform, name)).tolist() for name in FILE_FIELDS}
     if np.any(np.asarray(platform.leg_offsets) != 0):
         data["calibration"] = {"leg_offsets": np.asarray(platform.leg_offsets).tolist()}

@@ -70,10 +70,12 @@ def psi(
 
     Args:
         platform: the manipulator.
-        q: leg lengths, metres, shape ``(6,)``.
+        q: actuator coordinates, shape ``(6,)``, in the actuation's unit (prismatic legs:
+            leg lengths, metres).
         rho: pose ``(x, y, z, psi, theta, phi)``, metres and radians, shape ``(6,)``; or
             ``(x, y, z, c...)`` in another ``parametrisation`` (see
-            `gsp_jax.poses`: ``"xyz"`` roll-pitch-yaw, ``"quaternion"``, ...).
+            [`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]: ``"xyz"`` roll-pitch-yaw,
+            ``"quaternion"``, ...).
 
     Returns:
         ``Ψ_i = |r0 + R01 r_Bi - r_Ai|² - q_i²`` in m², shape ``(6,)``.
@@ -92,8 +94,9 @@ def jacobians(
 ) -> tuple[Float[Array, "6 6"], Float[Array, "6 m"]]:
     """``(dpsi_dq, dpsi_drho)`` of Ψ, both by `jax.jacfwd`.
 
-    ``dpsi_dq = diag(-2 q)``: Ψ holds ``-q_i²`` (the paper prints ``diag(2 q_i)``, dropping the
-    sign; its eq. (15) is right with the true derivative). ``dpsi_drho`` (one column per pose
+    For prismatic legs ``dpsi_dq = diag(-2 q)``: Ψ holds ``-q_i²`` (the paper prints
+    ``diag(2 q_i)``, dropping the sign; its eq. (15) is right with the true derivative).
+    ``dpsi_drho`` (one column per pose
     coordinate of ``parametrisation``) is singular where the parametrisation is (Z-X-Z:
     ``theta = 0``) and at true singularities of the mechanism.
     """
@@ -127,11 +130,18 @@ def actuator_coordinates(
     return actuator_coordinates_pose(platform, *split_pose(rho, parametrisation))
 
 
-def twist_jacobian_pose(platform: Platform, p_world: Array, R_world_platform: Array) -> Array:
+def twist_jacobian_pose(
+    platform: Platform, p_world: Array, R_world_platform: Array, q: Array | None = None
+) -> Array:
+    """∂Ψ/∂(dp_world, dtheta_body) at the actuator coordinates ``q`` and the pose (p, R),
+    ``(6, 6)``; ``q`` defaults to the pose's own (Ψ = 0). Forward kinematics passes the
+    coordinates it solves for: where Ψ's gradient in the pose depends on q (a crank), the
+    Newton step needs it there."""
+    if q is None:
+        q = actuator_coordinates_pose(platform, p_world, R_world_platform)
+
     def perturbed(dx):
-        return psi_pose(
-            platform, jnp.zeros(6, dx.dtype), p_world + dx[:3], R_world_platform @ so3_exp(dx[3:])
-        )
+        return psi_pose(platform, q, p_world + dx[:3], R_world_platform @ so3_exp(dx[3:]))
 
     return jax.jacfwd(perturbed)(jnp.zeros(6, p_world.dtype))
 
@@ -191,10 +201,14 @@ class SingularityMeasures(NamedTuple):
     near_singular: Array
 
 
-def homogenised_jacobian(J: Array, q: Array, length) -> Array:
-    """``diag(1/(2q)) @ J @ blockdiag(I3, I3/L)``: dimensionless rows of the twist Jacobian."""
+def homogenised_jacobian(J: Array, length) -> Array:
+    """``diag(1/|J_i,xyz|) @ J @ blockdiag(I3, I3/L)``: the rows of the twist Jacobian scaled
+    to unit translational parts, dimensionless. Whatever the actuation, row i's translational
+    part is Ψ_i's gradient in the platform's position; for prismatic legs it is ``2 l_i``, so
+    the scale is ``1/(2q)`` exactly and the rows are the unit leg directions and their moment
+    arms over L."""
     scale = jnp.concatenate([jnp.ones(3, J.dtype), jnp.full(3, 1 / length, J.dtype)])
-    return J / (2 * q)[:, None] * scale[None, :]
+    return J / jnp.linalg.norm(J[:, :3], axis=-1)[:, None] * scale[None, :]
 
 
 def _condition_and_smallest(A):
@@ -203,17 +217,17 @@ def _condition_and_smallest(A):
 
 
 @jax.jit
-def homogenised_condition(J, q, length) -> Array:
+def homogenised_condition(J, length) -> Array:
     """``condition_number`` of [`SingularityMeasures`][gsp_jax.SingularityMeasures] alone (one SVD
     rather than two): what force analyses flag by."""
-    return _condition_and_smallest(homogenised_jacobian(J, q, length))[0]
+    return _condition_and_smallest(homogenised_jacobian(J, length))[0]
 
 
 @jax.jit
-def measures_from_twist_jacobian(J, q, length, threshold) -> SingularityMeasures:
+def measures_from_twist_jacobian(J, length, threshold) -> SingularityMeasures:
     # Both matrices' singular values by one vmapped call: the program then holds the Jacobi
     # sweeps once, not twice (XLA compiles each copy).
-    both = jnp.stack([homogenised_jacobian(J, q, length), J])
+    both = jnp.stack([homogenised_jacobian(J, length), J])
     (cond, raw_cond), (smin, raw_smin) = jax.vmap(_condition_and_smallest)(both)
     near = ~(cond <= threshold)
     return SingularityMeasures(cond, smin, raw_cond, raw_smin, near)
@@ -250,8 +264,7 @@ def _measures(platform, rho, length_scale, threshold, *, parametrisation):
     p_world, R_world_platform = split_pose(rho, parametrisation)
     length = characteristic_length(platform) if length_scale is None else length_scale
     J = twist_jacobian_pose(platform, p_world, R_world_platform)
-    q = jnp.linalg.norm(leg_vectors_pose(platform, p_world, R_world_platform), axis=-1)
-    return measures_from_twist_jacobian(J, q, length, threshold)
+    return measures_from_twist_jacobian(J, length, threshold)
 
 
 _measures_program = jax.jit(_measures, static_argnames="parametrisation")
@@ -289,7 +302,7 @@ def _newton(max_iter, tol, platform, q, p0, R0):
 
     def body(state):
         p, R, it, _ = state
-        J = twist_jacobian_pose(platform, p, R)
+        J = twist_jacobian_pose(platform, p, R, q)
         dx = -solve(J, psi_pose(platform, q, p, R))
         p, R = p + dx[:3], R @ so3_exp(dx[3:])
         return p, R, it + 1, residual(p, R)
@@ -305,7 +318,7 @@ def _newton_jvp(max_iter, primals, tangents):
     _, d_platform, d_q, _, _ = tangents
     p, R, it = _newton(max_iter, tol, platform, q, p0, R0)
     _, d_psi = jax.jvp(lambda pl, qq: psi_pose(pl, qq, p, R), (platform, q), (d_platform, d_q))
-    dx = -solve(twist_jacobian_pose(platform, p, R), d_psi)
+    dx = -solve(twist_jacobian_pose(platform, p, R, q), d_psi)
     d_it = jnp.zeros((), dtype=jax.dtypes.float0)
     return (p, R, it), (dx[:3], R @ hat(dx[3:]), d_it)
 
@@ -328,7 +341,8 @@ def forward_kinematics(
 
     Args:
         platform: the manipulator.
-        q: leg lengths, metres, shape ``(6,)``, all > 0.
+        q: actuator coordinates, shape ``(6,)`` (prismatic legs: leg lengths, metres, all
+            > 0).
         rho0: initial guess, metres and radians, shape ``(6,)``. FK has several solutions
             (assembly modes) and Newton finds the one whose basin holds ``rho0``; near a
             singularity two modes lie close together, and a guess a few centimetres off may
@@ -337,17 +351,17 @@ def forward_kinematics(
             ``1e3 · eps · max(q)`` of the dtype: ~2e-13 m per metre of leg in float64).
         max_iter: Newton step limit.
         parametrisation: how ``rho0`` and the returned ``rho`` write the orientation (see
-            `gsp_jax.poses`); the solve itself never uses it.
+            [`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]); the solve itself never uses it.
 
     Returns:
         a [`ForwardKinematicsResult`][gsp_jax.ForwardKinematicsResult]; an unreachable leg set gives
         ``converged = False``.
     """
-    check_array("q", q, (6,), positive=True)
+    check_array("q", q, (6,), positive=platform.actuation.positive_coordinates)
     check_array("rho0", rho0, (pose_size(parametrisation),))
     q = jnp.asarray(q)
     rho0 = jnp.asarray(rho0, dtype=q.dtype)
-    tol = 1e3 * jnp.finfo(q.dtype).eps * jnp.max(q) if tol is None else tol
+    tol = 1e3 * jnp.finfo(q.dtype).eps * jnp.max(jnp.abs(q)) if tol is None else tol
     return _forward_kinematics(
         platform, q, rho0, jnp.asarray(tol, q.dtype), max_iter, parametrisation
     )
@@ -416,12 +430,13 @@ def leg_accelerations(
     *,
     parametrisation: Parametrisation = "zxz",
 ) -> Float[Array, "6"]:
-    """q̈ = (∂q/∂ρ) ρ̈ + ρ̇ᵀ (∂²q/∂ρ²) ρ̇, by nested jvp of the leg lengths, m/s² (one state;
-    batch with vmap; ``rho`` as in [`psi`][gsp_jax.psi])."""
+    """q̈ = (∂q/∂ρ) ρ̈ + ρ̇ᵀ (∂²q/∂ρ²) ρ̇ of the actuator coordinates (prismatic legs: the leg
+    lengths, m/s²), by nested jvp (one state; batch with vmap; ``rho`` as in
+    [`psi`][gsp_jax.psi])."""
     rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in (rho, rho_dot, rho_ddot))
 
     def q(r):
-        return leg_lengths(platform, r, parametrisation=parametrisation)
+        return actuator_coordinates(platform, r, parametrisation=parametrisation)
 
     def q_dot(r):
         return jax.jvp(q, (r,), (rho_dot,))[1]

@@ -1,6 +1,6 @@
 """Friction in the legs' joints: viscous and smoothed Coulomb friction in the prismatic joints,
 viscous friction in the spherical joints at B_i (Tsai's no-spin leg model, as in
-`gsp_jax.dynamics`)."""
+[`Legs`][gsp_jax.Legs])."""
 
 from typing import NamedTuple
 

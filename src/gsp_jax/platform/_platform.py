@@ -29,7 +29,8 @@ def _is_concrete(x) -> bool:
 class Platform:
     """A Gough–Stewart platform: six legs from base anchors A_i to platform anchors B_i.
 
-    An immutable JAX pytree (every field is an array leaf), so it can be passed through
+    An immutable JAX pytree (every field an array leaf, the actuation a pytree of its own), so it
+    can be passed through
     ``jit``, ``vmap`` and ``grad``. Constructed from concrete values it is validated once, in
     Python; a bad value raises ``ValueError`` naming the field.
 
@@ -50,7 +51,7 @@ class Platform:
         base_joint_limit, platform_joint_limit: cone half-angle of each joint, rad, ``(6,)``
             (a scalar is broadcast), in ``(0, π]``: the angle between the leg (u_i from A_i
             to B_i at the base, -u_i at the platform) and the joint's axis may not exceed it.
-            Default π: no limit (see `gsp_jax.kinematics`).
+            Default π: no limit (see [`layout_check`][gsp_jax.layout_check]).
         leg_diameter: least distance two legs' axes (the segments A_iB_i) may come to, m,
             ``()``; default 0: not checked.
         leg_offsets: what each leg's encoder reads beyond the leg's true length (the A_i–B_i
@@ -138,6 +139,11 @@ class Platform:
             actuation = Prismatic()
         if not isinstance(actuation, Actuation):
             raise ValueError(f"Platform.actuation: an Actuation, got {type(actuation).__name__}")
+        if any(leaf is actuation for leaf in jax.tree_util.tree_leaves(actuation)):
+            raise ValueError(
+                f"Platform.actuation: {type(actuation).__name__} is not registered as a pytree "
+                "(a frozen dataclass under jax.tree_util.register_dataclass, as Prismatic)"
+            )
         object.__setattr__(self, "actuation", actuation)
 
     def tree_flatten(self):

@@ -1,6 +1,6 @@
 """Square pose grids for workspace maps: tilt maps at one position, position maps in one
 horizontal plane. Positions in m (world frame), orientations in any parametrisation
-(`gsp_jax.poses`), radians."""
+([`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]), radians."""
 
 import jax
 import jax.numpy as jnp

@@ -107,7 +107,7 @@ def sweep(
 
     For batches too large for one call (memory) or long enough to want a progress bar. The
     chunks have equal sizes, the last one shifted back over the one before (see
-    `_batching.map_chunks`), so the kernel compiles once. ``external_wrench`` is
+    the batching layer's ``map_chunks``), so the kernel compiles once. ``external_wrench`` is
     one wrench for all states; ``friction``, ``legs``, ``backend`` and ``parametrisation``
     as in [`force_analysis`][gsp_jax.force_analysis].
     """
@@ -169,7 +169,7 @@ class WorkspaceMap:
             otherwise.
         condition_limit: the bound of the condition number of a good pose (`good`).
         smooth_good_fraction: the design objective's smooth measure of the good fraction
-            of the grid (`_workspace_goal.log_good_fraction`), which tends to
+            of the grid (the workspace goal's ``log_good_fraction``), which tends to
             ``good.mean()`` as its softness goes to 0; NaN: not computed.
         parametrisation: that of the poses ([`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]).
         limits_given: which of ``base_joint_limit``, ``platform_joint_limit`` and

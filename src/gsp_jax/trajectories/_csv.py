@@ -1,12 +1,7 @@
-"""Trajectories: C² cubic splines per pose coordinate, from waypoints or sampled data.
-
-A [`Spline`][gsp_jax.Spline] interpolates ``values[k]`` at ``knots[k]`` with a piecewise cubic whose
-first and second derivatives are continuous (C²). ``boundary="clamped"`` fixes the end velocities
-(default zero: rest to rest, for waypoints); ``"natural"`` sets the end accelerations to zero (for
-sampled data that starts or ends in motion). Derivatives come from the same cubic, so ρ, ρ̇ and ρ̈
-are consistent. Everything is jnp: differentiable in the waypoints and times, and
-``evaluate_spline`` is for one time (``jax.vmap`` it, or use
-[`sample_spline`][gsp_jax.sample_spline])."""
+"""Trajectory logs read from CSV: the header's columns (``t``, the position, the orientation
+in one parametrisation, optional rate columns), the units checked against the data (degrees,
+quaternion norms, implausible tilts), rows read in blocks so a long log runs in bounded
+memory, and the log's spline ([`trajectory_from_csv`][gsp_jax.trajectory_from_csv])."""
 
 import csv
 import warnings
@@ -19,7 +14,7 @@ from ..poses._parametrisations import check_parametrisation
 from ._splines import Spline, fit_spline
 
 #: The orientation columns of a trajectory CSV, by parametrisation (see
-#: `gsp_jax.poses`); a file names exactly one set.
+#: [`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]); a file names exactly one set.
 ORIENTATION_COLUMNS = {
     "zxz": ("psi", "theta", "phi"),
     "xyz": ("roll", "pitch", "yaw"),

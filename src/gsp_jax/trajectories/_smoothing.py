@@ -2,8 +2,8 @@
 and the rates of a pose log from its (smoothed) spline or from logged rate columns.
 
 Everything here is NumPy float64 on logged data, outside ``jit``; the spline runs in float64
-whatever JAX's default (``jax.enable_x64`` inside). `gsp_jax.trajectories` says when
-smoothing is needed.
+whatever JAX's default (``jax.enable_x64`` inside).
+[`derivative_noise`][gsp_jax.derivative_noise] says when smoothing is needed.
 """
 
 import math

@@ -1,7 +1,12 @@
-"""Cubic splines through poses: fitting, evaluation, dense sampling, and the paper's track.
+"""Trajectories: C² cubic splines per pose coordinate, from waypoints or sampled data.
 
-A spline holds, per interval, the cubic of each pose coordinate; times in s, values in the pose's
-units (m, rad)."""
+A [`Spline`][gsp_jax.Spline] interpolates ``values[k]`` at ``knots[k]`` with a piecewise cubic whose
+first and second derivatives are continuous (C²). ``boundary="clamped"`` fixes the end velocities
+(default zero: rest to rest, for waypoints); ``"natural"`` sets the end accelerations to zero (for
+sampled data that starts or ends in motion). Derivatives come from the same cubic, so ρ, ρ̇ and ρ̈
+are consistent. Everything is jnp: differentiable in the waypoints and times, and
+``evaluate_spline`` is for one time (``jax.vmap`` it, or use
+[`sample_spline`][gsp_jax.sample_spline])."""
 
 from functools import partial
 from typing import Literal, NamedTuple
