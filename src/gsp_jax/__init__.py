@@ -4,6 +4,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from .actuation import Actuation as Actuation
 from .actuation import Prismatic as Prismatic
+from .actuation import Rotary as Rotary
 from .calibration import OBSERVABILITY_INDICES as OBSERVABILITY_INDICES
 from .calibration import RANK_RTOL as RANK_RTOL
 from .calibration import SUSPECT_SIGMA as SUSPECT_SIGMA

@@ -2,3 +2,4 @@
 
 from ._actuation import Actuation as Actuation
 from ._prismatic import Prismatic as Prismatic
+from ._rotary import Rotary as Rotary

@@ -41,6 +41,9 @@ class Actuation:
     #: Whether every actuator coordinate is positive (a length): forward kinematics then
     #: refuses coordinates that are not.
     positive_coordinates: bool = False
+    #: Whether the actuation's own parts (cranks, rods) carry mass: the forces and Lagrange's
+    #: equations then add `parts_wrench` and `parts_energies`.
+    moving_parts: bool = False
 
     def psi(self, platform, q: Array, legs_world: Array) -> Array:
         """Ψ_i(q, ρ) of the paper's eq. (1), ``(6,)``, given q ``(6,)`` and the leg vectors
@@ -69,3 +72,36 @@ class Actuation:
     def limits(self, platform) -> tuple[Array, Array]:
         """The allowed readings ``(lower, upper)``, each ``(6,)``, in the readings' unit."""
         raise NotImplementedError
+
+    def reachable(self, platform, legs_world: Array) -> Array:
+        """Which legs can close their loop at these leg vectors, bool ``(6,)``; where one
+        cannot, `coordinates` returns a finite stand-in. Default: every leg (a length always
+        exists)."""
+        return jnp.ones(legs_world.shape[:-1], bool)
+
+    def coordinate_lever(self, platform) -> Array:
+        """How far the leg's lower joint moves per unit of q, m per unit, ``(6,)``: 1 for a
+        length, the crank's length for an angle. Normalises the actuator's authority."""
+        return jnp.ones(6, platform.base_anchors.dtype)
+
+    def coordinate_scale(self, q: Array) -> Array:
+        """The size of the coordinates, in their unit, that forward kinematics' default
+        tolerance is relative to (a length: the longest leg)."""
+        return jnp.max(jnp.abs(q))
+
+    def lower_joints(self, platform, q: Array) -> tuple[Array, Array]:
+        """The leg's (rod's) lower joint centres and their mounting axes, world frame,
+        ``(6, 3)`` each, at coordinates q: the joints' angles and the legs' clearance are judged
+        on the segment from there to B_i. Default: the base anchors and ``base_joint_axes``."""
+        return platform.base_anchors, platform.base_joint_axes
+
+    def parts_energies(self, platform, legs_world, legs_velocity, gravity):
+        """``(T, V)`` of the actuation's own moving parts, J, from the leg vectors and their
+        rates (world frame), for Lagrange's equations; None where they carry none (a prismatic
+        leg's bodies are [`Legs`][gsp_jax.Legs], given apart)."""
+        return None
+
+    def parts_wrench(self, platform, legs_of_twist, motion_legs, gravity):
+        """The actuation's moving parts' gravity and inertia as a wrench dual to the platform
+        twist (like F1 of (12)), for the virtual-work solve; None where they carry none."""
+        return None

@@ -34,7 +34,7 @@ from .._checks import check_array, is_concrete
 from .._linalg import solve
 from ..forces._loads import STANDARD_GRAVITY, Loads
 from ..forces._solve import legs_and_jacobian, rate_map
-from ..kinematics._kinematics import actuator_coordinates
+from ..kinematics._kinematics import actuator_coordinates, leg_vectors
 from ..legs._friction import JointFriction, friction_terms
 from ..legs._legs import Legs, centres_of_mass, leg_geometry, per_leg
 from ..platform._platform import Platform
@@ -78,7 +78,8 @@ def kinetic_energy(
     parametrisation: Parametrisation = "zxz",
 ):
     """``T = ½ m |v_C|² + ½ ωᵀ J ω`` (J, ω and c in the platform frame), J; with ``legs``,
-    plus ``½ m_k |v_k|² + ½ I_k,perp |ω_leg|²`` for each cylinder and piston (ω_leg ⊥ u).
+    plus ``½ m_k |v_k|² + ½ I_k,perp |ω_leg|²`` for each cylinder and piston (ω_leg ⊥ u);
+    plus the actuation's moving parts where it has them (a rotary leg's crank and rod).
     ``rho`` and ``rho_dot`` in ``parametrisation`` (three orientation coordinates)."""
     R = rotation_from_coordinates(rho[3:], parametrisation)
     omega_body = body_rate_matrix(rho[3:], parametrisation) @ rho_dot[3:]
@@ -86,6 +87,9 @@ def kinetic_energy(
     T = 0.5 * platform.mass * v_com_world @ v_com_world + 0.5 * omega_body @ (
         platform.inertia @ omega_body
     )
+    parts = _parts(platform, rho, rho_dot, 0.0, parametrisation)
+    if parts is not None:
+        T = T + parts[0]
     if legs is None:
         return T
     legs, omega, (_, v1), (_, v2) = _leg_states(platform, rho, rho_dot, legs, parametrisation)
@@ -103,14 +107,29 @@ def potential_energy(
     legs: Legs | None = None,
     parametrisation: Parametrisation = "zxz",
 ) -> Array:
-    """``V = m g z_C``, J (gravity along -z of the world), the legs' included if given."""
+    """``V = m g z_C``, J (gravity along -z of the world), the legs' included if given and the
+    actuation's moving parts where it has them."""
     z_com = rho[2] + rotation_from_coordinates(rho[3:], parametrisation)[2] @ platform.com
     V = platform.mass * gravity * z_com
+    parts = _parts(platform, rho, jnp.zeros_like(rho), gravity, parametrisation)
+    if parts is not None:
+        V = V + parts[1]
     if legs is None:
         return V
     zero = jnp.zeros_like(rho)
     legs, _, (c1, _), (c2, _) = _leg_states(platform, rho, zero, legs, parametrisation)
     return V + gravity * jnp.sum(legs.m1 * c1[:, 2] + legs.m2 * c2[:, 2])
+
+
+def _parts(platform, rho, rho_dot, gravity, parametrisation):
+    """``(T, V)`` of the actuation's own moving parts (`Actuation.parts_energies`: a crank's
+    inertia, a rod's mass), or None where it has none."""
+    if not platform.actuation.moving_parts:
+        return None
+    legs, legs_dot = jax.jvp(
+        lambda r: leg_vectors(platform, r, parametrisation=parametrisation), (rho,), (rho_dot,)
+    )
+    return platform.actuation.parts_energies(platform, legs, legs_dot, gravity)
 
 
 def _lagrangian(platform, rho, rho_dot, gravity, legs, parametrisation):

@@ -20,7 +20,7 @@ from ..kinematics._kinematics import (
 )
 from ..legs._friction import JointFriction
 from ..legs._legs import Legs
-from ..platform._platform import Platform, actuator_limits, leg_readings
+from ..platform._platform import Platform, within_limits
 from ..poses._parametrisations import Parametrisation
 from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
 from ._solve import Method, solve_state, solved_matrix
@@ -37,12 +37,14 @@ class ForceAnalysis(NamedTuple):
             with: the twist Jacobian (``method="twist"``), ∂Ψ/∂ρ (``"paper"``, infinite at θ = 0
             where its Euler angles degenerate), ``(...)``.
         near_singular: ``condition_number > threshold`` or non-finite, ``(...)``.
-        within_stroke: every leg within ``[leg_min, leg_max]``, ``(...)``.
+        within_stroke: every leg's reading within its actuation's limits (prismatic:
+            ``[leg_min, leg_max]``; rotary: ``crank_limits``) and every leg reachable,
+            ``(...)``.
         finite: every input and force finite, ``(...)``.
-        leg_lengths: the actuator coordinates q (prismatic legs: their lengths, m),
-            ``(..., 6)``.
-        leg_velocities: q̇ (m/s), ``(..., 6)``.
-        leg_accelerations: q̈ (m/s²), ``(..., 6)``.
+        leg_lengths: the actuator coordinates q (prismatic legs: their lengths, m; rotary:
+            the crank angles, rad), ``(..., 6)``.
+        leg_velocities: q̇ (m/s; rad/s), ``(..., 6)``.
+        leg_accelerations: q̈ (m/s²; rad/s²), ``(..., 6)``.
         power: mechanical power of each actuator ``Q_i q̇_i`` in W, ``(..., 6)``.
         base_joint_angles, platform_joint_angles: angle of each passive joint from its
             mounting axis, rad, ``(..., 6)`` (see [`layout_check`][gsp_jax.layout_check]).
@@ -52,6 +54,18 @@ class ForceAnalysis(NamedTuple):
             ``(...)``.
         legs_clear: ``leg_clearance >= Platform.leg_diameter`` (always, where it is 0),
             ``(...)``.
+        reachable: every leg closes its loop (a crank's rod reaches B_i; prismatic legs
+            always), ``(...)``.
+        actuator_authority: the least, over the legs, of ``|∂Ψ_i/∂q_i|`` over its most,
+            ``|∂Ψ_i/∂p| · lever_i`` (`Actuation.coordinate_lever`: the crank's length; 1 for a
+            length), from the very ∂Ψ/∂q the forces use: 1 for prismatic legs; for a crank
+            the sine of the angle between rod and crank, 0 where they line up and the motor
+            loses its hold on the platform (the serial singularity), ``(...)``.
+        actuator_singular: ``actuator_authority < 1 / threshold`` or non-finite: actuator
+            rates amplify the platform's a ``threshold``-fold, ``(...)``.
+
+    For joint angles and clearance the leg is the segment from its lower joint (the base
+    anchor; a crank's tip) to B_i.
     """
 
     forces: Array
@@ -68,14 +82,19 @@ class ForceAnalysis(NamedTuple):
     leg_clearance: Array
     joints_ok: Array
     legs_clear: Array
+    reachable: Array
+    actuator_authority: Array
+    actuator_singular: Array
 
     @property
     def ok(self) -> Array:
-        """Finite, within stroke, not near-singular, joints within limits and legs clear."""
+        """Finite, reachable and within stroke, singular in neither way, joints within limits
+        and legs clear."""
         return (
             self.finite
             & self.within_stroke
             & ~self.near_singular
+            & ~self.actuator_singular
             & self.joints_ok
             & self.legs_clear
         )
@@ -104,9 +123,10 @@ def analyse_state(
     legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
     dpsi_dq = platform.actuation.psi_q_derivative(platform, q, legs_world)
     q_dot = -(J @ jnp.concatenate([motion.velocity, motion.omega_body])) / dpsi_dq
-    readings = leg_readings(platform, q)
-    lower, upper = actuator_limits(platform)
-    within = jnp.all((readings >= lower) & (readings <= upper))
+    reach = jnp.all(platform.actuation.reachable(platform, legs_world))
+    within = within_limits(platform, q, reach)
+    lever = platform.actuation.coordinate_lever(platform)
+    authority = jnp.min(jnp.abs(dpsi_dq) / (jnp.linalg.norm(J[:, :3], axis=-1) * lever))
     wrench = () if loads.external_wrench is None else (loads.external_wrench,)
     inputs = jnp.concatenate([rho, rho_dot, rho_ddot, *wrench])
     finite = jnp.all(jnp.isfinite(forces)) & jnp.all(jnp.isfinite(inputs))
@@ -120,7 +140,10 @@ def analyse_state(
         q_dot,
         leg_accelerations(platform, rho, rho_dot, rho_ddot, parametrisation=parametrisation),
         forces * q_dot,
-        *pose_buildability(platform, motion.position, motion.rotation),
+        *pose_buildability(platform, motion.position, motion.rotation, q),
+        reach,
+        authority,
+        ~(authority * threshold >= 1),
     )
 
 

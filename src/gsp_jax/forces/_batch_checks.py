@@ -32,11 +32,11 @@ from ..kinematics._kinematics import (
     homogenised_condition,
     homogenised_jacobian,
 )
-from ..platform._platform import actuator_limits, leg_readings
+from ..platform._platform import within_limits
 from ..poses._motion import RigidMotion
 from ..poses._parametrisations import motion_from_pose
-from ._solve import legs_and_jacobian, solved_matrix
-from ._state_checks import NearSingularWarning
+from ._solve import legs_and_jacobian, reachable, solved_matrix
+from ._state_checks import NearSingularWarning, limits_text
 
 
 def _motion(pose, parametrisation="zxz") -> RigidMotion:
@@ -51,18 +51,23 @@ def _motion(pose, parametrisation="zxz") -> RigidMotion:
 
 
 def _solved(platform, pose, method, parametrisation):
-    """Leg lengths q and the matrix that ``method`` solves with, at the pose."""
-    q, J = legs_and_jacobian(platform, _motion(pose, parametrisation))
+    """Actuator coordinates q, the matrix that ``method`` solves with and whether every leg
+    reaches, at the pose."""
+    motion = _motion(pose, parametrisation)
+    q, J = legs_and_jacobian(platform, motion)
     rho = pose[0] if len(pose) == 1 else None
-    return q, solved_matrix(platform, rho, q, J, method, parametrisation)
+    return (
+        q,
+        solved_matrix(platform, rho, q, J, method, parametrisation),
+        reachable(platform, motion),
+    )
 
 
-def screen(platform, q, solved) -> tuple:
-    """Per state: ``(within_stroke, cond_F)`` from the leg lengths and the matrix solved with,
-    for `check_batch`; part of a force program, it shares their computation."""
-    readings = leg_readings(platform, q)
-    lower, upper = actuator_limits(platform)
-    within = jnp.all((readings >= lower) & (readings <= upper))
+def screen(platform, q, solved, reach) -> tuple:
+    """Per state: ``(within_stroke, cond_F)`` from the actuator coordinates, the matrix solved
+    with and the legs' reach, for `check_batch`; part of a force program, it shares their
+    computation."""
+    within = within_limits(platform, q, jnp.all(reach))
     homogenised = homogenised_jacobian(solved, characteristic_length(platform))
     return within, frobenius_condition(homogenised)
 
@@ -73,7 +78,7 @@ def _screen(platform, pose, *, method, parametrisation):
 
 def _condition(platform, pose, *, method, parametrisation):
     """The condition number force_analysis judges (the same function computes both)."""
-    q, solved = _solved(platform, pose, method, parametrisation)
+    q, solved, _ = _solved(platform, pose, method, parametrisation)
     length = characteristic_length(platform)
     return homogenised_condition(solved, length)
 
@@ -177,13 +182,11 @@ def check_batch(
             lambda x, b: x[first] if b else x, platform, platform_batched
         )
         first_pose = tuple(x[first] for x in flat)
-        q, _ = legs_and_jacobian(one_platform, _motion(first_pose, parametrisation))
-        low, high = actuator_limits(one_platform)
-        unit = one_platform.actuation.coordinate_unit
+        first_motion = _motion(first_pose, parametrisation)
+        q, _ = legs_and_jacobian(one_platform, first_motion)
         raise ValueError(
-            f"states outside the stroke limits: {describe_states(outside)}; the first has leg "
-            f"readings {np.round(np.asarray(leg_readings(one_platform, q)), 4)} {unit}, limits "
-            f"[{np.min(low):g}, {np.max(high):g}] {unit} "
+            f"states outside the stroke limits: {describe_states(outside)}; the first "
+            f"{limits_text(one_platform, q, reachable(one_platform, first_motion))} "
             "(force_analysis flags each state instead of raising)"
         )
     suspect = np.flatnonzero(~(bound <= threshold))

@@ -26,6 +26,7 @@ from ._loads import STANDARD_GRAVITY, Loads, batch_states, state_of
 from ._solve import (
     Method,
     legs_and_jacobian,
+    reachable,
     solve_state,
     solved_matrix,
     state_forces,
@@ -111,16 +112,17 @@ def actuator_forces(
     if not is_concrete(*args):
         return _vmappable(method, parametrisation)(*args)
     # Eager: one compiled program for the forces and what the checks judge.
-    forces, q, solved = _checked_state(*args, method=method, parametrisation=parametrisation)
-    warn_if_eager_and_unsafe(platform, q, solved, forces)
+    forces, q, solved, reach = _checked_state(*args, method=method, parametrisation=parametrisation)
+    warn_if_eager_and_unsafe(platform, q, solved, forces, reach)
     return forces
 
 
 def _forces_and_solved(platform, rho, rho_dot, rho_ddot, loads, *, method, parametrisation):
-    """Q, the leg lengths and the matrix solved with (what the checks judge), from one solve."""
+    """Q, the actuator coordinates, the matrix solved with and whether every leg reaches (what
+    the checks judge), from one solve."""
     options = dict(method=method, parametrisation=parametrisation)
-    _, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
-    return forces, q, solved_matrix(platform, rho, q, J, **options)
+    motion, q, J, forces = solve_state(platform, rho, rho_dot, rho_ddot, loads, **options)
+    return forces, q, solved_matrix(platform, rho, q, J, **options), reachable(platform, motion)
 
 
 #: An eager call's program: `_forces_and_solved` in one compiled call (op by op, a call ran
@@ -196,8 +198,8 @@ def actuator_forces_twist(
     loads = Loads(wrench, jnp.asarray(gravity, p.dtype), friction, legs)
     if not is_concrete(platform, motion, loads):
         return _vmappable_twist(platform, motion, loads)
-    forces, q, J = _checked_twist_state(platform, motion, loads)  # eager: one program
-    warn_if_eager_and_unsafe(platform, q, J, forces)
+    forces, q, J, reach = _checked_twist_state(platform, motion, loads)  # eager: one program
+    warn_if_eager_and_unsafe(platform, q, J, forces, reach)
     return forces
 
 
@@ -206,7 +208,7 @@ def _checked_twist_state(platform, motion, loads):
     """An eager call's program: the forces, the leg lengths and the twist Jacobian (computed
     once: XLA merges the repeated legs and Jacobian)."""
     q, J = legs_and_jacobian(platform, motion)
-    return twist_state_forces(platform, motion, loads), q, J
+    return twist_state_forces(platform, motion, loads), q, J, reachable(platform, motion)
 
 
 def _forces_of_row(platform, states, loads, *, method, parametrisation):
@@ -219,8 +221,10 @@ def _checked_forces_of_row(platform, states, loads, *, method, parametrisation):
     """The forces and what `check_batch` needs, from one solve."""
     rho, rho_dot, rho_ddot, loads = state_of(states, loads)
     options = dict(method=method, parametrisation=parametrisation)
-    forces, q, solved = _forces_and_solved(platform, rho, rho_dot, rho_ddot, loads, **options)
-    return forces, screen(platform, q, solved)
+    forces, q, solved, reach = _forces_and_solved(
+        platform, rho, rho_dot, rho_ddot, loads, **options
+    )
+    return forces, screen(platform, q, solved, reach)
 
 
 @cache

@@ -20,6 +20,7 @@ includes what the prismatic joints' friction takes.
 
 from typing import Literal, NamedTuple
 
+import jax
 import jax.numpy as jnp
 from jax import Array
 
@@ -30,6 +31,7 @@ from ..legs._legs import legs_wrench
 from ..platform._platform import Platform
 from ..poses._motion import RigidMotion, k1_matrix
 from ..poses._parametrisations import Parametrisation, body_rate_matrix, motion_from_pose
+from ..poses._rotations import so3_exp
 from ._loads import Loads
 from ._wrench import platform_wrench
 
@@ -43,6 +45,37 @@ def legs_and_jacobian(platform: Platform, motion: RigidMotion) -> tuple[Array, A
     legs = leg_vectors_pose(platform, motion.position, motion.rotation)
     J = twist_jacobian_pose(platform, motion.position, motion.rotation)
     return platform.actuation.coordinates(platform, legs), J
+
+
+def reachable(platform: Platform, motion: RigidMotion) -> Array:
+    """Whether each leg closes its loop at the motion's pose, bool ``(6,)`` (always, for
+    prismatic legs; a rod too short or too long for its crank does not)."""
+    legs = leg_vectors_pose(platform, motion.position, motion.rotation)
+    return platform.actuation.reachable(platform, legs)
+
+
+def parts_wrench(platform: Platform, motion: RigidMotion, gravity) -> Array | None:
+    """The actuation's own moving parts (a crank's inertia, a rod's mass) as a wrench like F1,
+    or None where it has none: the leg vectors' motion to second order about this instant
+    (``p + v t + a t²/2``, ``R exp(ω t + ε t²/2)``) and their map from a small twist."""
+    R = motion.rotation
+
+    def legs_of_twist(dx):
+        return leg_vectors_pose(platform, motion.position + dx[:3], R @ so3_exp(dx[3:]))
+
+    def legs_at(t):
+        p = motion.position + motion.velocity * t + 0.5 * motion.acceleration * t**2
+        rot = R @ so3_exp(motion.omega_body * t + 0.5 * motion.epsilon_body * t**2)
+        return leg_vectors_pose(platform, p, rot)
+
+    def rates(t):
+        return jax.jvp(legs_at, (t,), (jnp.ones_like(t),))
+
+    zero = jnp.zeros((), R.dtype)
+    (legs, legs_dot), (_, legs_ddot) = jax.jvp(rates, (zero,), (jnp.ones_like(zero),))
+    return platform.actuation.parts_wrench(
+        platform, legs_of_twist, (legs, legs_dot, legs_ddot), gravity
+    )
 
 
 def forces_for_motion(
@@ -63,6 +96,8 @@ def forces_for_motion(
     )
     if loads.legs is not None:
         F1 = F1 + legs_wrench(platform, motion, loads.legs, loads.gravity)
+    if platform.actuation.moving_parts:
+        F1 = F1 + parts_wrench(platform, motion, loads.gravity)
     prismatic = 0.0
     if loads.friction is not None:
         spherical_wrench, prismatic = friction_terms(platform, motion, q, J, loads.friction)

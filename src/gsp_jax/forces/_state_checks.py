@@ -5,6 +5,7 @@ raise, a near-singular pose warns with its condition number)."""
 import warnings
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from .._checks import check_array, is_concrete
@@ -13,7 +14,7 @@ from ..kinematics._kinematics import (
     characteristic_length,
     measures_from_twist_jacobian,
 )
-from ..platform._platform import actuator_limits, leg_readings
+from ..platform._platform import actuator_limits, leg_readings, within_limits
 from ..poses._parametrisations import check_parametrisation, pose_size
 from ._solve import METHODS
 
@@ -167,19 +168,34 @@ def batch_inputs(
     return rho, rho_dot, rho_ddot, wrench, as_array(gravity, dtype)
 
 
-def warn_if_eager_and_unsafe(platform, q, J, forces) -> None:
-    """Eager calls only: out-of-stroke poses raise, near-singular ones warn with the condition
-    number of ``J``, the matrix the forces were solved with (see ``_solve.solved_matrix``)."""
-    if not is_concrete(forces, platform):
-        return
+def limits_text(platform, q, reach) -> str:
+    """What puts a pose outside the limits, for a message: the legs that cannot reach (``reach``
+    bool ``(6,)``), or the readings at coordinates ``q`` and the limits, in their unit."""
+    reach = np.asarray(reach)
+    if not reach.all():
+        legs = ", ".join(str(i + 1) for i in np.flatnonzero(~reach))
+        return (
+            f"has legs {legs} unable to close their loop (for a crank: the rod too short or too "
+            "long to reach the platform anchor)"
+        )
     readings = np.asarray(leg_readings(platform, q))
     low, high = (np.asarray(x) for x in actuator_limits(platform))
-    unit, force_unit = platform.actuation.coordinate_unit, platform.actuation.force_unit
-    if np.any((readings < low) | (readings > high)):
-        raise ValueError(
-            f"pose outside the stroke limits: leg readings {np.round(readings, 4)} {unit}, "
-            f"limits [{low.min():g}, {high.max():g}] {unit}"
-        )
+    unit = platform.actuation.coordinate_unit
+    return (
+        f"has leg readings {np.round(readings, 4)} {unit}, limits "
+        f"[{low.min():g}, {high.max():g}] {unit}"
+    )
+
+
+def warn_if_eager_and_unsafe(platform, q, J, forces, reach) -> None:
+    """Eager calls only: unreachable and out-of-stroke poses raise, near-singular ones warn
+    with the condition number of ``J``, the matrix the forces were solved with (see
+    ``_solve.solved_matrix``)."""
+    if not is_concrete(forces, platform):
+        return
+    force_unit = platform.actuation.force_unit
+    if not bool(within_limits(platform, q, jnp.all(reach))):
+        raise ValueError(f"pose outside the stroke limits: it {limits_text(platform, q, reach)}")
     measures = measures_from_twist_jacobian(
         J, characteristic_length(platform), NEAR_SINGULAR_CONDITION
     )

@@ -24,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..actuation._rotary import Rotary
 from ..dynamics._drives import BallScrewDrive, check_drive
 from ..legs._friction import JointFriction
 from ..legs._legs import Legs
@@ -36,6 +37,20 @@ SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive}
 #: The platform fields a file gives at its top level; ``leg_offsets`` comes from the
 #: ``calibration`` section, with its standard deviations.
 FILE_FIELDS = tuple(f for f in FIELDS if f != "leg_offsets")
+#: How a leg is driven (the file's ``actuation`` key) and the keys each kind adds or refuses.
+ACTUATIONS = ("prismatic", "rotary")
+ROTARY_KEYS = (
+    "crank_axes",
+    "crank_zero",
+    "crank_length",
+    "rod_length",
+    "crank_limits",
+    "crank_inertia",
+    "rod_mass",
+    "crank_branch",
+)
+ROTARY_REQUIRED = ("crank_axes", "crank_zero", "crank_length", "rod_length")
+PRISMATIC_ONLY = ("leg_min", "leg_max")
 
 
 _CALIBRATION_SHAPES = {
@@ -231,8 +246,9 @@ def load_machine(path) -> Machine:
     sections = {name: _section(path, name, data.pop(name)) for name in SECTIONS if name in data}
     if "calibration" in data:
         sections["calibration"] = _calibration(path, data.pop("calibration"))
-    allowed = (*FILE_FIELDS, *SECTIONS, "calibration")
-    unknown = sorted(set(data) - set(FILE_FIELDS))
+    actuation = _actuation(path, data)
+    allowed = (*FILE_FIELDS, *SECTIONS, "calibration", "actuation", *ROTARY_KEYS)
+    unknown = sorted(set(data) - set(FILE_FIELDS) - set(ROTARY_KEYS))
     if unknown:
         raise ValueError(
             f"{path}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}"
@@ -246,12 +262,72 @@ def load_machine(path) -> Machine:
     sizes = dict(values)
     if "calibration" in sections:
         values["leg_offsets"] = sections["calibration"].leg_offsets
+    if actuation is not None:
+        values["actuation"] = actuation
     try:
         platform = Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
     _suspect_millimetres(path, sizes)
     return Machine(platform, **sections)
+
+
+def _actuation(path: Path, data: dict) -> Rotary | None:
+    """Pop the ``actuation`` key and its kind's keys from ``data``: None for prismatic legs (the
+    default), a validated [`Rotary`][gsp_jax.Rotary] for ``"rotary"``; ``ValueError`` naming
+    the key for an unknown kind, a crank key on a prismatic platform, a stroke limit or a
+    prismatic leg's section on a rotary one."""
+    kind = data.pop("actuation", "prismatic")
+    if kind not in ACTUATIONS:
+        raise ValueError(f"{path}: actuation: one of {', '.join(ACTUATIONS)}, got {kind!r}")
+    given = [k for k in ROTARY_KEYS if k in data]
+    if kind == "prismatic":
+        if given:
+            raise ValueError(
+                f"{path}: {given[0]}: a crank key on a prismatic platform (set actuation = "
+                '"rotary" for servo-driven legs)'
+            )
+        return None
+    wrong = [k for k in (*PRISMATIC_ONLY, *SECTIONS) if k in data]
+    if wrong:
+        what = "a stroke limit" if wrong[0] in PRISMATIC_ONLY else "a prismatic leg's section"
+        raise ValueError(
+            f"{path}: {wrong[0]}: {what} on a rotary platform (its range is crank_limits, rad)"
+        )
+    missing = [k for k in ROTARY_REQUIRED if k not in data]
+    if missing:
+        raise ValueError(
+            f"{path}: missing required key(s) {', '.join(missing)} (actuation = rotary)"
+        )
+    values = {k: data.pop(k) for k in given}
+    branch = values.pop("crank_branch", "nearest")
+    for key, value in values.items():
+        values[key] = _numeric(path, key, value, "not a numeric array")
+    limits = values.pop("crank_limits", None)
+    try:
+        return Rotary.create(
+            values.pop("crank_axes"),
+            values.pop("crank_zero"),
+            values.pop("crank_length"),
+            values.pop("rod_length"),
+            crank_limits=limits,
+            branch=branch,
+            **values,
+        )
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+
+
+def _rotary_to_dict(actuation: Rotary) -> dict:
+    data = {"actuation": "rotary"}
+    for key in ("crank_axes", "crank_zero", "crank_length", "rod_length"):
+        data[key] = np.asarray(getattr(actuation, key)).tolist()
+    limits = np.stack([np.asarray(actuation.crank_min), np.asarray(actuation.crank_max)], -1)
+    data["crank_limits"] = limits.tolist()
+    for key in ("crank_inertia", "rod_mass"):
+        data[key] = np.asarray(getattr(actuation, key)).tolist()
+    data["crank_branch"] = actuation.branch
+    return data
 
 
 def load_platform(path) -> Platform:
@@ -265,12 +341,18 @@ def platform_to_dict(platform: Platform) -> dict:
     not 0, in a ``calibration`` section. ``ValueError`` for an actuation platform files have no
     keys for (they describe prismatic legs), rather than a file that reads back as another
     machine."""
-    if platform.actuation.name != "prismatic":
+    kind = platform.actuation.name
+    if kind not in ACTUATIONS:
         raise ValueError(
-            f"platform: a {platform.actuation.name!r} actuation has no platform-file form; "
-            "platform files describe prismatic legs"
+            f"platform: a {kind!r} actuation has no platform-file form; platform files describe "
+            f"{' and '.join(ACTUATIONS)} legs"
         )
-    data = {name: np.asarray(getattr(platform, name)).tolist() for name in FILE_FIELDS}
+    names = (
+        FILE_FIELDS if kind == "prismatic" else [f for f in FILE_FIELDS if f not in PRISMATIC_ONLY]
+    )
+    data = {name: np.asarray(getattr(platform, name)).tolist() for name in names}
+    if kind == "rotary":
+        data |= _rotary_to_dict(platform.actuation)
     if np.any(np.asarray(platform.leg_offsets) != 0):
         data["calibration"] = {"leg_offsets": np.asarray(platform.leg_offsets).tolist()}
     return data

@@ -127,15 +127,22 @@ def _closest_points(starts: Array, ends: Array):
 
 
 def pose_buildability(
-    platform: Platform, p_world: Array, R_world_platform: Array
+    platform: Platform, p_world: Array, R_world_platform: Array, q: Array | None = None
 ) -> PoseBuildability:
-    """`PoseBuildability` of one pose ``(p_world, R_world_platform)``."""
+    """`PoseBuildability` of one pose ``(p_world, R_world_platform)``, its actuator
+    coordinates ``q`` given where the leg's lower joint moves with them (a crank's tip,
+    `Actuation.lower_joints`); prismatic legs need none."""
     legs_world = leg_vectors_pose(platform, p_world, R_world_platform)
-    u = legs_world / jnp.sqrt(jnp.sum(legs_world**2, axis=-1, keepdims=True))
-    base = _angle_between(u, platform.base_joint_axes)
-    top = _angle_between(-u, platform.platform_joint_axes @ R_world_platform.T)
     ends = platform.base_anchors + legs_world
-    clearance = jnp.sqrt(jnp.min(segment_distances_sq(platform.base_anchors, ends)))
+    starts, base_axes = platform.base_anchors, platform.base_joint_axes
+    if q is not None:
+        starts, base_axes = platform.actuation.lower_joints(platform, q)
+    if starts is not platform.base_anchors:  # a moving lower joint: the segment from there
+        legs_world = ends - starts
+    u = legs_world / jnp.sqrt(jnp.sum(legs_world**2, axis=-1, keepdims=True))
+    base = _angle_between(u, base_axes)
+    top = _angle_between(-u, platform.platform_joint_axes @ R_world_platform.T)
+    clearance = jnp.sqrt(jnp.min(segment_distances_sq(starts, ends)))
     joints_ok = jnp.all(base <= platform.base_joint_limit) & jnp.all(
         top <= platform.platform_joint_limit
     )

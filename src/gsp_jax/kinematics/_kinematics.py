@@ -347,8 +347,9 @@ def forward_kinematics(
             (assembly modes) and Newton finds the one whose basin holds ``rho0``; near a
             singularity two modes lie close together, and a guess a few centimetres off may
             converge to the neighbouring one (a valid solution, flagged converged).
-        tol: convergence tolerance on ``max |leg_lengths - q|``, metres (default
-            ``1e3 · eps · max(q)`` of the dtype: ~2e-13 m per metre of leg in float64).
+        tol: convergence tolerance on ``max |coordinates - q|``, in q's unit (default
+            ``1e3 · eps`` of the dtype times the coordinates' scale: ``max(q)`` for lengths,
+            ~2e-13 m per metre of leg in float64; π for crank angles).
         max_iter: Newton step limit.
         parametrisation: how ``rho0`` and the returned ``rho`` write the orientation (see
             [`PARAMETRISATIONS`][gsp_jax.PARAMETRISATIONS]); the solve itself never uses it.
@@ -361,7 +362,8 @@ def forward_kinematics(
     check_array("rho0", rho0, (pose_size(parametrisation),))
     q = jnp.asarray(q)
     rho0 = jnp.asarray(rho0, dtype=q.dtype)
-    tol = 1e3 * jnp.finfo(q.dtype).eps * jnp.max(jnp.abs(q)) if tol is None else tol
+    if tol is None:
+        tol = 1e3 * jnp.finfo(q.dtype).eps * platform.actuation.coordinate_scale(q)
     return _forward_kinematics(
         platform, q, rho0, jnp.asarray(tol, q.dtype), max_iter, parametrisation
     )

@@ -244,6 +244,16 @@ def actuator_limits(platform: Platform) -> tuple[Array, Array]:
     return platform.actuation.limits(platform)
 
 
+def within_limits(platform: Platform, q: Array, reachable=True) -> Array:
+    """Whether every reading at coordinates ``q`` (``(..., 6)``) lies within the actuation's
+    limits and, with ``reachable`` (bool, from `Actuation.reachable`), every leg closes its
+    loop, bool ``(...)``."""
+    readings = leg_readings(platform, q)
+    lower, upper = actuator_limits(platform)
+    within = jnp.all((readings >= lower) & (readings <= upper), axis=-1)
+    return within if reachable is True else within & reachable
+
+
 def paper_platform(dtype=None) -> Platform:
     """The example manipulator of the paper's §7.
 

@@ -1,0 +1,277 @@
+"""Rotary (servo crank and rod) legs: the closed-form inverse against Newton's forward
+kinematics, jacfwd's Jacobians against finite differences, the torques against a Newton–Euler
+balance of the platform and its two-force rods, the cranks' and rods' inertia against
+Lagrange's equations and forward dynamics, and the flags at the rods' reach and the cranks'
+dead centres. MuJoCo's check is `test_mujoco_rotary`.
+"""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from rotary_machines import HOME, desktop_rotary, motion
+
+import gsp_jax
+from gsp_jax import Rotary
+
+G = gsp_jax.STANDARD_GRAVITY
+
+
+@pytest.fixture(scope="module")
+def states():
+    return motion(seed=1, n=6)
+
+
+def test_inverse_kinematics_round_trips_through_forward_kinematics(states):
+    """q from the closed form, then the pose back by Newton: the same pose to 1e-12 m (a
+    desktop machine: 1e-11 of its size), on both assembly branches."""
+    rho = states[0]
+    for branch in ("nearest", "other"):
+        platform = desktop_rotary(branch=branch)
+        q = jax.vmap(gsp_jax.actuator_coordinates, (None, 0))(platform, rho)
+        residual = jax.vmap(gsp_jax.psi, (None, 0, 0))(platform, q, rho)
+        assert np.max(np.abs(np.asarray(residual))) < 1e-15  # m², |l|² ~ 0.02 m²
+        for k in range(2):
+            fk = gsp_jax.forward_kinematics(platform, q[k], rho[k] + 0.003)
+            assert bool(fk.converged)
+            np.testing.assert_allclose(np.asarray(fk.rho), rho[k], atol=1e-12)
+    nearest = gsp_jax.actuator_coordinates(desktop_rotary(), rho[0])
+    other = gsp_jax.actuator_coordinates(desktop_rotary(branch="other"), rho[0])
+    assert np.all(np.abs(np.asarray(nearest)) < np.abs(np.asarray(other)))
+
+
+def test_jacobians_match_finite_differences(states):
+    """jacfwd's ∂Ψ/∂q (diagonal) and ∂Ψ/∂ρ against central differences (step 1e-6)."""
+    platform = desktop_rotary()
+    rho = jnp.asarray(states[0][0])
+    q = gsp_jax.actuator_coordinates(platform, rho)
+    dq, drho = gsp_jax.jacobians(platform, q, rho)
+    h = 1e-6
+
+    def central(f, x):
+        cols = [(f(x + h * e) - f(x - h * e)) / (2 * h) for e in np.eye(6)]
+        return np.stack([np.asarray(c) for c in cols], axis=1)
+
+    fd_q = central(lambda c: gsp_jax.psi(platform, c, rho), q)
+    fd_rho = central(lambda r: gsp_jax.psi(platform, q, r), rho)
+    np.testing.assert_allclose(np.asarray(dq), fd_q, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(drho), fd_rho, atol=1e-9)
+    assert np.count_nonzero(np.asarray(dq) - np.diag(np.diag(np.asarray(dq)))) == 0
+
+
+def _newton_euler(platform, rho, rho_dot, rho_ddot):
+    """Motor torques from the platform's Newton–Euler equations with massless two-force rods,
+    written without Ψ or the virtual work: the rods' tensions t_i along r_i = B_i - C_i balance
+    ``m (a_c - g)`` and ``I α + ω × I ω`` about the centre of mass; a massless crank then
+    needs ``Q_i = ((C_i - a_i) × t_i r̂_i) · u_i``."""
+
+    def rotation(angles):
+        psi, theta, phi = angles
+
+        def rz(a):
+            c, s = jnp.cos(a), jnp.sin(a)
+            return jnp.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+        c, s = jnp.cos(theta), jnp.sin(theta)
+        rx = jnp.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        return rz(psi) @ rx @ rz(phi)
+
+    def rotation_at(t):
+        return rotation(rho[3:] + rho_dot[3:] * t + 0.5 * rho_ddot[3:] * t**2)
+
+    def rates(t):
+        return jax.jvp(rotation_at, (t,), (1.0,))
+
+    (R, R_dot), (_, R_ddot) = jax.jvp(rates, (0.0,), (1.0,))
+    omega_hat = R_dot @ R.T
+    omega = jnp.array([omega_hat[2, 1], omega_hat[0, 2], omega_hat[1, 0]])
+    alpha_hat = R_ddot @ R.T - omega_hat @ omega_hat
+    alpha = jnp.array([alpha_hat[2, 1], alpha_hat[0, 2], alpha_hat[1, 0]])
+    com = R @ platform.com
+    a_com = rho_ddot[:3] + jnp.cross(alpha, com) + jnp.cross(omega, jnp.cross(omega, com))
+    inertia = R @ platform.inertia @ R.T
+    B = rho[None, :3] + platform.platform_anchors @ R.T
+    q = gsp_jax.actuator_coordinates(platform, rho)
+    act = platform.actuation
+    w = jnp.cross(act.crank_axes, act.crank_zero)
+    arm = act.crank_length[:, None] * (
+        jnp.cos(q)[:, None] * act.crank_zero + jnp.sin(q)[:, None] * w
+    )
+    C = platform.base_anchors + arm
+    r_hat = (B - C) / jnp.linalg.norm(B - C, axis=-1, keepdims=True)
+    gravity = jnp.array([0.0, 0.0, -G])
+    A = jnp.concatenate([r_hat.T, jnp.cross(B - (rho[:3] + com)[None], r_hat).T])
+    b = jnp.concatenate(
+        [
+            platform.mass * (a_com - gravity),
+            inertia @ alpha + jnp.cross(omega, inertia @ omega),
+        ]
+    )
+    tension = jnp.linalg.solve(A, b)
+    return jnp.sum(jnp.cross(arm, tension[:, None] * r_hat) * act.crank_axes, axis=-1)
+
+
+@pytest.mark.parametrize("method", ["twist", "paper"])
+def test_torques_match_newton_euler(states, method):
+    """Both methods' torques equal the Newton–Euler ones to 1e-12 N m (they are ~0.05 N m)."""
+    platform = desktop_rotary()
+    Q = np.asarray(gsp_jax.actuator_forces_batch(platform, *states, method=method))
+    reference = np.asarray(
+        jax.vmap(lambda *s: _newton_euler(platform, *s))(*map(jnp.asarray, states))
+    )
+    assert np.max(np.abs(Q)) > 0.01
+    np.testing.assert_allclose(Q, reference, rtol=0, atol=1e-12)
+
+
+def test_moving_parts_agree_with_lagrange_and_forward_dynamics(states):
+    """With crank inertia and rod mass: the virtual work's torques (the parts' inertia pulled
+    back through the closed-form inverse) equal Lagrange's equations (the parts' energies,
+    differentiated twice) to 1e-12 N m, and differ from the massless ones by more than 1 %;
+    forward dynamics driven by them from the first state follows it (RK4, 2 ms)."""
+    massive = desktop_rotary(crank_inertia=2e-5, rod_mass=0.01)
+    rho, rho_dot, rho_ddot = (jnp.asarray(x) for x in states)
+    Q = np.asarray(gsp_jax.actuator_forces_batch(massive, rho, rho_dot, rho_ddot))
+    lagrange = np.asarray(
+        jax.vmap(lambda *s: gsp_jax.actuator_forces_lagrange(massive, *s))(rho, rho_dot, rho_ddot)
+    )
+    np.testing.assert_allclose(Q, lagrange, rtol=0, atol=1e-12)
+    massless = np.asarray(gsp_jax.actuator_forces_batch(desktop_rotary(), rho, rho_dot, rho_ddot))
+    assert np.max(np.abs(Q - massless)) > 0.01 * np.max(np.abs(Q))
+
+    # A motion of constant pose acceleration, its torques fed to forward dynamics.
+    r0, v0, a0 = rho[0], rho_dot[0], rho_ddot[0]
+    dt, steps = 2e-4, 10
+
+    def torques(t):
+        return gsp_jax.actuator_forces(massive, r0 + v0 * t + 0.5 * a0 * t**2, v0 + a0 * t, a0)
+
+    _, path, _ = gsp_jax.forward_dynamics(massive, r0, v0, torques, dt=dt, steps=steps)
+    t_end = dt * steps
+    expected = r0 + v0 * t_end + 0.5 * a0 * t_end**2
+    np.testing.assert_allclose(np.asarray(path[-1]), np.asarray(expected), atol=1e-10)
+
+
+def test_gradients_reach_every_geometric_parameter(states):
+    """d(sum of torques)/d(crank length, rod length, pivots) by autodiff against central
+    differences: every rotary parameter is a leaf the design optimiser can move."""
+    platform = desktop_rotary()
+    rho, rho_dot, rho_ddot = (jnp.asarray(x[0]) for x in states)
+
+    def total(h, L, pivots):
+        actuation = dataclasses.replace(platform.actuation, crank_length=h, rod_length=L)
+        changed = platform.replace(base_anchors=pivots, actuation=actuation)
+        return jnp.sum(gsp_jax.actuator_forces(changed, rho, rho_dot, rho_ddot) ** 2)
+
+    h0, L0, a0 = (
+        platform.actuation.crank_length,
+        platform.actuation.rod_length,
+        platform.base_anchors,
+    )
+    grads = jax.grad(total, argnums=(0, 1, 2))(h0, L0, a0)
+    eps = 1e-7
+    for k, (x0, g) in enumerate(zip((h0, L0, a0), grads, strict=True)):
+        direction = np.random.default_rng(k).normal(size=np.shape(x0))
+        args = [h0, L0, a0]
+        args[k] = x0 + eps * direction
+        up = total(*args)
+        args[k] = x0 - eps * direction
+        down = total(*args)
+        fd = (up - down) / (2 * eps)
+        np.testing.assert_allclose(float(jnp.sum(g * direction)), float(fd), rtol=1e-6)
+
+
+def test_unreachable_poses_are_flagged_and_refused():
+    """A pose the rods cannot reach: force_analysis flags it (not reachable, not within
+    stroke, not ok) with finite numbers; actuator_forces refuses it naming the legs."""
+    platform = desktop_rotary()
+    far = HOME + np.array([0.0, 0.0, 0.05, 0.0, 0.0, 0.0])  # 5 cm above: beyond h + L
+    zero = np.zeros(6)
+    analysis = gsp_jax.force_analysis(
+        platform, np.stack([HOME, far]), np.zeros((2, 6)), np.zeros((2, 6))
+    )
+    assert np.array_equal(np.asarray(analysis.reachable), [True, False])
+    assert np.array_equal(np.asarray(analysis.within_stroke), [True, False])
+    assert np.array_equal(np.asarray(analysis.ok), [True, False])
+    assert np.all(np.isfinite(np.asarray(analysis.forces)))
+    with pytest.raises(ValueError, match=r"legs 1, 2, 3, 4, 5, 6 unable to close their loop"):
+        gsp_jax.actuator_forces(platform, far, zero, zero)
+    with pytest.raises(ValueError, match="unable to close their loop"):
+        gsp_jax.actuator_forces_batch(
+            platform, np.stack([HOME, far]), np.zeros((2, 6)), np.zeros((2, 6))
+        )
+
+
+def test_authority_falls_to_zero_at_the_cranks_dead_centre():
+    """Raising the plate towards h + L straightens every crank along its rod: the authority
+    (sine of the rod–crank angle, from ∂Ψ/∂q) falls towards 0 and is flagged below
+    1/threshold, while the platform's own condition number stays moderate."""
+    platform = desktop_rotary()
+    heights = np.linspace(0.12, 0.16, 81)  # 0.5 mm apart, past the rods' reach
+    rho = np.tile(HOME, (heights.size, 1))
+    rho[:, 2] = heights
+    zero = np.zeros_like(rho)
+    analysis = gsp_jax.force_analysis(platform, rho, zero, zero, threshold=50.0)
+    reached = np.asarray(analysis.reachable)
+    assert reached[0] and not reached[-1] and np.all(np.diff(reached.astype(int)) <= 0)
+    authority = np.asarray(analysis.actuator_authority)[reached]
+    peak = int(np.argmax(authority))
+    assert authority[0] > 0.5 and np.all(np.diff(authority[peak:]) < 0)
+    assert authority[-1] < 0.1  # the last 0.5 mm before the dead centre
+    singular = np.asarray(analysis.actuator_singular)[reached]
+    assert np.array_equal(singular, authority < 1 / 50)
+    assert np.all(np.asarray(analysis.condition_number)[reached] < 10)
+
+
+def test_crank_limits_bound_the_readings():
+    """The servo range bounds the readings ``q + leg_offsets``: a tilt that turns a crank past
+    0.4 rad is outside a ±0.4 rad servo, inside the default ±1.4 rad one."""
+    wide = desktop_rotary()
+    act = wide.actuation
+    narrow = wide.replace(
+        actuation=Rotary.create(
+            act.crank_axes, act.crank_zero, 0.028, 0.13, crank_limits=(-0.4, 0.4)
+        )
+    )
+    tilted = HOME + np.array([0.0, 0.0, 0.0, 0.0, 0.25, 0.0])
+    q = np.asarray(gsp_jax.actuator_coordinates(wide, tilted))
+    assert np.max(np.abs(q)) > 0.4
+    zero = np.zeros(6)
+    assert bool(gsp_jax.force_analysis(wide, tilted, zero, zero).within_stroke)
+    assert not bool(gsp_jax.force_analysis(narrow, tilted, zero, zero).within_stroke)
+
+
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        (dict(crank_axes=np.tile([0.0, 0.0, 2.0], (6, 1))), "crank_axes: row 1 is not a unit"),
+        (
+            dict(crank_zero=np.tile([0.0, 1.0, 0.0], (6, 1))),
+            "crank_zero: row 1 is not perpendicular",
+        ),
+        (dict(crank_length=-0.01), "crank_length: must be > 0"),
+        (dict(crank_limits=(0.5, -0.5)), "crank_limits: .min, max. with min < max"),
+        (dict(rod_mass=-1.0), "rod_mass: must be >= 0"),
+        (dict(branch="left"), "branch: one of"),
+    ],
+)
+def test_bad_geometry_is_refused_by_name(changes, message):
+    act = desktop_rotary().actuation
+    args = (
+        dict(
+            crank_axes=np.asarray(act.crank_axes),
+            crank_zero=np.asarray(act.crank_zero),
+            crank_length=0.028,
+            rod_length=0.13,
+        )
+        | changes
+    )
+    with pytest.raises(ValueError, match=message):
+        Rotary.create(
+            args.pop("crank_axes"),
+            args.pop("crank_zero"),
+            args.pop("crank_length"),
+            args.pop("rod_length"),
+            **args,
+        )
