@@ -275,3 +275,35 @@ def test_bad_geometry_is_refused_by_name(changes, message):
             args.pop("rod_length"),
             **args,
         )
+
+
+def test_calibration_finds_the_servos_zeros():
+    """A servo platform as built: each servo's zero off by up to 2° and the pivots and anchors by
+    up to 0.5 mm. From exact readings at 30 poses about its mid-range pose, calibrate finds the
+    zeros to 1e-9 rad and the anchors to 1e-9 m."""
+    nominal = desktop_rotary()
+    rng = np.random.default_rng(7)
+    true = nominal.replace(
+        base_anchors=nominal.base_anchors + rng.uniform(-5e-4, 5e-4, (6, 3)),
+        platform_anchors=nominal.platform_anchors + rng.uniform(-5e-4, 5e-4, (6, 3)),
+        leg_offsets=np.deg2rad(rng.uniform(-2.0, 2.0, 6)),
+    )
+    center = gsp_jax.mid_stroke_pose(nominal)
+    np.testing.assert_allclose(
+        np.asarray(gsp_jax.actuator_coordinates(nominal, center)), 0.0, atol=0.05
+    )  # mid-range: the cranks near their zero
+    poses = np.asarray(
+        gsp_jax.sample_poses(
+            jax.random.key(2), 120, jnp.asarray(center), translation=0.01, rotation=0.1
+        )
+    )
+    poses = poses[np.asarray(gsp_jax.workspace_map(nominal, poses).good)][:30]
+    assert len(poses) == 30
+    q = jax.vmap(gsp_jax.actuator_coordinates, (None, 0))(true, jnp.asarray(poses))
+    readings = np.asarray(gsp_jax.leg_readings(true, q))
+    result = gsp_jax.calibrate(nominal, poses, readings)
+    np.testing.assert_allclose(result.leg_offsets, np.asarray(true.leg_offsets), atol=1e-9)
+    for name in ("base_anchors", "platform_anchors"):
+        np.testing.assert_allclose(
+            np.asarray(getattr(result.platform, name)), np.asarray(getattr(true, name)), atol=1e-9
+        )

@@ -51,6 +51,8 @@ from .design import semi_regular_platform as semi_regular_platform
 from .design import smooth_max as smooth_max
 from .dynamics import BallScrewDrive as BallScrewDrive
 from .dynamics import DriveRequirements as DriveRequirements
+from .dynamics import Servo as Servo
+from .dynamics import ServoRequirements as ServoRequirements
 from .dynamics import actuator_forces_lagrange as actuator_forces_lagrange
 from .dynamics import bias_forces as bias_forces
 from .dynamics import cartesian_compliance as cartesian_compliance
@@ -60,6 +62,7 @@ from .dynamics import forward_dynamics as forward_dynamics
 from .dynamics import kinetic_energy as kinetic_energy
 from .dynamics import mass_matrix as mass_matrix
 from .dynamics import potential_energy as potential_energy
+from .dynamics import servo_requirements as servo_requirements
 from .forces import STANDARD_GRAVITY as STANDARD_GRAVITY
 from .forces import EntrywiseFallbackWarning as EntrywiseFallbackWarning
 from .forces import ForceAnalysis as ForceAnalysis
@@ -135,6 +138,7 @@ from .poses import rotation_from_coordinates as rotation_from_coordinates
 from .poses import rotation_matrix as rotation_matrix
 from .poses import so3_exp as so3_exp
 from .sweeps import DriveSizing as DriveSizing
+from .sweeps import ServoSizing as ServoSizing
 from .sweeps import SizingReport as SizingReport
 from .sweeps import TrajectoryCheck as TrajectoryCheck
 from .sweeps import TrajectoryForces as TrajectoryForces

@@ -22,6 +22,7 @@ from ..kinematics._kinematics import (
     NEAR_SINGULAR_CONDITION,
     actuator_coordinates,
     characteristic_length,
+    leg_vectors_pose,
     sample_poses,
 )
 from ..platform._platform import Platform, actuator_limits, leg_readings
@@ -76,7 +77,11 @@ class CalibrationPlan(NamedTuple):
 
 def mid_stroke_pose(platform: Platform, parametrisation: Parametrisation = "zxz") -> np.ndarray:
     """The level pose above the base centre whose mean leg reading is mid-stroke, m and rad;
-    ``ValueError`` for a platform without stroke limits (the defaults)."""
+    ``ValueError`` for a platform without stroke limits (the defaults). For coordinates that
+    are not lengths (cranks, whose mirrored pairs read ±q and average to mid-range at every
+    height), the height whose readings lie nearest their ranges' middles (least squares over
+    the range's span; for cranks at q = 0, usually the cranks level), among the heights every
+    leg reaches."""
     low, high = (np.asarray(x, float) for x in actuator_limits(platform))
     if np.all(high >= 1e3):
         raise ValueError(
@@ -93,11 +98,47 @@ def mid_stroke_pose(platform: Platform, parametrisation: Parametrisation = "zxz"
     target = float(np.mean((low + high) / 2))
     z_low = float(np.max(np.asarray(platform.base_anchors)[:, 2]))
     z_low -= float(np.min(np.asarray(platform.platform_anchors)[:, 2]))
+    if not platform.actuation.positive_coordinates:
+        return np.concatenate([[0.0, 0.0, _nearest_mid_range(platform, level, z_low)], level])
     z_high = z_low + 2 * float(np.max(high))
     for _ in range(60):  # bisection: the mean reading grows with the height above the base
         z = (z_low + z_high) / 2
         z_low, z_high = (z, z_high) if mean_reading(z) < target else (z_low, z)
     return np.concatenate([[0.0, 0.0, (z_low + z_high) / 2], level])
+
+
+def _nearest_mid_range(platform: Platform, level, z_low: float) -> float:
+    """The height above ``z_low`` whose level pose has its readings nearest mid-range (least
+    squares, each over its span), among those where every leg reaches: 2,001 heights up to four
+    times the anchors' spread, then golden sections about the best."""
+    low, high = (np.asarray(x, float) for x in actuator_limits(platform))
+    spread = float(np.ptp(np.asarray(platform.base_anchors)) + np.ptp(platform.platform_anchors))
+    dtype = jnp.asarray(platform.base_anchors).dtype
+    level = jnp.asarray(level, dtype)
+
+    @jax.jit
+    @jax.vmap
+    def cost(z):
+        pose = jnp.concatenate([jnp.stack([0.0 * z, 0.0 * z, z]), level])
+        p, R = pose[:3], rotation_from_coordinates(pose[3:], "zxz")
+        legs = leg_vectors_pose(platform, p, R)
+        q = platform.actuation.coordinates(platform, legs)
+        deviation = (leg_readings(platform, q) - (low + high) / 2) / (high - low)
+        reached = jnp.all(platform.actuation.reachable(platform, legs))
+        return jnp.where(reached, jnp.sum(deviation**2), jnp.inf)
+
+    heights = np.linspace(z_low, z_low + 4 * spread, 2001)
+    costs = np.asarray(cost(jnp.asarray(heights, dtype)))
+    if not np.isfinite(costs).any():
+        raise ValueError("no level pose above the base centre is reachable by every leg")
+    best = int(np.argmin(costs))
+    a, b = heights[max(best - 1, 0)], heights[min(best + 1, heights.size - 1)]
+    ratio = (np.sqrt(5) - 1) / 2
+    for _ in range(40):
+        c, d = b - ratio * (b - a), a + ratio * (b - a)
+        f = np.asarray(cost(jnp.asarray([c, d], dtype)))
+        a, b = (a, d) if f[0] <= f[1] else (c, b)
+    return (a + b) / 2
 
 
 def _jacobians(platform, poses, kind, instrument, target, parametrisation) -> np.ndarray:

@@ -107,9 +107,11 @@ class CalibrationResult(NamedTuple):
     def summary(self) -> str:
         """A few lines for a person: the fit, the identifiability, the largest corrections."""
         what = "leg readings" if self.kind == "pose" else "target positions"
+        # Pose residuals are readings, in the actuator's unit; position residuals are metres.
+        unit = self.platform.actuation.coordinate_unit if self.kind == "pose" else "m"
         lines = [
             f"Calibration from {len(self.residuals_after)} poses ({what}): RMS residual "
-            f"{self.rms_before:.3e} m before, {self.rms_after:.3e} m after "
+            f"{self.rms_before:.3e} {unit} before, {self.rms_after:.3e} {unit} after "
             f"({'converged' if self.converged else 'NOT converged'}, {self.steps} steps)",
             f"Identified {self.rank} of {len(self.singular_values)} parameter combinations; "
             f"condition of the identification Jacobian over them {self._condition():.3g}",
@@ -139,10 +141,14 @@ class CalibrationResult(NamedTuple):
                 "standard deviations of the others' noise; a bad measurement? remove and "
                 "calibrate again"
             )
+        # millimetres for lengths, degrees for angles (a servo's zero): the units people set
+        label, scale = ("Leg offsets [mm]", 1e3)
+        if self.platform.actuation.coordinate_unit == "rad":
+            label, scale = ("Servo zero offsets [deg]", 180 / np.pi)
         lines.append(
-            "Leg offsets [mm]: "
+            f"{label}: "
             + ", ".join(
-                f"{o * 1e3:+.4f}±{s * 1e3:.4f}"
+                f"{o * scale:+.4f}±{s * scale:.4f}"
                 for o, s in zip(self.leg_offsets, self.leg_offset_std, strict=True)
             )
         )

@@ -92,6 +92,11 @@ def check_options(args) -> None:
     check_option(args, "non-negative", "reading_std", "position_std", "orientation_std")
     check_option(args, "positive", "max_std")
     check_output("-o/--output", args.output, input_files(args))
+    if str(args.output).lower().endswith(".toml"):
+        raise InputError(
+            f"-o/--output: {args.output}: the calibrated platform is written as JSON; name it "
+            ".json (a .toml name would hold JSON that no reader takes as TOML)"
+        )
 
 
 def solve(args, machine, data):

@@ -122,6 +122,7 @@ def plot(args, machine, times, result) -> None:
         marks=None,
         title=f"{Path(args.trajectory).name}: actuator forces and condition number",
         drive=drive,
+        force_unit=machine.platform.actuation.force_unit,
     )
     print(f"Plot: {plotting.save(fig, args.plot)}")
 
@@ -146,7 +147,7 @@ def run(args) -> int:
     analysis = result.analysis
     path = write_forces_csv(args.output, times, analysis, machine.drive)
     print(model)
-    print(sizing_report(machine.platform, times, analysis, machine.drive))
+    print(sizing_report(machine.platform, times, analysis, machine.drive, machine.servo))
     print(f"Forces: {path}")
     if args.plot:
         plot(args, machine, times, result)

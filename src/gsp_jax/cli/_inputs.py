@@ -68,6 +68,7 @@ INPUT_LABELS = {
     "legs": "the --legs file",
     "friction": "the --friction file",
     "drive": "the --drive file",
+    "servo": "the --servo file",
 }
 
 
@@ -168,6 +169,7 @@ SECTION_LABELS = {
     "legs": "legs with mass",
     "friction": "joint friction",
     "drive": "ball-screw drive",
+    "servo": "servo motors",
 }
 
 
@@ -189,9 +191,12 @@ def load_command_machine(args, uses=tuple(SECTION_LABELS)):
                 file=sys.stderr,
             )
     used = [SECTION_LABELS[n] for n in uses if getattr(machine, n) is not None]
+    if machine.platform.actuation.moving_parts:
+        used.append("cranks' inertia and rods' mass")
     if machine.calibration is not None:
         used.append("leg readings with the calibrated offsets")
-    return machine, "Model: " + (", ".join(used) if used else "massless, frictionless legs")
+    bare = "massless cranks and rods" if machine.platform.actuation.name == "rotary" else None
+    return machine, "Model: " + (", ".join(used) if used else bare or "massless, frictionless legs")
 
 
 def add_section_options(parser, names=tuple(SECTION_LABELS)) -> None:

@@ -40,7 +40,8 @@ def add_parser(subparsers) -> None:
         "--leg-tol",
         type=float,
         required=True,
-        help="half-width of every encoder offset's tolerance, m (e.g. 1e-6 for ±1 µm)",
+        help="half-width of every encoder offset's tolerance, in the actuator's unit: m for "
+        "prismatic legs (e.g. 1e-6 for ±1 µm), rad for cranks (e.g. 0.005 for a servo's zero)",
     )
     tolerance.add_argument(
         "-o",
@@ -123,9 +124,14 @@ def run(args) -> int:
     )
     out = write_tolerance_csv(args.output, grid, result, args.parametrisation)
     print(model)
+    encoders = (
+        f"±{args.leg_tol * 1e6:g} µm"
+        if machine.platform.actuation.coordinate_unit == "m"
+        else f"±{args.leg_tol:g} {machine.platform.actuation.coordinate_unit}"
+    )
     print(
         f"Tolerances: anchors ±{args.anchor_tol * 1e3:g} mm per coordinate, encoders "
-        f"±{args.leg_tol * 1e6:g} µm (each uniform within its band for the RMS)"
+        f"{encoders} (each uniform within its band for the RMS)"
     )
     print(result.summary)
     print(f"Map: {out}")

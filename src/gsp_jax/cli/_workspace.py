@@ -57,6 +57,7 @@ def run(args) -> int:
             mask=~result.within_stroke,
             threshold=result.condition_limit,
             title=f"{map_fixed(args)} (blank: outside the stroke)",
+            force_unit=result.force_unit,
         )
         print(f"Plot: {plotting.save(fig, args.plot)}")
     return 0

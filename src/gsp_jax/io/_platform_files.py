@@ -26,6 +26,7 @@ import numpy as np
 
 from ..actuation._rotary import Rotary
 from ..dynamics._drives import BallScrewDrive, check_drive
+from ..dynamics._servo import Servo, check_servo
 from ..legs._friction import JointFriction
 from ..legs._legs import Legs
 from ..platform._calibration_section import CalibrationSection
@@ -33,7 +34,10 @@ from ..platform._platform import FIELDS, Platform
 from ._atomic import replacing
 
 REQUIRED = ("base_anchors", "platform_anchors")
-SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive}
+SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive, "servo": Servo}
+#: The sections that model prismatic legs and the one that models a crank's motor.
+PRISMATIC_SECTIONS = ("legs", "friction", "drive")
+ROTARY_SECTIONS = ("servo",)
 #: The platform fields a file gives at its top level; ``leg_offsets`` comes from the
 #: ``calibration`` section, with its standard deviations.
 FILE_FIELDS = tuple(f for f in FIELDS if f != "leg_offsets")
@@ -112,6 +116,7 @@ class Machine(NamedTuple):
     friction: JointFriction | None = None
     drive: BallScrewDrive | None = None
     calibration: CalibrationSection | None = None
+    servo: Servo | None = None
 
 
 def _read_object(path: Path) -> dict:
@@ -207,7 +212,7 @@ def _section(path: Path, name: str, data) -> NamedTuple:
         # centre-of-mass offsets e1, e2 may have either sign; the drive is checked below.
         strict = key == "smoothing_speed"
         if (
-            name != "drive"
+            name not in ("drive", "servo")
             and key not in ("e1", "e2")
             and not np.all(arr > 0 if strict else arr >= 0)
         ):
@@ -216,9 +221,10 @@ def _section(path: Path, name: str, data) -> NamedTuple:
             )
         values[key] = arr
     section = cls(**values)
-    if name == "drive":
+    checks = {"drive": check_drive, "servo": check_servo}
+    if name in checks:
         try:
-            check_drive(section)
+            checks[name](section)
         except ValueError as err:
             raise ValueError(f"{path}: {err}") from None
     return section
@@ -243,10 +249,10 @@ def load_machine(path) -> Machine:
     """
     path = Path(path)
     data = _read_object(path)
+    actuation = _actuation(path, data)
     sections = {name: _section(path, name, data.pop(name)) for name in SECTIONS if name in data}
     if "calibration" in data:
         sections["calibration"] = _calibration(path, data.pop("calibration"))
-    actuation = _actuation(path, data)
     allowed = (*FILE_FIELDS, *SECTIONS, "calibration", "actuation", *ROTARY_KEYS)
     unknown = sorted(set(data) - set(FILE_FIELDS) - set(ROTARY_KEYS))
     if unknown:
@@ -280,7 +286,7 @@ def _actuation(path: Path, data: dict) -> Rotary | None:
     kind = data.pop("actuation", "prismatic")
     if kind not in ACTUATIONS:
         raise ValueError(f"{path}: actuation: one of {', '.join(ACTUATIONS)}, got {kind!r}")
-    given = [k for k in ROTARY_KEYS if k in data]
+    given = [k for k in (*ROTARY_KEYS, *ROTARY_SECTIONS) if k in data]
     if kind == "prismatic":
         if given:
             raise ValueError(
@@ -288,7 +294,8 @@ def _actuation(path: Path, data: dict) -> Rotary | None:
                 '"rotary" for servo-driven legs)'
             )
         return None
-    wrong = [k for k in (*PRISMATIC_ONLY, *SECTIONS) if k in data]
+    given = [k for k in ROTARY_KEYS if k in data]
+    wrong = [k for k in (*PRISMATIC_ONLY, *PRISMATIC_SECTIONS) if k in data]
     if wrong:
         what = "a stroke limit" if wrong[0] in PRISMATIC_ONLY else "a prismatic leg's section"
         raise ValueError(

@@ -36,6 +36,7 @@ def plot_forces_and_condition(
     title: str | None = None,
     condition_x=None,
     drive=None,
+    force_unit: str = "N",
 ) -> Figure:
     """Actuator forces above the condition number, and with a ``drive`` each motor's torque,
     speed and current between them; one colour and line style per leg throughout, in one
@@ -49,7 +50,7 @@ def plot_forces_and_condition(
 
     Args:
         x: sample positions, shape ``(N,)`` (time, or a track parameter).
-        forces: Q in N, shape ``(N, 6)``.
+        forces: Q in ``force_unit`` (N; a crank's torque, N m), shape ``(N, 6)``.
         condition_number: shape ``(N,)``, or ``(M,)`` at ``condition_x`` (e.g. a dense check
             between a log's rows); stretches above ``threshold`` are shaded in every panel.
         threshold: the near-singular bound of the condition number.
@@ -57,6 +58,7 @@ def plot_forces_and_condition(
         marks: optional x positions to mark with vertical lines (e.g. waypoints).
         title: optional figure title.
         condition_x: positions of the condition numbers, ``(M,)`` (default ``x``).
+        force_unit: the actuation's (`Actuation.force_unit`), for the label.
         drive: optional [`DriveRequirements`][gsp_jax.DriveRequirements] at ``x`` (each field ``(N,
             6)``): adds panels of motor torque (N·m), speed (rpm: as motor data sheets give it; the
             CSV's ``omega`` is rad/s) and current (A).
@@ -71,7 +73,8 @@ def plot_forces_and_condition(
             f"condition_number: expected {len(x_c)} values (one per "
             f"{'x' if condition_x is None else 'condition_x'}), got {len(cond)}"
         )
-    panels = [(forces, "actuator force Q [N]")]
+    kind = "force" if force_unit == "N" else "torque"
+    panels = [(forces, f"actuator {kind} Q [{force_unit}]")]
     if drive is not None:
         for field, factor, label in DRIVE_PANELS:
             values = np.asarray(getattr(drive, field))

@@ -76,6 +76,7 @@ def plot_workspace_maps(
     mask=None,
     threshold: float = NEAR_SINGULAR_CONDITION,
     title: str | None = None,
+    force_unit: str = "N",
 ) -> Figure:
     """The condition number and the largest |Q_i| over a grid, side by side: where a pose
     is well conditioned and what holding the platform there costs.
@@ -87,7 +88,7 @@ def plot_workspace_maps(
     Args:
         x, y: the grid's axes, ``(n,)`` and ``(m,)`` (m, or rad/deg for orientations).
         condition_number, max_force: ``(n, m)``, ``[i, j]`` at ``(x[i], y[j])``; the
-            force in N (`WorkspaceMap.max_abs_force`).
+            force in ``force_unit`` (`WorkspaceMap.max_abs_force`; N m for cranks).
         xlabel, ylabel: the axes' labels, with units.
         mask: ``(n, m)``, True where the pose is not reachable (e.g. out of stroke): blank.
         threshold: near-singular bound of the condition number.
@@ -109,7 +110,7 @@ def plot_workspace_maps(
         x,
         y,
         np.abs(np.asarray(max_force, float)),
-        label="max |Q_i| [N]",
+        label=f"max |Q_i| [{force_unit}]",
         log=lambda forces: force_scale(forces, span=MAP_LOG_SPAN) == "log",
         mask=mask,
     )

@@ -4,6 +4,7 @@ from ._grids import plane_grid as plane_grid
 from ._grids import tilt_grid as tilt_grid
 from ._grids import workspace_box as workspace_box
 from ._sizing import DriveSizing as DriveSizing
+from ._sizing import ServoSizing as ServoSizing
 from ._sizing import SizingReport as SizingReport
 from ._sizing import sizing_report as sizing_report
 from ._sweeps import TrajectoryCheck as TrajectoryCheck

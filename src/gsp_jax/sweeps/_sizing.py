@@ -1,5 +1,5 @@
 """Actuator sizing: peak and RMS force, power, speed and stroke of one trajectory's force
-analysis, and what a ball-screw drive's motor must deliver."""
+analysis, and what a ball-screw drive's motor or a crank's servo must deliver."""
 
 from dataclasses import dataclass
 
@@ -8,6 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..dynamics._drives import BallScrewDrive, drive_requirements
+from ..dynamics._servo import Servo, servo_requirements
 from ..forces._analysis import ForceAnalysis
 from ..kinematics._buildability import limits_given
 from ..platform._platform import Platform, actuator_limits, leg_readings
@@ -53,6 +54,48 @@ class DriveSizing:
 
 
 @dataclass(frozen=True)
+class ServoSizing:
+    """What each crank's servo must deliver along a trajectory, against its torque–speed line
+    (arrays ``(6,)``; see [`Servo`][gsp_jax.Servo]).
+
+    Attributes:
+        peak_torque, rms_torque: the motor's, N m (RMS time-weighted, trapezoidal).
+        peak_speed: the motor's, rad/s.
+        peak_line_use: max of ``|τ| / (τ_stall (1 - |ω| / ω_0))``, and ``its_time``, s: the
+            servo can follow where it stays <= 1.
+        stall_torque, no_load_speed: the servo's rating, N m and rad/s, ``(6,)``.
+    """
+
+    peak_torque: np.ndarray
+    rms_torque: np.ndarray
+    peak_speed: np.ndarray
+    peak_line_use: np.ndarray
+    peak_line_use_time: np.ndarray
+    stall_torque: np.ndarray
+    no_load_speed: np.ndarray
+
+    @property
+    def ok(self) -> bool:
+        """Every sample of every leg under its servo's torque–speed line."""
+        return bool(np.all(self.peak_line_use <= 1))
+
+    @property
+    def requirement(self) -> str:
+        """The verdict against the rating, by the worst leg."""
+        worst = int(np.argmax(self.peak_line_use))
+        use = self.peak_line_use[worst]
+        verdict = "within" if self.ok else "BEYOND"
+        return (
+            f"Servo: {verdict} its torque-speed line (worst: leg {worst + 1} at "
+            f"{use:.1%} of the torque available at its speed, t = "
+            f"{self.peak_line_use_time[worst]:.4g} s); needs peak torque >= "
+            f"{self.peak_torque.max():.4g} N m (stall {self.stall_torque.min():.4g}), RMS "
+            f"{self.rms_torque.max():.4g} N m, speed >= {self.peak_speed.max():.4g} rad/s "
+            f"(no-load {self.no_load_speed.min():.4g})"
+        )
+
+
+@dataclass(frozen=True)
 class SizingReport:
     """Per-leg requirements of one trajectory (arrays of shape ``(6,)``).
 
@@ -77,6 +120,13 @@ class SizingReport:
             and the report says so).
         drive: [`DriveSizing`][gsp_jax.DriveSizing] where a drive was given, else None.
         calibrated: the platform has leg offsets: the stroke columns are readings.
+        force_unit, coordinate_unit: the actuation's units of Q and q (``"N"`` and ``"m"``
+            for prismatic legs, ``"N m"`` and ``"rad"`` for cranks): the peak and RMS
+            "force" of a crank is its torque, its speed rad/s.
+        min_actuator_authority: the least [`ForceAnalysis`][gsp_jax.ForceAnalysis]
+            ``actuator_authority`` along the trajectory (1 for prismatic legs).
+        reachable: every leg closes its loop at every sample (bool).
+        servo: [`ServoSizing`][gsp_jax.ServoSizing] where a servo was given, else None.
     """
 
     peak_force: np.ndarray
@@ -100,18 +150,24 @@ class SizingReport:
     limits_given: dict
     drive: DriveSizing | None = None
     calibrated: bool = False
+    force_unit: str = "N"
+    coordinate_unit: str = "m"
+    min_actuator_authority: float = 1.0
+    reachable: bool = True
+    servo: ServoSizing | None = None
 
     def __str__(self) -> str:
         length = "reading" if self.calibrated else "q"  # readings: lengths plus the offsets
+        f, c = self.force_unit, self.coordinate_unit
         rows = [
-            ("peak |Q| [N]", self.peak_force, "{:>11.4g}"),
+            (f"peak |Q| [{f}]", self.peak_force, "{:>11.4g}"),
             ("  at t [s]", self.peak_force_time, "{:>11.4g}"),
-            ("RMS Q [N]", self.rms_force, "{:>11.4g}"),
+            (f"RMS Q [{f}]", self.rms_force, "{:>11.4g}"),
             ("peak |P| [W]", self.peak_power, "{:>11.4g}"),
             ("  at t [s]", self.peak_power_time, "{:>11.4g}"),
-            ("peak |q'| [m/s]", self.peak_speed, "{:>11.4g}"),
-            (f"min {length} [m]", self.stroke_min, "{:>11.4f}"),
-            (f"max {length} [m]", self.stroke_max, "{:>11.4f}"),
+            (f"peak |q'| [{c}/s]", self.peak_speed, "{:>11.4g}"),
+            (f"min {length} [{c}]", self.stroke_min, "{:>11.4f}"),
+            (f"max {length} [{c}]", self.stroke_max, "{:>11.4f}"),
             ("stroke used", self.stroke_used, "{:>11.1%}"),
             ("base joint [deg]", np.rad2deg(self.max_base_joint_angle), "{:>11.1f}"),
             ("top joint [deg]", np.rad2deg(self.max_platform_joint_angle), "{:>11.1f}"),
@@ -129,10 +185,10 @@ class SizingReport:
             ]
         lines = [
             "Actuator sizing",
-            " " * 17 + "".join(f"{'leg ' + str(i + 1):>11}" for i in range(6)),
+            " " * 19 + "".join(f"{'leg ' + str(i + 1):>11}" for i in range(6)),
         ]
         lines += [
-            f"  {label:<15}" + "".join(fmt.format(v) for v in values) for label, values, fmt in rows
+            f"  {label:<17}" + "".join(fmt.format(v) for v in values) for label, values, fmt in rows
         ]
         lines.append(
             f"  worst condition number {self.max_condition_number:.3g} at t = "
@@ -140,8 +196,16 @@ class SizingReport:
             f"{'within' if self.within_stroke else 'OUTSIDE'} the stroke limits"
         )
         lines.append("  " + self._build_line())
+        if c == "rad":  # a crank: how near its dead centre, and whether every rod reaches
+            lines.append(
+                f"  least actuator authority {self.min_actuator_authority:.3g} (1: rod along "
+                "the crank's motion, 0: in line with the crank)"
+                + ("" if self.reachable else "; SOME POSES OUT OF THE RODS' REACH")
+            )
         if self.drive is not None:
             lines.append("  " + self.drive.requirement)
+        if self.servo is not None:
+            lines.append("  " + self.servo.requirement)
         if self.near_singular_time > 0:
             lines.append(
                 "  WARNING: the trajectory passes near a singularity; the peaks above come from "
@@ -187,13 +251,38 @@ def _drive_sizing(drive: BallScrewDrive, t, analysis: ForceAnalysis) -> DriveSiz
     )
 
 
+def _servo_sizing(servo: Servo, t, analysis: ForceAnalysis) -> ServoSizing:
+    req = jax.tree_util.tree_map(
+        np.asarray,
+        servo_requirements(
+            servo, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
+        ),
+    )
+    use = req.line_use
+    return ServoSizing(
+        peak_torque=np.abs(req.torque).max(0),
+        rms_torque=_rms(req.torque, t),
+        peak_speed=np.abs(req.speed).max(0),
+        peak_line_use=use.max(0),
+        peak_line_use_time=t[use.argmax(0)],
+        stall_torque=np.broadcast_to(np.asarray(servo.stall_torque, float), (6,)),
+        no_load_speed=np.broadcast_to(np.asarray(servo.no_load_speed, float), (6,)),
+    )
+
+
 def sizing_report(
-    platform: Platform, times, analysis: ForceAnalysis, drive: BallScrewDrive | None = None
+    platform: Platform,
+    times,
+    analysis: ForceAnalysis,
+    drive: BallScrewDrive | None = None,
+    servo: Servo | None = None,
 ) -> SizingReport:
     """Peak and RMS force, peak power and speed, stroke used and when the worst case happens,
     from a [`ForceAnalysis`][gsp_jax.ForceAnalysis] of one trajectory sampled at ``times`` ``(T,)``;
     with a ``drive``, also what its motors must deliver ([`DriveSizing`][gsp_jax.DriveSizing]),
-    exact at the samples (q̈ from the analysis, not differenced)."""
+    with a crank's ``servo``, what it must deliver against its torque–speed line
+    ([`ServoSizing`][gsp_jax.ServoSizing]); exact at the samples (q̈ from the analysis, not
+    differenced). Forces, speeds and strokes in the actuation's units."""
     t = np.asarray(times)
     Q = np.asarray(analysis.forces)
     q = np.asarray(leg_readings(platform, jnp.asarray(analysis.leg_lengths)))  # readings
@@ -229,4 +318,9 @@ def sizing_report(
         limits_given=limits_given(platform),
         drive=None if drive is None else _drive_sizing(drive, t, analysis),
         calibrated=bool(np.any(np.asarray(platform.leg_offsets) != 0)),
+        force_unit=platform.actuation.force_unit,
+        coordinate_unit=platform.actuation.coordinate_unit,
+        min_actuator_authority=float(np.min(np.asarray(analysis.actuator_authority))),
+        reachable=bool(np.all(np.asarray(analysis.reachable))),
+        servo=None if servo is None else _servo_sizing(servo, t, analysis),
     )

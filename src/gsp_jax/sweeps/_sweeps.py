@@ -162,7 +162,8 @@ class WorkspaceMap:
     Attributes:
         poses: ``(..., m)``, in ``parametrisation``.
         condition_number: homogenised, ``(...)``.
-        max_abs_force: largest |Q_i| holding the platform still under gravity and the wrench, N.
+        max_abs_force: largest |Q_i| holding the platform still under gravity and the wrench, in
+            ``force_unit``.
         within_stroke, near_singular: flags, ``(...)``.
         base_joint_angles, platform_joint_angles, leg_clearance, joints_ok, legs_clear: as in
             [`ForceAnalysis`][gsp_jax.ForceAnalysis], ``(..., 6)`` for the angles, ``(...)``
@@ -175,6 +176,7 @@ class WorkspaceMap:
         limits_given: which of ``base_joint_limit``, ``platform_joint_limit`` and
             ``leg_diameter`` the platform sets (a limit it does not set passes everywhere,
             and the summary says it was not judged); None: not known, as if all were set.
+        force_unit: the actuation's unit of Q (``"N"``; ``"N m"`` for cranks).
     """
 
     poses: np.ndarray
@@ -191,6 +193,7 @@ class WorkspaceMap:
     smooth_good_fraction: float = float("nan")
     parametrisation: Parametrisation = "zxz"
     limits_given: dict | None = None
+    force_unit: str = "N"
 
     @property
     def reachable(self) -> np.ndarray:
@@ -231,7 +234,7 @@ class WorkspaceMap:
             cond = self.condition_number[reachable]
             lines.append(
                 f"  condition number where reachable: {cond.min():.3g} to {cond.max():.3g}; "
-                f"max |Q| up to {self.max_abs_force[reachable].max():.3g} N"
+                f"max |Q| up to {self.max_abs_force[reachable].max():.3g} {self.force_unit}"
             )
         smooth = self.smooth_good_fraction
         lines.append(
@@ -303,6 +306,7 @@ def workspace_map(
         ),
         parametrisation=parametrisation,
         limits_given=limits_given(platform),
+        force_unit=platform.actuation.force_unit,
     )
 
 
