@@ -307,3 +307,21 @@ def test_calibration_finds_the_servos_zeros():
         np.testing.assert_allclose(
             np.asarray(getattr(result.platform, name)), np.asarray(getattr(true, name)), atol=1e-9
         )
+
+
+def test_servo_requirements_by_hand():
+    """A 1 N m, 10 rad/s servo through a 2:1 gearbox at 80 %: driving 0.5 N m at 2 rad/s needs
+    0.5 / (2 · 0.8) = 0.3125 N m at 4 rad/s, where the line gives 1 · (1 - 0.4) = 0.6 N m; the
+    load back-driving it needs 0.5 · 0.8 / 2 = 0.2 N m; beyond the no-load speed nothing is
+    available (line use infinite)."""
+    servo = gsp_jax.Servo(stall_torque=1.0, no_load_speed=10.0, gear_ratio=2.0, efficiency=0.8)
+    Q = np.array([0.5, 0.5, 0.5, 0.0, 0.1, 0.0])
+    q_dot = np.array([2.0, -2.0, 6.0, 0.0, 0.0, 0.0])
+    req = gsp_jax.servo_requirements(servo, Q, q_dot, np.zeros(6))
+    np.testing.assert_allclose(np.asarray(req.speed)[:3], [4.0, -4.0, 12.0])
+    np.testing.assert_allclose(np.asarray(req.torque)[:2], [0.3125, 0.2])
+    np.testing.assert_allclose(np.asarray(req.available)[:3], [0.6, 0.6, 0.0])
+    np.testing.assert_allclose(np.asarray(req.line_use)[:2], [0.3125 / 0.6, 0.2 / 0.6])
+    assert np.isinf(np.asarray(req.line_use)[2])
+    with pytest.raises(ValueError, match="Servo.efficiency: must be in"):
+        gsp_jax.servo_requirements(servo._replace(efficiency=1.5), Q, q_dot, q_dot)

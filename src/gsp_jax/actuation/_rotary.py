@@ -155,16 +155,21 @@ class Rotary(Actuation):
         (`reachable` false) the angle nearest to closing the loop — the crank towards B_i where
         the rod is too short, away from it where too long — never NaN."""
         alpha, beta, gamma = self._equation(legs_world)
-        spare = alpha**2 + beta**2 - gamma**2
+        # (cos q, sin q) = (α γ ∓ β s, β γ ± α s) / (α² + β²), s = √(α² + β² - γ²): one
+        # arctangent per leg; the solution nearest q = 0 is the one of larger cos q.
+        radius_sq = alpha**2 + beta**2
+        spare = radius_sq - gamma**2
         positive = spare > 0
-        root = jnp.where(positive, jnp.sqrt(jnp.where(positive, spare, 1.0)), 0.0)
-        towards = jnp.arctan2(beta, alpha)
-        half_angle = jnp.arctan2(root, gamma)
-        first, second = _wrap(towards + half_angle), _wrap(towards - half_angle)
-        nearest = jnp.abs(first) <= jnp.abs(second)
+        s = jnp.where(positive, jnp.sqrt(jnp.where(positive, spare, 1.0)), 0.0)
+        cos_plus, cos_minus = alpha * gamma - beta * s, alpha * gamma + beta * s
+        nearest = cos_plus >= cos_minus
         if self.branch == "other":
             nearest = ~nearest
-        return jnp.where(nearest, first, second)
+        sign = jnp.where(nearest, 1.0, -1.0)
+        cos = jnp.where(nearest, cos_plus, cos_minus)
+        sin = beta * gamma + sign * alpha * s
+        scale = jnp.where(radius_sq > 0, radius_sq, 1.0)  # B_i on the shaft's axis: q = 0
+        return jnp.arctan2(sin / scale, cos / scale)
 
     def reachable(self, platform, legs_world: Array) -> Array:
         alpha, beta, gamma = self._equation(legs_world)
@@ -264,13 +269,6 @@ class Rotary(Actuation):
         _, pullback = jax.vjp(points, jnp.zeros(6, dtype))
         (wrench,) = pullback((f_bottom, f_top, -self.crank_inertia * q_ddot))
         return wrench
-
-
-def _wrap(angle: Array) -> Array:
-    """``angle`` in ``(-π, π]`` (given in ``(-2π, 2π)``)."""
-    return jnp.where(
-        angle > np.pi, angle - 2 * np.pi, jnp.where(angle <= -np.pi, angle + 2 * np.pi, angle)
-    )
 
 
 def _per_leg(values: Array, like: Array) -> Array:
