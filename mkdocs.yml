@@ -75,6 +75,7 @@ nav:
       - Jacobian checking: jacobians.md
       - Legs, friction, drives, stiffness, dynamics: dynamics.md
       - Calibration and tolerances: calibration.md
+      - Rotary (servo) platforms: rotary.md
   - Notebooks:
       - The paper's example: notebooks/paper_example.ipynb
       - Trajectory sweeps: notebooks/trajectory_sweep.ipynb
@@ -82,6 +83,7 @@ nav:
       - Jacobian cross-check: notebooks/jacobian_crosscheck.ipynb
       - Legs, friction and drives: notebooks/legs_friction_drives.ipynb
       - Calibration and tolerances: notebooks/calibration.ipynb
+      - A desktop servo hexapod: notebooks/rotary_servo_platform.ipynb
   - Validation: validation.md
   - Performance: performance.md
   - Reference:

@@ -325,3 +325,53 @@ def test_servo_requirements_by_hand():
     assert np.isinf(np.asarray(req.line_use)[2])
     with pytest.raises(ValueError, match="Servo.efficiency: must be in"):
         gsp_jax.servo_requirements(servo._replace(efficiency=1.5), Q, q_dot, q_dot)
+
+
+def test_servos_turn_with_their_pivots():
+    """Pivots moved 30° about z take their servos with them (axes and zero directions turned
+    alike, still perpendicular); the optimiser's layout of the unmoved machine leaves them."""
+    platform = desktop_rotary()
+    c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    act = platform.actuation
+    moved = act.moved(platform.base_anchors, platform.base_anchors @ Rz.T)
+    np.testing.assert_allclose(
+        np.asarray(moved.crank_axes), np.asarray(act.crank_axes) @ Rz.T, atol=1e-15
+    )
+    np.testing.assert_allclose(
+        np.asarray(moved.crank_zero), np.asarray(act.crank_zero) @ Rz.T, atol=1e-15
+    )
+    layout = gsp_jax.initial_layout("free", platform, HOME[2])
+    again = gsp_jax.layout_platform(layout, platform, HOME[2]).actuation
+    np.testing.assert_allclose(np.asarray(again.crank_axes), np.asarray(act.crank_axes), atol=1e-15)
+
+
+def test_joint_angles_and_clearance_are_the_rods():
+    """The base joint angle is the rod's (from the crank tip C_i to B_i) against the mounting
+    axis turned with the crank (+z at q = 0, about u_i by q_i); the clearance is between rods."""
+    platform = desktop_rotary()
+    rho = HOME + np.array([0.004, -0.003, 0.002, 0.05, 0.1, -0.05])
+    analysis = gsp_jax.force_analysis(platform, rho, np.zeros(6), np.zeros(6))
+    q = np.asarray(analysis.leg_lengths)
+    act = platform.actuation
+    u, d = np.asarray(act.crank_axes), np.asarray(act.crank_zero)
+    tips = np.asarray(platform.base_anchors) + 0.028 * (
+        np.cos(q)[:, None] * d + np.sin(q)[:, None] * np.cross(u, d)
+    )
+    B = np.asarray(gsp_jax.leg_vectors(platform, rho)) + np.asarray(platform.base_anchors)
+    rods = (B - tips) / np.linalg.norm(B - tips, axis=-1, keepdims=True)
+    z = np.array([0.0, 0.0, 1.0])
+    axes = [  # Rodrigues: z turned about u_i by q_i
+        z * np.cos(a) + np.cross(k, z) * np.sin(a) + k * (k @ z) * (1 - np.cos(a))
+        for k, a in zip(u, q, strict=True)
+    ]
+    expected = np.arccos(np.clip(np.sum(rods * np.array(axes), -1), -1, 1))
+    np.testing.assert_allclose(np.asarray(analysis.base_joint_angles), expected, atol=1e-7)
+    grid = np.linspace(0, 1, 401)[:, None]
+    points = tips[:, None] + grid[None] * (B - tips)[:, None]  # (6, 401, 3) along each rod
+    gaps = [
+        np.min(np.linalg.norm(points[i][:, None] - points[j][None], axis=-1))
+        for i in range(6)
+        for j in range(i + 1, 6)
+    ]
+    np.testing.assert_allclose(float(analysis.leg_clearance), min(gaps), rtol=1e-3)

@@ -95,6 +95,12 @@ class Actuation:
         on the segment from there to B_i. Default: the base anchors and ``base_joint_axes``."""
         return platform.base_anchors, platform.base_joint_axes
 
+    def moved(self, old_base: Array, new_base: Array) -> "Actuation":
+        """The actuation of a machine whose base anchors move from ``old_base`` to
+        ``new_base`` (world frame, ``(6, 3)``), as design optimisation moves them: default
+        unchanged (a prismatic leg has nothing mounted at its anchor but the joint)."""
+        return self
+
     def parts_energies(self, platform, legs_world, legs_velocity, gravity):
         """``(T, V)`` of the actuation's own moving parts, J, from the leg vectors and their
         rates (world frame), for Lagrange's equations; None where they carry none (a prismatic

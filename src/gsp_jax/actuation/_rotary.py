@@ -17,6 +17,7 @@ none where the rod cannot reach (``reachable`` says which legs). ``branch="neare
 the solution nearest ``q = 0``, ``"other"`` the second one.
 """
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -203,6 +204,26 @@ class Rotary(Actuation):
         along = jnp.sum(u * axes, axis=-1, keepdims=True) * u
         turned = along + cos * (axes - along) + sin * jnp.cross(u, axes)
         return platform.base_anchors + self.tips(q), turned
+
+    def moved(self, old_base: Array, new_base: Array) -> "Rotary":
+        """Each servo turned about the world z axis with its pivot's azimuth (its shaft and zero
+        direction keep their angle to the base's radial line), as a designer moving a servo
+        around the base mounts it; a pivot on the z axis keeps its servo as it was."""
+        old, new = old_base[:, :2], new_base[:, :2]
+        dot = jnp.sum(old * new, axis=-1)
+        cross = old[:, 0] * new[:, 1] - old[:, 1] * new[:, 0]
+        norm = jnp.sqrt(jnp.sum(old**2, -1) * jnp.sum(new**2, -1))
+        centred = norm > 0
+        cos = jnp.where(centred, dot / jnp.where(centred, norm, 1.0), 1.0)[:, None]
+        sin = jnp.where(centred, cross / jnp.where(centred, norm, 1.0), 0.0)[:, None]
+
+        def turn(v):
+            x, y = v[:, :1], v[:, 1:2]
+            return jnp.concatenate([cos * x - sin * y, sin * x + cos * y, v[:, 2:]], axis=-1)
+
+        return dataclasses.replace(
+            self, crank_axes=turn(self.crank_axes), crank_zero=turn(self.crank_zero)
+        )
 
     # -- moving parts ------------------------------------------------------------------------
 

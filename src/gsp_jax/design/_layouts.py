@@ -174,12 +174,17 @@ def scale_lengths(layout: Layout, factor) -> Layout:
 
 
 def layout_platform(layout: Layout, template: Platform, home_z=0.0) -> Platform:
-    """``template`` (mass, inertia, stroke limits) with the anchors of ``layout``.
+    """``template`` (mass, inertia, stroke limits) with the anchors of ``layout``; its actuation
+    follows the base anchors where it mounts something there (a servo turns with its pivot,
+    `Actuation.moved`).
 
     Differentiable in the layout; validated when called outside ``jit``.
     """
     base_world, platform_body = layout.anchors(jnp.asarray(home_z, template.base_anchors.dtype))
-    return template.replace(base_anchors=base_world, platform_anchors=platform_body)
+    actuation = template.actuation.moved(template.base_anchors, base_world)
+    return template.replace(
+        base_anchors=base_world, platform_anchors=platform_body, actuation=actuation
+    )
 
 
 #: The layout classes by the names the command line uses.
