@@ -44,6 +44,9 @@ class Actuation:
     #: Whether the actuation's own parts (cranks, rods) carry mass: the forces and Lagrange's
     #: equations then add `parts_wrench` and `parts_energies`.
     moving_parts: bool = False
+    #: Whether ∂Ψ_i/∂q_i can vanish inside the workspace (a crank at its dead centre): design
+    #: optimisation then weighs the actuators' authority with the platform's conditioning.
+    serial_singularities: bool = False
 
     def psi(self, platform, q: Array, legs_world: Array) -> Array:
         """Ψ_i(q, ρ) of the paper's eq. (1), ``(6,)``, given q ``(6,)`` and the leg vectors

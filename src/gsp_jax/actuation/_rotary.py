@@ -66,6 +66,7 @@ class Rotary(Actuation):
     name = "rotary"
     coordinate_unit = "rad"
     force_unit = "N m"
+    serial_singularities = True
 
     @classmethod
     def create(

@@ -80,12 +80,29 @@ class _StateFigures(NamedTuple):
 
 def _pose_figures(platform, motion, q, J, kind):
     """The geometry of one pose the objective judges: the singular values of J (homogenised
-    or raw, as ``kind``), the joint angles' cosines and the squared leg-axis distances."""
-    if kind == "homogenised":
-        J = homogenised_jacobian(J, characteristic_length(platform))
+    or raw, as ``kind``), the joint angles' cosines and the squared leg-axis distances.
+
+    Where the actuation has serial singularities (cranks), each homogenised row is divided by
+    its actuator's authority (`ForceAnalysis.actuator_authority`): the matrix then maps the
+    twist to the actuators' rates, and its condition grows at either kind of singularity, so
+    that the optimiser cannot buy low torques with cranks near their dead centres. The legs
+    run from their lower joints (a crank's tip) to B_i."""
     legs_world = leg_vectors_pose(platform, motion.position, motion.rotation)
-    cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation)
-    distances = segment_distances_sq(platform.base_anchors, platform.base_anchors + legs_world)
+    if kind == "homogenised":
+        actuation = platform.actuation
+        if actuation.serial_singularities:
+            dpsi_dq = actuation.psi_q_derivative(platform, q, legs_world)
+            lever = actuation.coordinate_lever(platform)
+            authority = jnp.abs(dpsi_dq) / (jnp.linalg.norm(J[:, :3], axis=-1) * lever)
+        J = homogenised_jacobian(J, characteristic_length(platform))
+        if actuation.serial_singularities:
+            J = J / authority[:, None]
+    ends = platform.base_anchors + legs_world
+    starts, base_axes = platform.actuation.lower_joints(platform, q)
+    if starts is not platform.base_anchors:  # a moving lower joint: the rod from there
+        legs_world = ends - starts
+    cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation, base_axes)
+    distances = segment_distances_sq(starts, ends)
     return singular_values(J), cos_base, cos_platform, distances
 
 

@@ -57,12 +57,16 @@ class PoseBuildability(NamedTuple):
     legs_clear: Array
 
 
-def joint_cosines(platform: Platform, legs_world: Array, R_world_platform: Array):
+def joint_cosines(
+    platform: Platform, legs_world: Array, R_world_platform: Array, base_axes: Array | None = None
+):
     """Cosines of the base and platform joint angles, ``(6,)`` each, from the leg vectors
-    ``legs_world`` (A_i to B_i, world frame, ``(6, 3)``): smooth in the pose and the layout,
-    as the design objective's penalties need."""
+    ``legs_world`` (lower joint to B_i, world frame, ``(6, 3)``) and the base joints' axes
+    (default ``platform.base_joint_axes``; a crank's turn with it): smooth in the pose and
+    the layout, as the design objective's penalties need."""
+    base_axes = platform.base_joint_axes if base_axes is None else base_axes
     length = jnp.sqrt(jnp.sum(legs_world**2, axis=-1))
-    cos_base = jnp.sum(legs_world * platform.base_joint_axes, axis=-1) / length
+    cos_base = jnp.sum(legs_world * base_axes, axis=-1) / length
     axes_world = platform.platform_joint_axes @ R_world_platform.T
     cos_platform = -jnp.sum(legs_world * axes_world, axis=-1) / length
     return cos_base, cos_platform
