@@ -37,6 +37,17 @@ def test_inverse_kinematics_round_trips_through_forward_kinematics(states):
             fk = gsp_jax.forward_kinematics(platform, q[k], rho[k] + 0.003)
             assert bool(fk.converged)
             np.testing.assert_allclose(np.asarray(fk.rho), rho[k], atol=1e-12)
+    # FK's implicit derivative in the crank angles against central differences (1e-7 rad)
+    platform = desktop_rotary()
+    q0 = gsp_jax.actuator_coordinates(platform, rho[0])
+    guess = jnp.asarray(rho[0] + 0.003)
+
+    def position(q):
+        return gsp_jax.forward_kinematics(platform, q, guess).position
+
+    jac = np.asarray(jax.jacfwd(position)(q0))
+    steps = [(position(q0 + 1e-7 * e) - position(q0 - 1e-7 * e)) / 2e-7 for e in np.eye(6)]
+    np.testing.assert_allclose(jac, np.stack([np.asarray(c) for c in steps], 1), atol=1e-7)
     nearest = gsp_jax.actuator_coordinates(desktop_rotary(), rho[0])
     other = gsp_jax.actuator_coordinates(desktop_rotary(branch="other"), rho[0])
     assert np.all(np.abs(np.asarray(nearest)) < np.abs(np.asarray(other)))
