@@ -172,6 +172,9 @@ def test_every_command_takes_a_rotary_file(machine_files, tmp_path, capsys):
 
     args = ["optimise", "--platform", platform_file, "--trajectory", str(traj), "--smooth", "10"]
     args += ["--steps", "3", "--samples", "16", "--check-samples", "64", "--no-plot"]
+    # a workspace with poses beyond the rods' reach: its margins (reach included) stay finite
+    args += ["--workspace-box", "-0.03", "0.03", "-0.03", "0.03", "0.11", "0.15"]
+    args += ["--workspace-n", "3"]
     assert cli.main([*args, "--out", str(tmp_path / "opt")]) == 0
     optimised = gsp_jax.load_machine(tmp_path / "opt" / "optimised_platform.json")
     assert optimised.platform.actuation.name == "rotary" and optimised.servo is not None

@@ -82,6 +82,12 @@ class Actuation:
         exists)."""
         return jnp.ones(legs_world.shape[:-1], bool)
 
+    def reach_margin(self, platform, legs_world: Array) -> Array | None:
+        """How far inside its reach each leg is, dimensionless ``(6,)``, ≥ 0 where it closes
+        its loop (smooth, for the design objective's workspace goal); None where every leg
+        always reaches (a length)."""
+        return None
+
     def coordinate_lever(self, platform) -> Array:
         """How far the leg's lower joint moves per unit of q, m per unit, ``(6,)``: 1 for a
         length, the crank's length for an angle. Normalises the actuator's authority."""

@@ -177,6 +177,12 @@ class Rotary(Actuation):
         alpha, beta, gamma = self._equation(legs_world)
         return gamma**2 <= alpha**2 + beta**2
 
+    def reach_margin(self, platform, legs_world: Array) -> Array:
+        """``(√(α² + β²) - |γ|) / h``: the room left, in crank lengths, before the rod can no
+        longer close the loop (0 at the crank's dead centres)."""
+        alpha, beta, gamma = self._equation(legs_world)
+        return (jnp.sqrt(alpha**2 + beta**2) - jnp.abs(gamma)) / self.crank_length
+
     # -- readings, limits, levers ----------------------------------------------------------------
 
     def readings(self, platform, q: Array) -> Array:

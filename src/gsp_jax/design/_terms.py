@@ -96,7 +96,10 @@ def _pose_figures(platform, motion, q, J, kind):
             authority = jnp.abs(dpsi_dq) / (jnp.linalg.norm(J[:, :3], axis=-1) * lever)
         J = homogenised_jacobian(J, characteristic_length(platform))
         if actuation.serial_singularities:
-            J = J / authority[:, None]
+            # floored: a rod that cannot reach leaves its crank exactly in line (authority 0),
+            # whose infinite row would turn the gradient into NaN; the condition stays huge
+            tiny = jnp.finfo(J.dtype).eps ** 2
+            J = J / jnp.maximum(authority, tiny)[:, None]
     ends = platform.base_anchors + legs_world
     starts, base_axes = platform.actuation.lower_joints(platform, q)
     if starts is not platform.base_anchors:  # a moving lower joint: the rod from there
@@ -125,7 +128,8 @@ def _state_figures(platform, problem, kind) -> _StateFigures:
 
 
 def _workspace_margins(platform, problem, kind, condition_limit) -> Array:
-    """The workspace poses' margins ``(M, 26)`` (``pose_margins`` of the workspace goal),
+    """The workspace poses' margins ``(M, 26)`` (``(M, 32)`` with legs that may not reach;
+    ``pose_margins`` of the workspace goal),
     at rest, from the geometry alone."""
 
     def one(platform, rho):
@@ -133,10 +137,14 @@ def _workspace_margins(platform, problem, kind, condition_limit) -> Array:
         motion = motion_from_pose(rho, zero, zero, problem.parametrisation)
         q, J = legs_and_jacobian(platform, motion)
         s, cos_base, cos_platform, distances = _pose_figures(platform, motion, q, J, kind)
-        return q, s[0] / s[-1], cos_base, cos_platform, jnp.sqrt(jnp.min(distances))
+        legs = leg_vectors_pose(platform, motion.position, motion.rotation)
+        reach = platform.actuation.reach_margin(platform, legs)
+        figures = (q, s[0] / s[-1], cos_base, cos_platform, jnp.sqrt(jnp.min(distances)))
+        return figures if reach is None else (*figures, reach)
 
     figures = map_states(one, (unbatched(platform), True), (platform, problem.workspace))
-    return pose_margins(platform, *figures, condition_limit)
+    reach = figures[5] if len(figures) == 6 else None
+    return pose_margins(platform, *figures[:5], condition_limit, reach=reach)
 
 
 def pair_distances_sq(points: Array) -> Array:

@@ -36,11 +36,14 @@ def pose_margins(
     cos_platform: Array,
     clearance: Array,
     condition_limit,
+    reach: Array | None = None,
 ) -> Array:
     """The margins of the poses, ``(..., 26)``: 12 stroke, 1 condition, 6 + 6 joint and 1
     clearance margin (see the module), from the leg lengths ``(..., 6)`` (m), the condition
     numbers ``(...)``, the joint angles' cosines ``(..., 6)`` each and the least leg-axis
-    distances ``(...)`` (m). Margins the platform does not ask for read 1."""
+    distances ``(...)`` (m); with ``reach`` (``(..., 6)``, `Actuation.reach_margin`: legs
+    that may fail to close their loop), six more. Margins the platform does not ask for
+    read 1."""
 
     def per_leg(x):  # (6,) to (1, ..., 1, 6), as the batch of legs
         return jnp.reshape(x, (1,) * (jnp.ndim(leg_lengths) - 1) + (6,))
@@ -60,7 +63,10 @@ def pose_margins(
     diameter_sq = platform.leg_diameter**2
     judged = diameter_sq > 0
     clear = jnp.where(judged, clearance**2 / jnp.where(judged, diameter_sq, 1) - 1, 1)
-    return jnp.concatenate([*stroke, condition[..., None], *joints, clear[..., None]], axis=-1)
+    extra = () if reach is None else (reach,)
+    return jnp.concatenate(
+        [*stroke, condition[..., None], *joints, clear[..., None], *extra], axis=-1
+    )
 
 
 def good_poses(margins: Array) -> Array:
