@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 jax.config.update("jax_enable_x64", True)
-from run import _numpy_motion, _numpy_parts, states, timed_together  # noqa: E402
+from run import numpy_motion, numpy_parts, states, timed_together  # noqa: E402
 
 import gsp_jax  # noqa: E402
 
@@ -32,7 +32,7 @@ import gsp_jax  # noqa: E402
 def numpy_analysis(platform, threshold, rho, rho_dot, rho_ddot):
     """Forces, homogenised condition numbers and near-singular flags in stacked NumPy: the
     issue's baseline (forces plus the SVD)."""
-    U, F1 = _numpy_parts(platform, rho, rho_dot, rho_ddot)
+    U, F1 = numpy_parts(platform, rho, rho_dot, rho_ddot)
     forces = -np.linalg.solve(np.swapaxes(U, 1, 2), F1[..., None])[..., 0]
     # U's rows are (u_i, b_i × Rᵀu_i): the twist Jacobian's rows divided by 2 q_i.
     length = np.sqrt(np.mean(np.sum(np.asarray(platform.platform_anchors) ** 2, axis=-1)))
@@ -71,7 +71,7 @@ def numpy_full_analysis(platform, threshold, rho, rho_dot, rho_ddot):
     all five flags (near-singular, stroke, finite, joints, clearance), the leg lengths, rates,
     accelerations and power, the joint angles and the least leg clearance."""
     forces, cond, near = numpy_analysis(platform, threshold, rho, rho_dot, rho_ddot)
-    R, omega, eps = _numpy_motion(rho, rho_dot, rho_ddot)
+    R, omega, eps = numpy_motion(rho, rho_dot, rho_ddot)
     b, a = np.asarray(platform.platform_anchors), np.asarray(platform.base_anchors)
     arms = np.einsum("nij,kj->nki", R, b)
     legs = rho[:, None, :3] + arms - a

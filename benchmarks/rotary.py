@@ -21,7 +21,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
-from run import G, _numpy_motion, timed_together
+from run import G, numpy_motion, timed_together
 
 import gsp_jax
 
@@ -40,7 +40,7 @@ def states(num, seed=0):
 
 def numpy_rotary(platform, rho, rho_dot, rho_ddot):
     """Motor torques of massless cranks and rods, stacked NumPy, written by hand."""
-    R, omega, eps = _numpy_motion(rho, rho_dot, rho_ddot)
+    R, omega, eps = numpy_motion(rho, rho_dot, rho_ddot)
     m, J, c = float(platform.mass), np.asarray(platform.inertia), np.asarray(platform.com)
     a_com = rho_ddot[:, :3] + np.einsum(
         "nij,nj->ni", R, np.cross(eps, c) + np.cross(omega, np.cross(omega, c))

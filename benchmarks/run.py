@@ -39,7 +39,7 @@ def states(num, dtype, seed=0):
     return [x.astype(dtype) for x in (rho, rng.normal(size=(num, 6)), rng.normal(size=(num, 6)))]
 
 
-def _numpy_motion(rho, rho_dot, rho_ddot):
+def numpy_motion(rho, rho_dot, rho_ddot):
     """Stacked NumPy: the rotation R_world_platform and the body-frame angular velocity and
     acceleration of Z-X-Z poses (through Γ1 and its rate)."""
     psi, th, ph = rho[:, 3], rho[:, 4], rho[:, 5]
@@ -82,9 +82,9 @@ def _numpy_motion(rho, rho_dot, rho_ddot):
     return R, omega, eps
 
 
-def _numpy_parts(platform, rho, rho_dot, rho_ddot):
+def numpy_parts(platform, rho, rho_dot, rho_ddot):
     """Stacked NumPy: F1 and the unit-row Jacobian."""
-    R, omega, eps = _numpy_motion(rho, rho_dot, rho_ddot)
+    R, omega, eps = numpy_motion(rho, rho_dot, rho_ddot)
     m, J, c = float(platform.mass), np.asarray(platform.inertia), np.asarray(platform.com)
     a_com = rho_ddot[:, :3] + np.einsum(
         "nij,nj->ni", R, np.cross(eps, c) + np.cross(omega, np.cross(omega, c))
@@ -103,14 +103,14 @@ def _numpy_parts(platform, rho, rho_dot, rho_ddot):
 
 
 def numpy_vectorised(platform, rho, rho_dot, rho_ddot):
-    U, F1 = _numpy_parts(platform, rho, rho_dot, rho_ddot)
+    U, F1 = numpy_parts(platform, rho, rho_dot, rho_ddot)
     return -np.linalg.solve(np.swapaxes(U, 1, 2), F1[..., None])[..., 0]
 
 
 def numpy_loop(platform, rho, rho_dot, rho_ddot):
     out = np.empty_like(rho)
     for i in range(len(rho)):
-        U, F1 = _numpy_parts(platform, rho[i : i + 1], rho_dot[i : i + 1], rho_ddot[i : i + 1])
+        U, F1 = numpy_parts(platform, rho[i : i + 1], rho_dot[i : i + 1], rho_ddot[i : i + 1])
         out[i] = -np.linalg.solve(U[0].T, F1[0])
     return out
 
