@@ -1,0 +1,123 @@
+"""Reachability and the nearest reachable pose, against independent computations: the stroke's
+edge by bisection on the leg lengths alone (NumPy geometry), every reachable point of the path
+no nearer to the command, and the rotary case's checks."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from rotary_machines import desktop_rotary
+
+import gsp_jax
+
+
+@pytest.fixture(scope="module")
+def prismatic():
+    """A desktop positioner (radii 0.12 and 0.08 m, legs ~0.2 m, stroke ±3 cm), no joint or
+    clearance limits: only the stroke (and singularity) can bind."""
+    return gsp_jax.semi_regular_platform(
+        0.12, 0.08, 0.15, 0.45, leg_min=0.17, leg_max=0.23, mass=1.0, inertia=1e-3 * np.eye(3)
+    )
+
+
+def _rotation(angles):
+    psi, theta, phi = angles
+
+    def rz(a):
+        return np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1.0]])
+
+    rx = np.array(
+        [[1, 0, 0], [0, np.cos(theta), -np.sin(theta)], [0, np.sin(theta), np.cos(theta)]]
+    )
+    return rz(psi) @ rx @ rz(phi)
+
+
+def _lengths(platform, p, R):
+    legs = p + np.asarray(platform.platform_anchors) @ R.T - np.asarray(platform.base_anchors)
+    return np.linalg.norm(legs, axis=-1)
+
+
+def test_home_is_mid_stroke(prismatic):
+    home = gsp_jax.home_pose(prismatic)
+    np.testing.assert_allclose(_lengths(prismatic, home[:3], _rotation(home[3:])), 0.2, atol=1e-12)
+
+
+def test_clamped_to_the_stroke_edge_found_by_lengths_alone(prismatic):
+    """Commands beyond the stroke (pure translations, so the path's orientation stays home's):
+    the clamped pose is where the path leaves [leg_min, leg_max], by NumPy bisection on the
+    lengths (inside it by less than 1e-7 of the path), every reachable sample of the path no nearer the command."""
+    home = gsp_jax.home_pose(prismatic)
+    R = _rotation(home[3:])
+    commands = home + np.array(
+        [[0.0, 0.0, 0.05, 0, 0, 0], [0.15, 0.0, 0.0, 0, 0, 0], [0.06, -0.08, -0.04, 0, 0, 0]]
+    )
+    result = gsp_jax.nearest_reachable(prismatic, commands)
+    assert list(result.status_names) == ["clamped"] * 3
+    assert list(result.limited_by_names) == ["stroke"] * 3
+    for command, fraction, pose in zip(commands, result.fraction, result.poses, strict=True):
+
+        def inside(t, command=command):
+            lengths = _lengths(prismatic, home[:3] + t * (command[:3] - home[:3]), R)
+            return np.all((lengths >= 0.17) & (lengths <= 0.23))
+
+        lo, hi = 0.0, 1.0
+        for _ in range(60):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if inside(mid) else (lo, mid)
+        # inside the edge by the √eps floor on the margins (1.5e-8 of the stroke), no more
+        assert 0 <= lo - float(fraction) < 1e-7
+        distance = np.linalg.norm(np.asarray(pose)[:3] - command[:3])
+        samples = np.linspace(0, 1, 1001)
+        feasible = [t for t in samples if inside(t)]
+        gaps = [
+            np.linalg.norm(home[:3] + t * (command[:3] - home[:3]) - command[:3]) for t in feasible
+        ]
+        assert distance <= min(gaps) + 1e-12
+    assert bool(np.all(np.asarray(gsp_jax.reachable(prismatic, result.poses).reachable)))
+
+
+def test_reachable_poses_come_back_unchanged_and_nan_is_refused(prismatic):
+    home = gsp_jax.home_pose(prismatic)
+    poses = np.stack([home, home + np.array([0.005, 0, 0, 0, 0.05, 0])])
+    verdict = gsp_jax.reachable(prismatic, poses)
+    assert list(np.asarray(verdict.reachable)) == [True, True]
+    with pytest.raises(ValueError, match="poses: contains NaN"):
+        gsp_jax.reachable(prismatic, home * np.nan)
+    result = gsp_jax.nearest_reachable(prismatic, poses[:2])
+    assert list(result.status_names) == ["ok", "ok"]
+    np.testing.assert_array_equal(np.asarray(result.poses), poses[:2])
+    with pytest.raises(ValueError, match="margin: a fraction"):
+        gsp_jax.nearest_reachable(prismatic, poses[:2], margin=1.5)
+
+
+def test_margin_shrinks_the_range(prismatic):
+    """With margin 0.1 the stroke check binds 10 % of the stroke (6 mm) inside its ends."""
+    home = gsp_jax.home_pose(prismatic)
+    command = home + np.array([0.0, 0.0, 0.05, 0, 0, 0])
+    result = gsp_jax.nearest_reachable(prismatic, command, margin=0.1)
+    lengths = _lengths(prismatic, np.asarray(result.poses)[:3], _rotation(home[3:]))
+    np.testing.assert_allclose(lengths.max(), 0.23 - 0.006, atol=1e-9)
+
+
+def test_rotary_commands_are_clamped_inside_every_check():
+    """Random commands about a servo platform's home: the clamped poses pass every check, the
+    reasons name the failing ones, and the fractions lie in [0, 1)."""
+    platform = desktop_rotary()
+    home = gsp_jax.home_pose(platform)
+    rng = np.random.default_rng(0)
+    commands = home + rng.uniform(-1, 1, (64, 6)) * np.array([0.05, 0.05, 0.05, 0.4, 0.4, 0.4])
+    before = gsp_jax.reachable(platform, commands)
+    assert 0 < np.mean(np.asarray(before.reachable)) < 0.5
+    assert set("+".join(before.reasons).split("+")) - {""} <= set(gsp_jax.CHECKS)
+    result = gsp_jax.nearest_reachable(platform, commands)
+    status = np.asarray(result.status)
+    assert np.array_equal(status == 0, np.asarray(before.reachable))
+    after = gsp_jax.reachable(platform, result.poses)
+    assert bool(np.all(np.asarray(after.reachable)))
+    clamped = status == 1
+    assert np.all(
+        (np.asarray(result.fraction)[clamped] >= 0) & (np.asarray(result.fraction)[clamped] < 1)
+    )
+    np.testing.assert_array_equal(
+        np.asarray(result.poses)[~clamped], np.asarray(commands)[~clamped]
+    )
+    assert jnp.asarray(result.poses).dtype == jnp.float64
