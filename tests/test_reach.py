@@ -121,3 +121,33 @@ def test_rotary_commands_are_clamped_inside_every_check():
         np.asarray(result.poses)[~clamped], np.asarray(commands)[~clamped]
     )
     assert jnp.asarray(result.poses).dtype == jnp.float64
+
+
+def test_clamp_command_keeps_the_input_columns(tmp_path, capsys):
+    """A roll-pitch-yaw log in degrees, rounded to 0.1 mm: the output has its columns, the
+    reachable rows as they were and the clamped ones as the library's, in degrees."""
+    from gsp_jax import cli
+
+    platform = desktop_rotary()
+    path = tmp_path / "servo.json"
+    gsp_jax.write_platform_json(path, platform)
+    t = np.arange(0.0, 0.2, 0.01)
+    z = 0.1126 + 0.04 * np.sin(2 * np.pi * 2.5 * t)
+    pitch = 10.0 * np.sin(2 * np.pi * 5 * t)
+    rows = np.column_stack([t, 0 * t, 0 * t, np.round(z, 4), 0 * t, pitch, 0 * t])
+    traj = tmp_path / "log.csv"
+    np.savetxt(traj, rows, delimiter=",", header="t,x,y,z,roll,pitch,yaw", comments="", fmt="%.4f")
+    out = tmp_path / "clamped.csv"
+    assert cli.main(["clamp", str(traj), "--platform", str(path), "-o", str(out), "--degrees"]) == 0
+    assert "Clamped" in capsys.readouterr().out
+    header = out.read_text().splitlines()[0].split(",")
+    assert header == ["t", "x", "y", "z", "roll", "pitch", "yaw", "clamped", "limited_by"]
+    table = np.genfromtxt(out, delimiter=",", skip_header=1, dtype=None, encoding=None)
+    clamped = np.array([row[7] for row in table]) == 1
+    poses = np.array([[row[k] for k in range(1, 7)] for row in table], float)
+    log = gsp_jax.read_trajectory(traj, degrees=True)
+    expected = gsp_jax.nearest_reachable(platform, log.poses, parametrisation="xyz")
+    assert 0 < clamped.sum() < len(t)
+    np.testing.assert_array_equal(clamped, np.asarray(expected.status) == 1)
+    poses[:, 3:] = np.deg2rad(poses[:, 3:])
+    np.testing.assert_allclose(poses, np.asarray(expected.poses), atol=1e-12)

@@ -15,6 +15,7 @@ import os
 import sys
 
 from ._calibrate import add_parser as add_calibrate
+from ._clamp import add_parser as add_clamp
 from ._compile_cache import CACHE_ENV, cache_dir, default_cache_dir, use_compile_cache
 from ._forces import add_parser as add_forces
 from ._inputs import InputError, Terminated, on_sigterm, terminate
@@ -34,6 +35,7 @@ COMMANDS = (
     add_plan_calibration,
     add_tolerance,
     add_optimise,
+    add_clamp,
 )
 
 

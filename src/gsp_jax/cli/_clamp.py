@@ -1,0 +1,78 @@
+"""``gsp-jax clamp``: a trajectory's poses brought within reach, each to the nearest reachable
+pose along the way from home, written in the input's own pose columns with ``clamped`` and
+``limited_by`` columns; `add_parser` adds the command, `run` executes it."""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from ._inputs import InputError, check_output, input_files, load_command_machine, read_inputs
+from ._options import add_command
+
+
+def add_parser(subparsers) -> None:
+    """The ``clamp`` command and its options."""
+    clamp = add_command(
+        subparsers,
+        "clamp",
+        help="bring a trajectory's poses within reach (the nearest reachable pose)",
+        description="Each pose of the trajectory the machine cannot reach (stroke or crank "
+        "limits, a rod's reach, joint cones, leg clearance, singularity) is replaced by the "
+        "nearest reachable pose on the way from the home pose (every reading mid-range); "
+        "reachable poses are kept as they are. The output has the input's t and pose columns "
+        "(the same parametrisation, degrees if --degrees), then clamped (0/1) and limited_by "
+        "(the check that binds: stroke, unreachable, joint, clearance, singular).",
+    )
+    clamp.add_argument("trajectory", help="CSV with header t,x,y,z and the orientation columns")
+    clamp.add_argument("--platform", required=True, help="platform file (.json or .toml)")
+    clamp.add_argument("-o", "--output", required=True, help="output CSV")
+    clamp.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
+    clamp.add_argument(
+        "--margin",
+        type=float,
+        default=0.0,
+        help="shrink every limit by this fraction of its range (default 0)",
+    )
+    clamp.set_defaults(run=run)
+
+
+def run(args) -> int:
+    """The clamped trajectory written and a one-line summary printed."""
+    from .. import nearest_reachable, read_trajectory
+    from ..io._atomic import replacing
+
+    if not 0 <= args.margin < 1:
+        raise InputError(f"--margin: a fraction in [0, 1), got {args.margin:g}")
+    out = check_output("-o/--output", args.output, input_files(args))
+    log = read_inputs(read_trajectory, args.trajectory, degrees=args.degrees)
+    machine, _ = load_command_machine(args, uses=())
+    if log.parametrisation == "quaternion" and args.degrees:
+        raise InputError("--degrees: a quaternion has no angles")
+    result = read_inputs(
+        nearest_reachable,
+        machine.platform,
+        log.poses,
+        args.margin,
+        parametrisation=log.parametrisation,
+    )
+    poses = np.array(result.poses)
+    if args.degrees:
+        poses[:, 3:] = np.rad2deg(poses[:, 3:])
+    status = np.asarray(result.status)
+    if np.any(status == 2):
+        raise InputError(
+            f"{args.platform}: the home pose itself fails the checks: nothing to clamp towards"
+        )
+    names = result.limited_by_names
+    with replacing(Path(out), newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["t", *log.columns, "clamped", "limited_by"])
+        for t, pose, s, name in zip(log.times, poses, status, names, strict=True):
+            writer.writerow([repr(float(t)), *(repr(float(v)) for v in pose), int(s == 1), name])
+    clamped = int(np.sum(status == 1))
+    print(
+        f"Clamped {clamped} of {len(status)} poses ({clamped / len(status):.1%}) to the nearest "
+        f"reachable pose (margin {args.margin:g}); {out}"
+    )
+    return 0
