@@ -76,6 +76,7 @@ nav:
       - Legs, friction, drives, stiffness, dynamics: dynamics.md
       - Calibration and tolerances: calibration.md
       - Rotary (servo) platforms: rotary.md
+      - Reachability and the datasheet: reach.md
   - Notebooks:
       - The paper's example: notebooks/paper_example.ipynb
       - Trajectory sweeps: notebooks/trajectory_sweep.ipynb
@@ -96,6 +97,7 @@ nav:
       - Design optimisation: api/design.md
       - Jacobian checking: api/jacobians.md
       - Calibration and tolerances: api/calibration.md
+      - Reachability and the datasheet: api/reach.md
       - Files: api/files.md
       - The paper's example: api/paper.md
       - Plotting: api/plotting.md

@@ -151,3 +151,51 @@ def test_clamp_command_keeps_the_input_columns(tmp_path, capsys):
     np.testing.assert_array_equal(clamped, np.asarray(expected.status) == 1)
     poses[:, 3:] = np.deg2rad(poses[:, 3:])
     np.testing.assert_allclose(poses, np.asarray(expected.poses), atol=1e-12)
+
+
+def test_datasheet_travel_against_lengths_alone(prismatic, tmp_path, capsys):
+    """Where only the stroke binds, each travel end is where a leg length leaves [leg_min,
+    leg_max] (NumPy bisection on the lengths: x and yaw to 1e-6 of the range); the command
+    writes the issue's JSON keys and a plot."""
+    import json
+
+    from gsp_jax import cli
+
+    sheet = gsp_jax.datasheet(prismatic)
+    home = sheet.home
+    R = _rotation(home[3:])
+
+    def inside(p, rot):
+        lengths = _lengths(prismatic, p, rot)
+        return np.all((lengths >= 0.17) & (lengths <= 0.23))
+
+    def edge(moved, top):
+        lo, hi = 0.0, top
+        for _ in range(60):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if moved(mid) else (lo, mid)
+        return lo
+
+    x_end = edge(lambda t: inside(home[:3] + [t, 0, 0], R), 0.5)
+    c, s = np.cos, np.sin
+    yaw_end = edge(
+        lambda a: inside(home[:3], np.array([[c(a), -s(a), 0], [s(a), c(a), 0], [0, 0, 1]]) @ R),
+        np.pi,
+    )
+    np.testing.assert_allclose(sheet.travel[0, 1], x_end, atol=1e-6 * x_end)
+    np.testing.assert_allclose(sheet.travel[5, 1], yaw_end, atol=1e-6 * yaw_end)
+    assert tuple(sheet.limited_by[0]) == ("stroke", "stroke")
+    assert sheet.volume > 0 and np.all(sheet.max_tilt > 0)
+
+    path = tmp_path / "desktop.json"
+    gsp_jax.write_platform_json(path, prismatic)
+    out, plot = tmp_path / "sheet.json", tmp_path / "sheet.png"
+    args = ["datasheet", "--platform", str(path), "--json", str(out), "--plot", str(plot)]
+    assert cli.main(args) == 0
+    assert "Datasheet" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert set(data) == {"home", "pivot", "travel", "tilt", "workspace"}
+    assert set(data["travel"]) == {"x", "y", "z", "roll", "pitch", "yaw"}
+    assert data["travel"]["x"]["limited_by"] == ["stroke", "stroke"]
+    np.testing.assert_allclose(data["travel"]["x"]["range"], sheet.travel[0], rtol=1e-12)
+    assert plot.stat().st_size > 10_000

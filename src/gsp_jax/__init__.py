@@ -137,10 +137,13 @@ from .poses import pose_size as pose_size
 from .poses import rotation_from_coordinates as rotation_from_coordinates
 from .poses import rotation_matrix as rotation_matrix
 from .poses import so3_exp as so3_exp
+from .reach import AXES as AXES
 from .reach import CHECKS as CHECKS
 from .reach import STATUSES as STATUSES
+from .reach import Datasheet as Datasheet
 from .reach import NearestPoses as NearestPoses
 from .reach import Reachability as Reachability
+from .reach import datasheet as datasheet
 from .reach import home_pose as home_pose
 from .reach import nearest_reachable as nearest_reachable
 from .reach import reachable as reachable

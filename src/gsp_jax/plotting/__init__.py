@@ -4,6 +4,7 @@ Each ``plot_*`` function returns a ``matplotlib.figure.Figure``; [`save`][gsp_ja
 writes one atomically.
 """
 
+from ._datasheet import plot_datasheet as plot_datasheet
 from ._design import plot_buildability as plot_buildability
 from ._design import plot_design_comparison as plot_design_comparison
 from ._design import plot_design_history as plot_design_history
@@ -30,6 +31,7 @@ __all__ = [
     "SERIES_LINESTYLES",
     "THRESHOLD_MARGIN",
     "plot_buildability",
+    "plot_datasheet",
     "plot_design_comparison",
     "plot_design_history",
     "plot_forces_and_condition",

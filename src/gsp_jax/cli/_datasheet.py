@@ -1,0 +1,75 @@
+"""``gsp-jax datasheet``: what the machine can do, from its geometry — travel per axis from
+home with the check binding each end, the largest tilt in every direction and the
+translational workspace's volume — printed, and with ``--json``/``--plot`` written; `add_parser`
+adds the command, `run` executes it."""
+
+import json
+from pathlib import Path
+
+from ._inputs import InputError, check_output, input_files, load_command_machine, read_inputs
+from ._options import add_command
+
+
+def add_parser(subparsers) -> None:
+    """The ``datasheet`` command and its options."""
+    sheet = add_command(
+        subparsers,
+        "datasheet",
+        help="travel, tilt and workspace volume from the geometry (the machine's datasheet)",
+        description="From the home pose (every actuator mid-range, by forward kinematics, or "
+        "--home), the travel along x, y, z (world frame) and about the world X, Y, Z axes "
+        "through the pivot (roll, pitch, yaw), each alone, with the check that binds each end "
+        "(stroke or crank limits, a rod's reach, joints, clearance, singularity); the largest "
+        "tilt in every direction; the translational workspace's volume at home orientation. "
+        "Load, stiffness, resolution and speed are not given (no limits for them are read).",
+    )
+    sheet.add_argument("--platform", required=True, help="platform file (.json or .toml)")
+    sheet.add_argument(
+        "--pivot",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="centre of the rotations, platform frame, m (default: its origin)",
+    )
+    sheet.add_argument(
+        "--home",
+        type=float,
+        nargs=6,
+        metavar=("X", "Y", "Z", "PSI", "THETA", "PHI"),
+        help="the home pose, m and rad (Z-X-Z; default: every actuator mid-range)",
+    )
+    sheet.add_argument(
+        "--margin",
+        type=float,
+        default=0.0,
+        help="shrink every limit by this fraction of its range (default 0)",
+    )
+    sheet.add_argument("--json", metavar="OUT.json", help="write the datasheet as JSON")
+    sheet.add_argument("--plot", metavar="OUT.png", help="travel bars and the tilt limit")
+    sheet.set_defaults(run=run)
+
+
+def run(args) -> int:
+    """The datasheet printed; its JSON and plot written where asked."""
+    from .. import datasheet, plotting
+    from ..io._atomic import replacing
+
+    if not 0 <= args.margin < 1:
+        raise InputError(f"--margin: a fraction in [0, 1), got {args.margin:g}")
+    outputs = [("--json", args.json), ("--plot", args.plot)]
+    for option, path in outputs:
+        if path is not None:
+            check_output(option, path, input_files(args), plot=option == "--plot")
+    machine, _ = load_command_machine(args, uses=())
+    sheet = read_inputs(
+        datasheet, machine.platform, home=args.home, pivot=args.pivot, margin=args.margin
+    )
+    print(sheet.summary())
+    if args.json:
+        with replacing(Path(args.json)) as f:
+            f.write(json.dumps(sheet.to_dict(), indent=2))
+        print(f"Datasheet: {args.json}")
+    if args.plot:
+        fig = plotting.plot_datasheet(sheet, title=f"{Path(args.platform).name}: datasheet")
+        print(f"Plot: {plotting.save(fig, args.plot)}")
+    return 0
