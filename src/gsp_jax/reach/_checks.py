@@ -118,7 +118,7 @@ def padded(flat: Array) -> tuple[Array, int]:
     """``flat`` ``(n, m)`` padded with copies of its first row to its bucket's size (a few
     program sizes serve every batch: one compilation per bucket, not per count), and ``n``."""
     n = flat.shape[0]
-    size = bucket_size(n, smallest=8)
+    size = bucket_size(n, smallest=1)
     return jnp.concatenate([flat, jnp.broadcast_to(flat[:1], (size - n, flat.shape[1]))]), n
 
 

@@ -5,7 +5,7 @@ The way back is the straight path from home to the commanded pose, ``p(t) = p_h 
 and ``R(t) = R_h exp(t w)`` with ``w`` the rotation vector of ``R_hᵀ R`` (world frame, the
 platform frame's turn): the geodesic of the metric ``|Δp|² + ℓ² |Δφ|²``. A scan of the path
 finds the first sample beyond reach; bisection between it and the last reachable one then
-finds the edge to 2⁻⁴⁰ of the sample step, every margin at least √eps (of the dtype) inside
+finds the edge to 2⁻³² of the sample step, every margin at least √eps (of the dtype) inside
 it. The result is the pose of the reachable stretch
 from home nearest the command along that path: no farther than any reachable point of the
 path (a pose off the path may be nearer still). Fixed iteration counts: jit-able and
@@ -36,7 +36,7 @@ from ._home import home_pose
 #: Status codes of `NearestPoses.status`.
 STATUSES = ("ok", "clamped", "failed")
 #: Samples of the path's scan and bisection steps after it.
-SCAN_SAMPLES, BISECTIONS = 33, 40
+SCAN_SAMPLES, BISECTIONS = 33, 32
 
 
 class NearestPoses(NamedTuple):
@@ -128,7 +128,7 @@ def nearest_reachable(
     rad) along the way from ``home`` (default [`home_pose`][gsp_jax.home_pose]), every check
     of [`reachable`][gsp_jax.reachable] passing with ``margin`` (a fraction of each limit's
     range); see the module. A reachable pose comes back unchanged; the status says which
-    were clamped. Batched and jit-able (the checks run ``33 + 40`` times per pose)."""
+    were clamped. Batched and jit-able (the checks run ``33 + 32`` times per pose)."""
     size = pose_size(parametrisation)
     check_array("poses", poses, (-1,) * (np.ndim(poses) - 1) + (size,))
     margin = check_margin(margin)
