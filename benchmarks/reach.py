@@ -5,8 +5,8 @@
 On the desktop servo platform of ``tests/rotary_machines.py`` and the paper's machine: random
 commands about home, a third or more beyond reach. Per-call latency of the jitted call for one
 pose (home given, as a loop computes it once: `home_pose` alone runs forward kinematics) and
-the batched throughput; medians after compilation, compile time apart. Writes ``results_reach.md``. Not a
-test.
+the batched throughput; medians after compilation, compile time apart. Writes
+``results_reach.md``. Not a test.
 """
 
 import argparse

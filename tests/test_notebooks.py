@@ -16,6 +16,7 @@ def test_notebooks_found():
         "jacobian_crosscheck.ipynb",
         "legs_friction_drives.ipynb",
         "paper_example.ipynb",
+        "rotary_servo_platform.ipynb",
         "trajectory_sweep.ipynb",
     }
     assert {p.name for p in NOTEBOOKS} >= expected

@@ -291,7 +291,8 @@ def test_bad_geometry_is_refused_by_name(changes, message):
 def test_calibration_finds_the_servos_zeros():
     """A servo platform as built: each servo's zero off by up to 2° and the pivots and anchors by
     up to 0.5 mm. From exact readings at 30 poses about its mid-range pose, calibrate finds the
-    zeros to 1e-9 rad and the anchors to 1e-9 m."""
+    zeros to 1e-9 rad and the anchors to 1e-9 m; from noisy ones, each zero within 4 of its
+    standard deviations."""
     nominal = desktop_rotary()
     rng = np.random.default_rng(7)
     true = nominal.replace(
@@ -318,6 +319,18 @@ def test_calibration_finds_the_servos_zeros():
         np.testing.assert_allclose(
             np.asarray(getattr(result.platform, name)), np.asarray(getattr(true, name)), atol=1e-9
         )
+    # A hobby servo's 0.1° reading noise, the defaults otherwise: every zero identified (the
+    # standard deviations' bound counts an angle by its crank tip's arc, not as metres: as
+    # metres, 1 % of L, every zero was held at the nominal) and within 4 of its standard
+    # deviations of the truth. (Some anchor combinations are too uncertain from these small
+    # motions, and are said to be.)
+    noise = np.deg2rad(0.1)
+    noisy = readings + np.random.default_rng(8).normal(0.0, noise, readings.shape)
+    result = gsp_jax.calibrate(nominal, poses, noisy, reading_std=noise)
+    assert not any("offset" in text for text in result.unidentifiable)
+    error = np.abs(result.leg_offsets - np.asarray(true.leg_offsets))
+    assert np.all(error < 4 * result.leg_offset_std)
+    assert np.all(result.leg_offset_std < np.deg2rad(0.3))  # 0.12-0.23° from these poses
 
 
 def test_servo_requirements_by_hand():

@@ -80,8 +80,13 @@ def corrected_platform(nominal: Platform, delta) -> Platform:
 
 def corrected(model: CalibrationModel, theta):
     """The platform and the instrument frame ``(t, R_world_instrument)`` of the parameters
-    ``theta`` (corrections from the nominal, metres; the instrument's rotation times L)."""
-    platform = corrected_platform(model.nominal, theta)
+    ``theta`` (corrections from the nominal, metres: the offsets times the actuator's lever,
+    `Actuation.coordinate_lever` (1 for lengths; a crank's length: the arc its tip moves), the
+    instrument's rotation times L), so that every parameter of the identification, and the
+    bound on its standard deviation, is a length."""
+    nominal = model.nominal
+    lever = nominal.actuation.coordinate_lever(nominal)
+    platform = corrected_platform(nominal, theta[:42].at[36:42].set(theta[36:42] / lever))
     guess = model.instrument_guess
     if theta.shape[0] == 42:
         return platform, guess[:3], so3_exp(guess[3:])

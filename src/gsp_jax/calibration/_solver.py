@@ -85,9 +85,11 @@ def calibrate(
             the plate centre P).
         rank_rtol: the test of an unseen direction, [`RANK_RTOL`][gsp_jax.RANK_RTOL].
         max_std: the largest standard deviation of an identified direction, m (default
-            `MAX_STD_SHARE` of the characteristic length).
+            `MAX_STD_SHARE` of the characteristic length); an offset in another unit counts
+            by the distance its actuator's lever moves (a crank's angle times its length).
         reading_std, position_std, orientation_std: the measurement noise, standard
-            deviations of each leg reading (m), of each measured position coordinate (m) and
+            deviations of each leg reading (in the readings' unit: m, or rad for cranks), of
+            each measured position coordinate (m) and
             of each measured orientation coordinate (rad; a quaternion's components): given
             (any of them; the others 0), each pose's residuals are weighted by the inverse
             square root of their covariance, so that noise in the measured poses, which
@@ -168,6 +170,7 @@ def calibrate(
     _, s_r, Vt_r = np.linalg.svd(J @ Vt0[:rank].T, full_matrices=False)
     cov_w = (Vt_r.T / s_r**2) @ Vt_r * noise_var
     scale = np.ones(n)
+    scale[36:42] = 1 / np.asarray(platform.actuation.coordinate_lever(platform))  # offsets' unit
     scale[45:48] = 1 / float(length)  # the instrument's rotation back to radians
     covariance = scale[:, None] * (U_r @ cov_w @ U_r.T) * scale[None, :]
     estimates = np.asarray(theta) * scale

@@ -40,6 +40,7 @@ def write_design(args, machine, choice, result, name: str) -> DesignFiles:
             checks["after"].analysis,
             labels=("start", "optimised"),
             title=f"{args.layout} layout on {name}: before and after optimisation",
+            force_unit=choice.platform.actuation.force_unit,
         )
         plot_path = str(plotting.save(fig, out / "optimise.png"))
     if choice.improved and not args.no_plot:  # a failed run writes nothing, as every command

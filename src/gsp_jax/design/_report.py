@@ -103,12 +103,14 @@ def check_designs(
     return summaries, checks
 
 
-def format_design_comparison(summaries: dict, name: str, samples_per_interval: int) -> str:
+def format_design_comparison(
+    summaries: dict, name: str, samples_per_interval: int, force_unit: str = "N"
+) -> str:
     """The text table of [`check_designs`][gsp_jax.check_designs]' summaries, one column
-    per design."""
+    per design; Q in ``force_unit`` (the actuation's: N m for cranks)."""
     rows = [
         ("worst condition number", "max_condition_number", "{:>12.4g}"),
-        ("peak |Q| [N]", "peak_force", "{:>12.4g}"),
+        (f"peak |Q| [{force_unit}]", "peak_force", "{:>12.4g}"),
     ]
     lines = [
         f"Design on {name} (checked at {samples_per_interval} samples per interval)",

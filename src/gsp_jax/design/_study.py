@@ -86,7 +86,10 @@ class DesignStudy(NamedTuple):
         """The checks' comparison along the trajectory called ``name``, and the terms."""
         choice = self.choice
         comparison = format_design_comparison(
-            choice.summaries, name, self.check_samples_per_interval
+            choice.summaries,
+            name,
+            self.check_samples_per_interval,
+            choice.platform.actuation.force_unit,
         )
         return comparison + "\n" + format_terms(choice.terms, choice.constraints)
 

@@ -23,8 +23,10 @@ def plot_design_comparison(
     threshold: float = NEAR_SINGULAR_CONDITION,
     labels: tuple[str, str] = ("before", "after"),
     title: str | None = None,
+    force_unit: str = "N",
 ) -> Figure:
-    """Condition number and peak |Q| along a trajectory for two designs.
+    """Condition number and peak |Q| (in ``force_unit``: N m for cranks) along a trajectory
+    for two designs.
 
     Each axis is linear unless the two designs' values together span decades (the rules of
     `plot_forces_and_condition`), the threshold drawn only near the data.
@@ -53,7 +55,7 @@ def plot_design_comparison(
     threshold_line(ax_c, conditions, threshold, handles, colour="k")
     note = set_scale(ax_q, peaks, force_scale(peaks))
     ax_c.set_ylabel("condition number")
-    ax_q.set_ylabel("max |Q_i| [N]" + note)
+    ax_q.set_ylabel(f"max |Q_i| [{force_unit}]" + note)
     ax_q.set_xlabel("t [s]")
     legend_above(ax_c, ncols=len(handles), handles=handles)  # one legend for both panels
     for ax in (ax_c, ax_q):

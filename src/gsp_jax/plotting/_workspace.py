@@ -115,7 +115,8 @@ def plot_workspace_maps(
         mask=mask,
     )
     ax_c.set_title(condition_title, fontsize="medium")
-    ax_q.set_title("largest actuator force at rest", fontsize="medium")
+    kind = "force" if force_unit == "N" else "torque"
+    ax_q.set_title(f"largest actuator {kind} at rest", fontsize="medium")
     for ax in (ax_c, ax_q):
         ax.set_xlabel(xlabel)
     ax_c.set_ylabel(ylabel)

@@ -1,9 +1,8 @@
 """Sweeps: forces and singularity margins over batches of states, trajectories, platforms and
 workspace grids.
 
-Every sweep is a force analysis through the batching layer (flattened, sharded over
-the devices, solved by one compiled kernel per shape, reshaped back; chunked with a progress
-bar where asked).
+Every sweep is a force analysis through the batching layer (flattened, sharded over the
+devices, one compiled kernel per shape, reshaped back; chunked with a progress bar if asked).
 """
 
 from dataclasses import dataclass, field
@@ -26,7 +25,7 @@ from ..legs._legs import Legs
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation, pose_size
 from ..trajectories._splines import Spline, dense_times, sample_spline
-from ._workspace_goal import DEFAULT_SOFTNESS, log_good_fraction, pose_margins
+from ._workspace_goal import DEFAULT_SOFTNESS, log_good_fraction, pose_margins, reach_margins
 
 
 def stack_platforms(platforms) -> Platform:
@@ -288,6 +287,7 @@ def workspace_map(
         np.cos(result.platform_joint_angles),
         result.leg_clearance,
         limit,
+        reach=reach_margins(platform, poses, parametrisation),
     )
     return WorkspaceMap(
         poses=poses,

@@ -19,8 +19,10 @@ then pulls the poses nearest to their bounds inside.
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
 
+from ..kinematics._kinematics import leg_vectors
 from ..platform._platform import Platform, actuator_limits, leg_readings
 
 #: Default softness of the smooth measure, in margin units (5 % of the stroke, of the
@@ -83,3 +85,17 @@ def log_good_fraction(margins: Array, softness: float = DEFAULT_SOFTNESS) -> Arr
     scaled = jnp.where(jnp.isnan(scaled), -50, scaled)
     log_weights = jnp.sum(jax.nn.log_sigmoid(scaled), axis=-1)
     return jax.nn.logsumexp(log_weights) - jnp.log(log_weights.size)
+
+
+def reach_margins(platform: Platform, poses, parametrisation):
+    """`Actuation.reach_margin` of each pose ``(..., 6)``, or None where every leg always
+    reaches (the smooth measure then counts a crank's clipped angle beyond reach as outside)."""
+    if platform.actuation.reach_margin(platform, platform.base_anchors) is None:
+        return None
+
+    def one(rho):
+        legs = leg_vectors(platform, rho, parametrisation=parametrisation)
+        return platform.actuation.reach_margin(platform, legs)
+
+    flat = jnp.asarray(poses).reshape(-1, poses.shape[-1])
+    return np.asarray(jax.jit(jax.vmap(one))(flat)).reshape(*poses.shape[:-1], 6)
