@@ -77,24 +77,25 @@ def test_clamped_to_the_stroke_edge_found_by_lengths_alone(prismatic):
 
 def test_reachable_poses_come_back_unchanged_and_nan_is_refused(prismatic):
     home = gsp_jax.home_pose(prismatic)
-    poses = np.stack([home, home + np.array([0.005, 0, 0, 0, 0.05, 0])])
+    # three poses, as the other tests': the same compiled programs
+    poses = np.stack([home, home + np.array([0.005, 0, 0, 0, 0.05, 0]), home])
     verdict = gsp_jax.reachable(prismatic, poses)
-    assert list(np.asarray(verdict.reachable)) == [True, True]
+    assert list(np.asarray(verdict.reachable)) == [True, True, True]
     with pytest.raises(ValueError, match="poses: contains NaN"):
         gsp_jax.reachable(prismatic, home * np.nan)
-    result = gsp_jax.nearest_reachable(prismatic, poses[:2])
-    assert list(result.status_names) == ["ok", "ok"]
-    np.testing.assert_array_equal(np.asarray(result.poses), poses[:2])
+    result = gsp_jax.nearest_reachable(prismatic, poses)
+    assert list(result.status_names) == ["ok", "ok", "ok"]
+    np.testing.assert_array_equal(np.asarray(result.poses), poses)
     with pytest.raises(ValueError, match="margin: a fraction"):
-        gsp_jax.nearest_reachable(prismatic, poses[:2], margin=1.5)
+        gsp_jax.nearest_reachable(prismatic, poses, margin=1.5)
 
 
 def test_margin_shrinks_the_range(prismatic):
     """With margin 0.1 the stroke check binds 10 % of the stroke (6 mm) inside its ends."""
     home = gsp_jax.home_pose(prismatic)
     command = home + np.array([0.0, 0.0, 0.05, 0, 0, 0])
-    result = gsp_jax.nearest_reachable(prismatic, command, margin=0.1)
-    lengths = _lengths(prismatic, np.asarray(result.poses)[:3], _rotation(home[3:]))
+    result = gsp_jax.nearest_reachable(prismatic, np.stack([command] * 3), margin=0.1)
+    lengths = _lengths(prismatic, np.asarray(result.poses)[0, :3], _rotation(home[3:]))
     np.testing.assert_allclose(lengths.max(), 0.23 - 0.006, atol=1e-9)
 
 
@@ -131,7 +132,7 @@ def test_clamp_command_keeps_the_input_columns(tmp_path, capsys):
     platform = desktop_rotary()
     path = tmp_path / "servo.json"
     gsp_jax.write_platform_json(path, platform)
-    t = np.arange(0.0, 0.2, 0.01)
+    t = np.arange(64) * 0.003  # 64 rows, as the rotary test's commands: the same programs
     z = 0.1126 + 0.04 * np.sin(2 * np.pi * 2.5 * t)
     pitch = 10.0 * np.sin(2 * np.pi * 5 * t)
     rows = np.column_stack([t, 0 * t, 0 * t, np.round(z, 4), 0 * t, pitch, 0 * t])

@@ -6,6 +6,7 @@ from functools import cache, partial
 from typing import NamedTuple
 
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
 from jaxtyping import ArrayLike, Float
 
@@ -82,9 +83,11 @@ class ForceAnalysis(NamedTuple):
     leg_clearance: Array
     joints_ok: Array
     legs_clear: Array
-    reachable: Array
-    actuator_authority: Array
-    actuator_singular: Array
+    # Defaults for an analysis made by hand (before rotary legs it had no such fields):
+    # reachable, authority 1, not singular — a prismatic leg's values.
+    reachable: Array = np.True_
+    actuator_authority: Array = 1.0
+    actuator_singular: Array = np.False_
 
     @property
     def ok(self) -> Array:

@@ -5,7 +5,6 @@ raise, a near-singular pose warns with its condition number)."""
 import warnings
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from .._checks import check_array, is_concrete
@@ -14,7 +13,7 @@ from ..kinematics._kinematics import (
     characteristic_length,
     measures_from_twist_jacobian,
 )
-from ..platform._platform import actuator_limits, leg_readings, within_limits
+from ..platform._platform import actuator_limits, leg_readings
 from ..poses._parametrisations import check_parametrisation, pose_size
 from ._solve import METHODS
 
@@ -194,7 +193,9 @@ def warn_if_eager_and_unsafe(platform, q, J, forces, reach) -> None:
     if not is_concrete(forces, platform):
         return
     force_unit = platform.actuation.force_unit
-    if not bool(within_limits(platform, q, jnp.all(reach))):
+    readings = np.asarray(leg_readings(platform, q))  # NumPy from here: no eager JAX programs
+    low, high = (np.asarray(x) for x in actuator_limits(platform))
+    if not (np.all(np.asarray(reach)) and np.all((readings >= low) & (readings <= high))):
         raise ValueError(f"pose outside the stroke limits: it {limits_text(platform, q, reach)}")
     measures = measures_from_twist_jacobian(
         J, characteristic_length(platform), NEAR_SINGULAR_CONDITION
