@@ -93,6 +93,14 @@ class Actuation:
         length, the crank's length for an angle. Normalises the actuator's authority."""
         return jnp.ones(6, platform.base_anchors.dtype)
 
+    def authority(self, platform, dpsi_dq: Array, J: Array) -> Array:
+        """Each actuator's authority, ``(6,)`` in [0, 1]: ``|∂Ψ_i/∂q_i|`` (``dpsi_dq``, the
+        derivative the forces use) over its most, ``|∂Ψ_i/∂p| · lever_i`` (the translational
+        part of the twist Jacobian ``J``'s row times `coordinate_lever`): 1 for a length, the
+        sine of the rod–crank angle for a crank (0 at its dead centre)."""
+        lever = self.coordinate_lever(platform)
+        return jnp.abs(dpsi_dq) / (jnp.linalg.norm(J[:, :3], axis=-1) * lever)
+
     def coordinate_scale(self, q: Array) -> Array:
         """The size of the coordinates, in their unit, that forward kinematics' default
         tolerance is relative to (a length: the longest leg)."""

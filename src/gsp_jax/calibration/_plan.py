@@ -99,7 +99,7 @@ def mid_stroke_pose(platform: Platform, parametrisation: Parametrisation = "zxz"
     z_low = float(np.max(np.asarray(platform.base_anchors)[:, 2]))
     z_low -= float(np.min(np.asarray(platform.platform_anchors)[:, 2]))
     if not platform.actuation.positive_coordinates:
-        return np.concatenate([[0.0, 0.0, _nearest_mid_range(platform, level, z_low)], level])
+        return np.concatenate([[0.0, 0.0, _nearest_mid_range(platform, z_low)], level])
     z_high = z_low + 2 * float(np.max(high))
     for _ in range(60):  # bisection: the mean reading grows with the height above the base
         z = (z_low + z_high) / 2
@@ -107,28 +107,18 @@ def mid_stroke_pose(platform: Platform, parametrisation: Parametrisation = "zxz"
     return np.concatenate([[0.0, 0.0, (z_low + z_high) / 2], level])
 
 
-def _nearest_mid_range(platform: Platform, level, z_low: float) -> float:
+def _nearest_mid_range(platform: Platform, z_low: float) -> float:
     """The height above ``z_low`` whose level pose has its readings nearest mid-range (least
     squares, each over its span), among those where every leg reaches: 2,001 heights up to four
     times the anchors' spread, then golden sections about the best."""
-    low, high = (np.asarray(x, float) for x in actuator_limits(platform))
     spread = float(np.ptp(np.asarray(platform.base_anchors)) + np.ptp(platform.platform_anchors))
     dtype = jnp.asarray(platform.base_anchors).dtype
-    level = jnp.asarray(level, dtype)
 
-    @jax.jit
-    @jax.vmap
-    def cost(z):
-        pose = jnp.concatenate([jnp.stack([0.0 * z, 0.0 * z, z]), level])
-        p, R = pose[:3], rotation_from_coordinates(pose[3:], "zxz")
-        legs = leg_vectors_pose(platform, p, R)
-        q = platform.actuation.coordinates(platform, legs)
-        deviation = (leg_readings(platform, q) - (low + high) / 2) / (high - low)
-        reached = jnp.all(platform.actuation.reachable(platform, legs))
-        return jnp.where(reached, jnp.sum(deviation**2), jnp.inf)
+    def cost(heights):
+        return _mid_range_costs(platform, jnp.asarray(heights, dtype))
 
     heights = np.linspace(z_low, z_low + 4 * spread, 2001)
-    costs = np.asarray(cost(jnp.asarray(heights, dtype)))
+    costs = np.asarray(cost(heights))
     if not np.isfinite(costs).any():
         raise ValueError("no level pose above the base centre is reachable by every leg")
     best = int(np.argmin(costs))
@@ -136,9 +126,26 @@ def _nearest_mid_range(platform: Platform, level, z_low: float) -> float:
     ratio = (np.sqrt(5) - 1) / 2
     for _ in range(40):
         c, d = b - ratio * (b - a), a + ratio * (b - a)
-        f = np.asarray(cost(jnp.asarray([c, d], dtype)))
+        f = np.asarray(cost([c, d]))
         a, b = (a, d) if f[0] <= f[1] else (c, b)
     return (a + b) / 2
+
+
+@jax.jit
+def _mid_range_costs(platform: Platform, heights):
+    """Per height, the level pose's squared readings off mid-range over each span (inf where
+    a leg does not reach): one compiled program per platform kind, not one per call."""
+    low, high = actuator_limits(platform)
+
+    def cost(z):
+        p = jnp.stack([0.0 * z, 0.0 * z, z])
+        legs = leg_vectors_pose(platform, p, jnp.eye(3, dtype=heights.dtype))
+        q = platform.actuation.coordinates(platform, legs)
+        deviation = (leg_readings(platform, q) - (low + high) / 2) / (high - low)
+        reached = jnp.all(platform.actuation.reachable(platform, legs))
+        return jnp.where(reached, jnp.sum(deviation**2), jnp.inf)
+
+    return jax.vmap(cost)(heights)
 
 
 def _jacobians(platform, poses, kind, instrument, target, parametrisation) -> np.ndarray:

@@ -7,8 +7,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ._inputs import InputError, check_output, input_files, load_command_machine, read_inputs
-from ._options import add_command
+from ._inputs import (
+    InputError,
+    check_option,
+    check_output,
+    input_files,
+    load_command_machine,
+    read_inputs,
+)
+from ._options import add_command, add_margin_option
 
 
 def add_parser(subparsers) -> None:
@@ -28,12 +35,7 @@ def add_parser(subparsers) -> None:
     clamp.add_argument("--platform", required=True, help="platform file (.json or .toml)")
     clamp.add_argument("-o", "--output", required=True, help="output CSV")
     clamp.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
-    clamp.add_argument(
-        "--margin",
-        type=float,
-        default=0.0,
-        help="shrink every limit by this fraction of its range (default 0)",
-    )
+    add_margin_option(clamp)
     clamp.set_defaults(run=run)
 
 
@@ -42,8 +44,7 @@ def run(args) -> int:
     from .. import nearest_reachable, read_trajectory
     from ..io._atomic import replacing
 
-    if not 0 <= args.margin < 1:
-        raise InputError(f"--margin: a fraction in [0, 1), got {args.margin:g}")
+    check_option(args, "fraction", "margin")
     out = check_output("-o/--output", args.output, input_files(args))
     log = read_inputs(read_trajectory, args.trajectory, degrees=args.degrees)
     machine, _ = load_command_machine(args, uses=())

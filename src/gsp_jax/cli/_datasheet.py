@@ -6,8 +6,14 @@ adds the command, `run` executes it."""
 import json
 from pathlib import Path
 
-from ._inputs import InputError, check_output, input_files, load_command_machine, read_inputs
-from ._options import add_command
+from ._inputs import (
+    check_option,
+    check_output,
+    input_files,
+    load_command_machine,
+    read_inputs,
+)
+from ._options import add_command, add_margin_option
 
 
 def add_parser(subparsers) -> None:
@@ -38,12 +44,7 @@ def add_parser(subparsers) -> None:
         metavar=("X", "Y", "Z", "PSI", "THETA", "PHI"),
         help="the home pose, m and rad (Z-X-Z; default: every actuator mid-range)",
     )
-    sheet.add_argument(
-        "--margin",
-        type=float,
-        default=0.0,
-        help="shrink every limit by this fraction of its range (default 0)",
-    )
+    add_margin_option(sheet)
     sheet.add_argument("--json", metavar="OUT.json", help="write the datasheet as JSON")
     sheet.add_argument("--plot", metavar="OUT.png", help="travel bars and the tilt limit")
     sheet.set_defaults(run=run)
@@ -54,8 +55,7 @@ def run(args) -> int:
     from .. import datasheet, plotting
     from ..io._atomic import replacing
 
-    if not 0 <= args.margin < 1:
-        raise InputError(f"--margin: a fraction in [0, 1), got {args.margin:g}")
+    check_option(args, "fraction", "margin")
     outputs = [("--json", args.json), ("--plot", args.plot)]
     for option, path in outputs:
         if path is not None:

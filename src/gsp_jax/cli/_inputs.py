@@ -34,6 +34,7 @@ RULES = {
     "count": (lambda v: v >= 1, "must be >= 1"),
     "grid": (lambda v: v >= 2, "must be >= 2 (points per axis of a map)"),
     "condition": (lambda v: math.isfinite(v) and v > 1, "must be a condition number > 1"),
+    "fraction": (lambda v: 0 <= v < 1, "must be a fraction in [0, 1)"),
 }
 
 

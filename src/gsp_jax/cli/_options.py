@@ -52,6 +52,16 @@ def add_command(subparsers, name: str, **kwargs) -> argparse.ArgumentParser:
     return subparsers.add_parser(name, formatter_class=HelpFormatter, **kwargs)
 
 
+def add_margin_option(parser) -> None:
+    """``--margin``: the share of each limit's range the reachability checks keep clear."""
+    parser.add_argument(
+        "--margin",
+        type=float,
+        default=0.0,
+        help="shrink every limit by this fraction of its range (default 0)",
+    )
+
+
 def add_grid_options(parser, points: int) -> None:
     """The options of a map's grid: a position map (``--x --y --z``, ``--orientation``) or
     an orientation map (``--position --tilt``)."""

@@ -13,7 +13,12 @@ from .._batching._map import map_states, unbatched
 from .._linalg import singular_values
 from ..forces._loads import Loads
 from ..forces._solve import legs_and_jacobian, solve_state
-from ..kinematics._buildability import anchor_turns, joint_cosines, segment_distances_sq
+from ..kinematics._buildability import (
+    anchor_turns,
+    joint_cosines,
+    leg_segments,
+    segment_distances_sq,
+)
 from ..kinematics._kinematics import (
     characteristic_length,
     homogenised_jacobian,
@@ -92,18 +97,14 @@ def _pose_figures(platform, motion, q, J, kind):
         actuation = platform.actuation
         if actuation.serial_singularities:
             dpsi_dq = actuation.psi_q_derivative(platform, q, legs_world)
-            lever = actuation.coordinate_lever(platform)
-            authority = jnp.abs(dpsi_dq) / (jnp.linalg.norm(J[:, :3], axis=-1) * lever)
+            authority = actuation.authority(platform, dpsi_dq, J)
         J = homogenised_jacobian(J, characteristic_length(platform))
         if actuation.serial_singularities:
             # floored: a rod that cannot reach leaves its crank exactly in line (authority 0),
             # whose infinite row would turn the gradient into NaN; the condition stays huge
             tiny = jnp.finfo(J.dtype).eps ** 2
             J = J / jnp.maximum(authority, tiny)[:, None]
-    ends = platform.base_anchors + legs_world
-    starts, base_axes = platform.actuation.lower_joints(platform, q)
-    if starts is not platform.base_anchors:  # a moving lower joint: the rod from there
-        legs_world = ends - starts
+    starts, ends, legs_world, base_axes = leg_segments(platform, legs_world, q)
     cos_base, cos_platform = joint_cosines(platform, legs_world, motion.rotation, base_axes)
     distances = segment_distances_sq(starts, ends)
     return singular_values(J), cos_base, cos_platform, distances

@@ -57,12 +57,20 @@ class DriveRequirements(NamedTuple):
 
 def check_drive(drive: BallScrewDrive) -> None:
     """Concrete values only: finite scalars or (6,), inertias >= 0, the rest > 0, η <= 1."""
-    for name, value in drive._asdict().items():
+    check_motor_fields(drive)
+
+
+def check_motor_fields(record) -> None:
+    """A motor model's fields (a drive's, a servo's; concrete values only): finite scalars or
+    (6,), those named ``*inertia`` >= 0, ``efficiency`` in (0, 1], the rest > 0;
+    ``ValueError`` naming the class and the field."""
+    kind = type(record).__name__
+    for name, value in record._asdict().items():
         if isinstance(value, jax.core.Tracer):
             continue
         arr = np.asarray(value, dtype=float)
         if arr.shape not in ((), (6,)) or not np.all(np.isfinite(arr)):
-            raise ValueError(f"BallScrewDrive.{name}: expected a finite scalar or (6,), got {arr}")
+            raise ValueError(f"{kind}.{name}: expected a finite scalar or (6,), got {arr}")
         in_range = arr >= 0 if name.endswith("inertia") else arr > 0
         if not np.all(in_range) or (name == "efficiency" and np.any(arr > 1)):
             bounds = (
@@ -72,7 +80,7 @@ def check_drive(drive: BallScrewDrive) -> None:
                 if name == "efficiency"
                 else "> 0"
             )
-            raise ValueError(f"BallScrewDrive.{name}: must be {bounds}, got {arr}")
+            raise ValueError(f"{kind}.{name}: must be {bounds}, got {arr}")
 
 
 def drive_requirements(

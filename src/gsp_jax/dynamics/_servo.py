@@ -14,11 +14,11 @@ limits are left out.
 
 from typing import NamedTuple
 
-import jax
 import jax.numpy as jnp
-import numpy as np
 from jax import Array
 from jaxtyping import ArrayLike, Float
+
+from ._drives import check_motor_fields
 
 
 class Servo(NamedTuple):
@@ -61,16 +61,7 @@ class ServoRequirements(NamedTuple):
 def check_servo(servo: Servo) -> None:
     """Concrete values only: finite scalars or (6,), the rotor inertia >= 0, the rest > 0,
     η <= 1; ``ValueError`` naming the field."""
-    for name, value in servo._asdict().items():
-        if isinstance(value, jax.core.Tracer):
-            continue
-        arr = np.asarray(value, dtype=float)
-        if arr.shape not in ((), (6,)) or not np.all(np.isfinite(arr)):
-            raise ValueError(f"Servo.{name}: expected a finite scalar or (6,), got {arr}")
-        in_range = arr >= 0 if name == "rotor_inertia" else arr > 0
-        if not np.all(in_range) or (name == "efficiency" and np.any(arr > 1)):
-            bounds = {"rotor_inertia": ">= 0", "efficiency": "in (0, 1]"}.get(name, "> 0")
-            raise ValueError(f"Servo.{name}: must be {bounds}, got {arr}")
+    check_motor_fields(servo)
 
 
 def servo_requirements(

@@ -128,8 +128,7 @@ def analyse_state(
     q_dot = -(J @ jnp.concatenate([motion.velocity, motion.omega_body])) / dpsi_dq
     reach = jnp.all(platform.actuation.reachable(platform, legs_world))
     within = within_limits(platform, q, reach)
-    lever = platform.actuation.coordinate_lever(platform)
-    authority = jnp.min(jnp.abs(dpsi_dq) / (jnp.linalg.norm(J[:, :3], axis=-1) * lever))
+    authority = jnp.min(platform.actuation.authority(platform, dpsi_dq, J))
     wrench = () if loads.external_wrench is None else (loads.external_wrench,)
     inputs = jnp.concatenate([rho, rho_dot, rho_ddot, *wrench])
     finite = jnp.all(jnp.isfinite(forces)) & jnp.all(jnp.isfinite(inputs))

@@ -29,7 +29,7 @@ from ..kinematics._kinematics import jacobians, leg_vectors_pose, twist_jacobian
 from ..legs._friction import friction_terms
 from ..legs._legs import legs_wrench
 from ..platform._platform import Platform
-from ..poses._motion import RigidMotion, k1_matrix
+from ..poses._motion import RigidMotion, k1_matrix, pose_at
 from ..poses._parametrisations import Parametrisation, body_rate_matrix, motion_from_pose
 from ..poses._rotations import so3_exp
 from ._loads import Loads
@@ -64,9 +64,7 @@ def parts_wrench(platform: Platform, motion: RigidMotion, gravity) -> Array | No
         return leg_vectors_pose(platform, motion.position + dx[:3], R @ so3_exp(dx[3:]))
 
     def legs_at(t):
-        p = motion.position + motion.velocity * t + 0.5 * motion.acceleration * t**2
-        rot = R @ so3_exp(motion.omega_body * t + 0.5 * motion.epsilon_body * t**2)
-        return leg_vectors_pose(platform, p, rot)
+        return leg_vectors_pose(platform, *pose_at(motion, t))
 
     def rates(t):
         return jax.jvp(legs_at, (t,), (jnp.ones_like(t),))

@@ -130,6 +130,20 @@ def _closest_points(starts: Array, ends: Array):
     return r, d1, d2, s, jnp.clip(t, 0, 1)
 
 
+def leg_segments(platform: Platform, legs_world: Array, q: Array | None = None):
+    """``(starts, ends, vectors, base_axes)`` of the legs as the joints and the clearance see
+    them, world frame, ``(6, 3)`` each: from each leg's lower joint (`Actuation.lower_joints`
+    at ``q``: a crank's tip; the base anchor where ``q`` is None or the joint does not move)
+    to B_i, with the lower joints' mounting axes. For a fixed lower joint ``vectors`` is
+    ``legs_world`` itself (not ``ends - starts``, which rounds)."""
+    ends = platform.base_anchors + legs_world
+    starts, base_axes = platform.base_anchors, platform.base_joint_axes
+    if q is not None:
+        starts, base_axes = platform.actuation.lower_joints(platform, q)
+    vectors = legs_world if starts is platform.base_anchors else ends - starts
+    return starts, ends, vectors, base_axes
+
+
 def pose_buildability(
     platform: Platform, p_world: Array, R_world_platform: Array, q: Array | None = None
 ) -> PoseBuildability:
@@ -137,12 +151,7 @@ def pose_buildability(
     coordinates ``q`` given where the leg's lower joint moves with them (a crank's tip,
     `Actuation.lower_joints`); prismatic legs need none."""
     legs_world = leg_vectors_pose(platform, p_world, R_world_platform)
-    ends = platform.base_anchors + legs_world
-    starts, base_axes = platform.base_anchors, platform.base_joint_axes
-    if q is not None:
-        starts, base_axes = platform.actuation.lower_joints(platform, q)
-    if starts is not platform.base_anchors:  # a moving lower joint: the segment from there
-        legs_world = ends - starts
+    starts, ends, legs_world, base_axes = leg_segments(platform, legs_world, q)
     u = legs_world / jnp.sqrt(jnp.sum(legs_world**2, axis=-1, keepdims=True))
     base = _angle_between(u, base_axes)
     top = _angle_between(-u, platform.platform_joint_axes @ R_world_platform.T)

@@ -21,6 +21,7 @@ from jax import Array
 from jaxtyping import ArrayLike
 
 from ..kinematics._kinematics import leg_vectors_pose
+from ..poses._motion import pose_at
 from ..poses._rotations import so3_exp
 
 
@@ -77,9 +78,7 @@ def legs_wrench(platform, motion, legs: Legs, gravity) -> Array:
     legs = per_leg(legs, dtype)
 
     def geometry_at(t):  # second-order motion of the platform about this instant
-        p = motion.position + motion.velocity * t + 0.5 * motion.acceleration * t**2
-        rot = R @ so3_exp(motion.omega_body * t + 0.5 * motion.epsilon_body * t**2)
-        return leg_geometry(platform, p, rot)
+        return leg_geometry(platform, *pose_at(motion, t))
 
     def rates(t):
         return jax.jvp(geometry_at, (t,), (jnp.ones_like(t),))

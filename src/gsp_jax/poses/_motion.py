@@ -12,7 +12,7 @@ import jax.numpy as jnp
 from jax import Array
 from jaxtyping import ArrayLike, Float
 
-from ._rotations import euler_rate_matrix, rotation_matrix
+from ._rotations import euler_rate_matrix, rotation_matrix, so3_exp
 
 
 class RigidMotion(NamedTuple):
@@ -33,6 +33,15 @@ class RigidMotion(NamedTuple):
     acceleration: Array
     omega_body: Array
     epsilon_body: Array
+
+
+def pose_at(motion: RigidMotion, t) -> tuple[Array, Array]:
+    """``(p, R)`` of the motion's second-order expansion about this instant, at time ``t``:
+    ``p + v t + a t²/2`` and ``R exp(ω t + ε t²/2)`` (body frame), exact in its first and
+    second derivatives at ``t = 0``: what nested jvp of a pose-dependent quantity needs."""
+    p = motion.position + motion.velocity * t + 0.5 * motion.acceleration * t**2
+    R = motion.rotation @ so3_exp(motion.omega_body * t + 0.5 * motion.epsilon_body * t**2)
+    return p, R
 
 
 def motion_from_euler(rho, rho_dot, rho_ddot) -> RigidMotion:

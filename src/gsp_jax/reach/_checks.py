@@ -99,8 +99,7 @@ def pose_check_margins(platform: Platform, p_world, R_world_platform, threshold,
     singular = bound - jnp.log(homogenised_condition(J, characteristic_length(platform)))
     if actuation.serial_singularities:
         dpsi_dq = actuation.psi_q_derivative(platform, q, legs)
-        lever = actuation.coordinate_lever(platform)
-        authority = jnp.min(jnp.abs(dpsi_dq) / (jnp.linalg.norm(J[:, :3], axis=-1) * lever))
+        authority = jnp.min(actuation.authority(platform, dpsi_dq, J))
         singular = jnp.minimum(singular, bound + jnp.log(authority))
     return jnp.stack([stroke, reach, jnp.minimum(*joints), clear, singular])
 
@@ -120,6 +119,27 @@ def padded(flat: Array) -> tuple[Array, int]:
     n = flat.shape[0]
     size = bucket_size(n, smallest=1)
     return jnp.concatenate([flat, jnp.broadcast_to(flat[:1], (size - n, flat.shape[1]))]), n
+
+
+def reachable_stretch(ok, limit: Array, samples: int, steps: int):
+    """The edge of the reachable stretch from ``t = 0`` along a path: ``ok(t)`` (bool) scanned
+    at ``samples`` points of ``[0, limit]``, then ``steps`` bisections between the last
+    reachable sample before the first failing one and that one. Returns ``(lo, hi, oks)``:
+    ``lo`` reachable, ``hi`` not (both ``limit``'s sample where every sample passes), and the
+    scan's verdicts ``(samples,)``."""
+    ts = jnp.linspace(0.0, 1.0, samples, dtype=limit.dtype) * limit
+    oks = jax.vmap(ok)(ts)
+    first_bad = jnp.argmin(oks)  # 0 where t = 0 fails; the first sample where all pass
+    lo, hi = ts[jnp.maximum(first_bad - 1, 0)], ts[first_bad]
+
+    def bisect(_, bounds):
+        a, b = bounds
+        mid = 0.5 * (a + b)
+        good = ok(mid)
+        return jnp.where(good, mid, a), jnp.where(good, b, mid)
+
+    lo, hi = jax.lax.fori_loop(0, steps, bisect, (lo, hi))
+    return lo, hi, oks
 
 
 def check_margin(margin) -> float:

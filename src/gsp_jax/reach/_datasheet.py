@@ -23,7 +23,7 @@ from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION, characteristic_len
 from ..platform._platform import Platform
 from ..poses._parametrisations import rotation_from_coordinates
 from ..poses._rotations import so3_exp
-from ._checks import CHECKS, check_margin, pose_check_margins, reachable
+from ._checks import CHECKS, check_margin, pose_check_margins, reachable, reachable_stretch
 from ._home import home_pose
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -115,19 +115,11 @@ def _search(platform, path, directions, bound, threshold, margin):
         return jnp.all(m >= 0), jnp.argmin(m)
 
     def one(direction, limit):
-        ts = jnp.linspace(0.0, 1.0, SCAN, dtype=limit.dtype) * limit
-        oks, _ = jax.vmap(lambda t: ok_and_worst(direction, t))(ts)
+        def ok(t):
+            return ok_and_worst(direction, t)[0]
+
+        lo, hi, oks = reachable_stretch(ok, limit, SCAN, BISECT)
         all_ok = jnp.all(oks)
-        first_bad = jnp.argmin(oks)
-        lo, hi = ts[jnp.maximum(first_bad - 1, 0)], ts[first_bad]
-
-        def bisect(_, bounds):
-            a, b = bounds
-            mid = 0.5 * (a + b)
-            good = ok_and_worst(direction, mid)[0]
-            return jnp.where(good, mid, a), jnp.where(good, b, mid)
-
-        lo, hi = jax.lax.fori_loop(0, BISECT, bisect, (lo, hi))
         binding = ok_and_worst(direction, hi)[1]
         return jnp.where(all_ok, limit, lo), jnp.where(all_ok, -1, binding)
 

@@ -30,7 +30,7 @@ from ..poses._parametrisations import (
     rotation_from_coordinates,
 )
 from ..poses._rotations import so3_exp
-from ._checks import CHECKS, check_margin, padded, pose_check_margins
+from ._checks import CHECKS, check_margin, padded, pose_check_margins, reachable_stretch
 from ._home import home_pose
 
 #: Status codes of `NearestPoses.status`.
@@ -84,20 +84,9 @@ def _nearest_one(platform, target, home, threshold, margin, parametrisation):
     def ok(t, floor=inside):
         return jnp.all(margins_at(t) >= floor)
 
-    ts = jnp.linspace(0.0, 1.0, SCAN_SAMPLES, dtype=target.dtype)
-    oks = jax.vmap(ok)(ts)
-    first_bad = jnp.argmin(oks)  # 0 where home fails; any where all pass (unused then)
-    low = ts[jnp.maximum(first_bad - 1, 0)]
-    high = ts[first_bad]
-
-    def bisect(_, bounds):
-        lo, hi = bounds
-        mid = 0.5 * (lo + hi)
-        good = ok(mid)
-        return jnp.where(good, mid, lo), jnp.where(good, hi, mid)
-
-    low, high = jax.lax.fori_loop(0, BISECTIONS, bisect, (low, high))
-    target_ok, home_ok = ok(jnp.ones((), target.dtype), 0.0), oks[0]
+    one = jnp.ones((), target.dtype)
+    low, high, oks = reachable_stretch(ok, one, SCAN_SAMPLES, BISECTIONS)
+    target_ok, home_ok = ok(one, 0.0), oks[0]
     status = jnp.where(target_ok, 0, jnp.where(home_ok, 1, 2))
     fraction = jnp.where(target_ok, 1.0, jnp.where(home_ok, low, 0.0))
     R = R_h @ so3_exp(fraction * turn)
