@@ -68,7 +68,7 @@ def test_machine_file_round_trip(tmp_path):
             np.testing.assert_array_equal(a, np.asarray(b, float))
     bare = tmp_path / "bare.json"
     bare.write_text(json.dumps(gsp_jax.platform_to_dict(machine.platform)))
-    assert gsp_jax.load_machine(bare)[1:] == (None,) * 5  # no sections, uncalibrated, no servo
+    assert gsp_jax.load_machine(bare)[1:] == (None,) * 6  # no sections, calibration, servo, ratings
 
 
 def test_forces_with_legs_friction_and_drive(files, capsys):  # noqa: F811

@@ -50,7 +50,7 @@ def test_clamped_to_the_stroke_edge_found_by_lengths_alone(prismatic):
     commands = home + np.array(
         [[0.0, 0.0, 0.05, 0, 0, 0], [0.15, 0.0, 0.0, 0, 0, 0], [0.06, -0.08, -0.04, 0, 0, 0]]
     )
-    result = gsp_jax.nearest_reachable(prismatic, commands)
+    result = gsp_jax.nearest_reachable(prismatic, commands, refine=0)  # the path's edge alone
     assert list(result.status_names) == ["clamped"] * 3
     assert list(result.limited_by_names) == ["stroke"] * 3
     for command, fraction, pose in zip(commands, result.fraction, result.poses, strict=True):
@@ -122,6 +122,61 @@ def test_rotary_commands_are_clamped_inside_every_check():
         np.asarray(result.poses)[~clamped], np.asarray(commands)[~clamped]
     )
     assert jnp.asarray(result.poses).dtype == jnp.float64
+    distance, path = np.asarray(result.distance), np.asarray(result.path_distance)
+    assert np.all(distance <= path) and np.mean(distance[clamped] < 0.99 * path[clamped]) > 0.5
+
+
+def test_nearest_pose_against_slsqp_on_the_lengths(prismatic):
+    """Commands past the stroke in position and orientation together: the slide along the edge
+    ends where SciPy's SLSQP, minimising the metric under the twelve stroke constraints of the
+    NumPy leg lengths (started from the command, home and a third of the way), does, to 1e-6
+    of the distance and 5 nm, and nearer than the path's edge."""
+    from scipy.optimize import minimize
+
+    home = gsp_jax.home_pose(prismatic)
+    ell = float(gsp_jax.characteristic_length(prismatic))
+    offsets = np.array([[0.04, 0.0, 0.0, 0.0, 0.25, 0.0], [0.0, 0.05, 0.03, 0.2, 0.0, 0.3]])
+    commands = np.concatenate([home + offsets, [home]])  # three poses: the shared program
+    result = gsp_jax.nearest_reachable(prismatic, commands)
+    assert list(result.status_names) == ["clamped", "clamped", "ok"]
+    for k in range(2):
+        p_c, R_c = commands[k, :3], _rotation(commands[k, 3:])
+
+        def margins(y, p_c=p_c, R_c=R_c):
+            lengths = _lengths(prismatic, p_c + y[:3], _rotvec(y[3:] / ell) @ R_c)
+            return np.concatenate([lengths - 0.17, 0.23 - lengths])
+
+        def chart(pose, p_c=p_c, R_c=R_c):
+            turn = _rotation(pose[3:]) @ R_c.T
+            angle = np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1))
+            axis = np.array(
+                [turn[2, 1] - turn[1, 2], turn[0, 2] - turn[2, 0], turn[1, 0] - turn[0, 1]]
+            )
+            w = axis * angle / (2 * np.sin(angle)) if angle > 1e-12 else np.zeros(3)
+            return np.concatenate([pose[:3] - p_c, ell * w])
+
+        starts = [np.zeros(6), chart(home), chart(home + 0.3 * offsets[k])]
+        best = min(
+            np.linalg.norm(fit.x)
+            for fit in (
+                minimize(
+                    lambda y: y @ y,
+                    start,
+                    jac=lambda y: 2 * y,
+                    constraints=[{"type": "ineq", "fun": margins}],
+                    method="SLSQP",
+                    options={"maxiter": 500, "ftol": 1e-16},
+                )
+                for start in starts
+            )
+            if fit.success and np.all(margins(fit.x) >= -1e-10)
+        )
+        got = chart(np.asarray(result.poses[k]))
+        assert np.all(margins(got) >= 0)
+        # the library's pose lies inside the edge by twice the √eps floor (2e-9 m here)
+        np.testing.assert_allclose(np.linalg.norm(got), best, rtol=1e-6, atol=5e-9)
+        np.testing.assert_allclose(float(result.distance[k]), best, rtol=1e-6, atol=5e-9)
+        assert float(result.distance[k]) < 0.95 * float(result.path_distance[k])
 
 
 def test_clamp_command_keeps_the_input_columns(tmp_path, capsys):
@@ -189,14 +244,139 @@ def test_datasheet_travel_against_lengths_alone(prismatic, tmp_path, capsys):
     assert sheet.volume > 0 and np.all(sheet.max_tilt > 0)
 
     path = tmp_path / "desktop.json"
-    gsp_jax.write_platform_json(path, prismatic)
+    path.write_text(json.dumps(gsp_jax.platform_to_dict(prismatic) | RATED))
     out, plot = tmp_path / "sheet.json", tmp_path / "sheet.png"
     args = ["datasheet", "--platform", str(path), "--json", str(out), "--plot", str(plot)]
     assert cli.main(args) == 0
     assert "Datasheet" in capsys.readouterr().out
     data = json.loads(out.read_text())
-    assert set(data) == {"home", "pivot", "travel", "tilt", "workspace"}
+    rated = {"load", "stiffness", "resolution", "speed"}
+    assert set(data) == {"home", "pivot", "travel", "tilt", "workspace", "unjudged"} | rated
+    assert data["unjudged"] == ["joint", "clearance"]
     assert set(data["travel"]) == {"x", "y", "z", "roll", "pitch", "yaw"}
     assert data["travel"]["x"]["limited_by"] == ["stroke", "stroke"]
     np.testing.assert_allclose(data["travel"]["x"]["range"], sheet.travel[0], rtol=1e-12)
     assert plot.stat().st_size > 10_000
+
+
+RATED = {"force_limit": 50.0, "speed_limit": 0.02, "leg_stiffness": 2e6, "encoder_resolution": 1e-6}
+
+
+@pytest.fixture(scope="module")
+def rated(prismatic, tmp_path_factory):
+    """The desktop positioner's file with every actuator rating, read back, and its datasheet."""
+    import json
+
+    path = tmp_path_factory.mktemp("rated") / "rated.json"
+    path.write_text(json.dumps(gsp_jax.platform_to_dict(prismatic) | RATED))
+    machine = gsp_jax.load_machine(path)
+    return machine, gsp_jax.datasheet(machine.platform, ratings=machine.ratings)
+
+
+def test_ratings_are_read_checked_and_written_back(rated, tmp_path):
+    """The file's keys become six values each, written back as they came; the other kind's
+    key and a bad value are refused by name; a servo's and a drive's motor rate the cranks and
+    the legs where no key does."""
+    import json
+
+    machine, _ = rated
+    np.testing.assert_array_equal(machine.ratings.force_limit, np.full(6, 50.0))
+    assert machine.ratings.sources["stiffness"] == "leg_stiffness"
+    assert gsp_jax.machine_to_dict(machine)["encoder_resolution"] == [1e-6] * 6
+    base = gsp_jax.platform_to_dict(machine.platform)
+    for extra, message in [
+        ({"torque_limit": 1.0}, "torque_limit: a rotary leg's rating on a prismatic platform"),
+        ({"speed_limit": -1.0}, "speed_limit: expected a number or six, all > 0"),
+        ({"force_limit": [1.0, 2.0]}, "force_limit: expected a number or six"),
+    ]:
+        path = tmp_path / "bad.json"
+        path.write_text(json.dumps(base | extra))
+        with pytest.raises(ValueError, match=message):
+            gsp_jax.load_machine(path)
+    servo = gsp_jax.Servo(stall_torque=0.98, no_load_speed=8.7, gear_ratio=2.0, efficiency=0.8)
+    cranks = gsp_jax.actuator_ratings("rotary", {"torque_limit": np.array(1.2)}, servo=servo)
+    np.testing.assert_allclose(cranks.force_limit, 1.2)  # the key wins over the servo
+    np.testing.assert_allclose(cranks.speed_limit, 8.7 / 2.0)
+    assert cranks.sources == {"force_limit": "torque_limit", "speed_limit": "servo"}
+    drive = gsp_jax.BallScrewDrive(0.005, 0.9, 1e-5, 1e-6, 0.05, 1.0, peak_torque=0.3)
+    legs = gsp_jax.actuator_ratings("prismatic", {}, drive=drive)
+    np.testing.assert_allclose(legs.force_limit, 2 * np.pi * 0.9 * 0.3 / 0.005)
+    assert legs.speed_limit is None and legs.stiffness is None
+
+
+def test_load_capacity_against_forces_by_brute_force(rated):
+    """The largest force at the pivot every actuator carries within 50 N, by bisection on the
+    library's force solve over 2,000 directions: none below the datasheet's worst case, the
+    least within 0.5 % of it, and its worst direction's (and straight down's) to 1e-8."""
+    machine, sheet = rated
+    load = sheet.load
+    home = sheet.home
+    directions = _sphere(2000)
+    directions = np.concatenate([directions, [load.worst_direction, [0.0, 0.0, -1.0]]])
+
+    def carries(f):
+        Q = gsp_jax.actuator_forces_batch(
+            machine.platform,
+            np.tile(home, (len(f), 1)),
+            np.zeros((len(f), 6)),
+            np.zeros((len(f), 6)),
+            external_wrench=np.concatenate([f[:, None] * directions, np.zeros((len(f), 3))], -1),
+        )
+        return np.all(np.abs(np.asarray(Q)) <= 50.0, axis=-1)
+
+    lo, hi = np.zeros(len(directions)), np.full(len(directions), 20 * load.vertical)
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        ok = carries(mid)
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+    assert lo[:-2].min() >= load.worst * (1 - 1e-8)
+    assert lo[:-2].min() <= load.worst * 1.005
+    np.testing.assert_allclose(lo[-2:], [load.worst, load.vertical], rtol=1e-8)
+    assert load.travel_worst <= load.worst and not load.own_weight_limited
+    assert 0 < load.worst < load.vertical
+
+
+def _sphere(n):
+    """``n`` unit vectors spread over the sphere (a Fibonacci lattice)."""
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    azimuth = np.pi * (1 + 5**0.5) * k
+    r = np.sqrt(1 - z**2)
+    return np.stack([r * np.cos(azimuth), r * np.sin(azimuth), z], -1)
+
+
+def test_stiffness_speed_and_resolution_against_independent_routes(rated):
+    """Stiffness against the Cartesian compliance (world frame, about P: the default pivot);
+    speed and the encoders' step against leg-length rates by central differences of the NumPy
+    lengths along each axis; the pose uncertainty against the tolerance analysis's worst case
+    for the encoders alone (half a step each, anchors exact)."""
+    machine, sheet = rated
+    home = sheet.home
+    compliance = gsp_jax.cartesian_compliance(machine.platform, home, 2e6, frame="world")
+    np.testing.assert_allclose(sheet.stiffness, 1 / np.diag(np.asarray(compliance)), rtol=1e-9)
+    R = _rotation(home[3:])
+    h = 1e-6
+
+    def lengths(t):
+        turn = _rotvec(t[3:])
+        return _lengths(machine.platform, home[:3] + t[:3], turn @ R)
+
+    rates = np.stack(
+        [(lengths(h * e) - lengths(-h * e)) / (2 * h) for e in np.eye(6)], -1
+    )  # (legs, axes)
+    np.testing.assert_allclose(sheet.speed, np.min(0.02 / np.abs(rates), 0), rtol=1e-7)
+    np.testing.assert_allclose(sheet.resolution, np.min(1e-6 / np.abs(rates), 0), rtol=1e-7)
+    S = np.asarray(gsp_jax.pose_sensitivity(machine.platform, home))
+    np.testing.assert_allclose(sheet.uncertainty, np.abs(S[:, 36:]).sum(1) * 0.5e-6, rtol=1e-9)
+    data = sheet.to_dict()
+    assert data["stiffness"]["units"]["roll"] == "N m/rad"
+    assert set(data["resolution"]) == {"step", "uncertainty"}
+
+
+def _rotvec(w):
+    angle = np.linalg.norm(w)
+    if angle == 0:
+        return np.eye(3)
+    k = w / angle
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K

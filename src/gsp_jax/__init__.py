@@ -3,8 +3,10 @@
 from importlib.metadata import PackageNotFoundError, version
 
 from .actuation import Actuation as Actuation
+from .actuation import ActuatorRatings as ActuatorRatings
 from .actuation import Prismatic as Prismatic
 from .actuation import Rotary as Rotary
+from .actuation import actuator_ratings as actuator_ratings
 from .calibration import OBSERVABILITY_INDICES as OBSERVABILITY_INDICES
 from .calibration import RANK_RTOL as RANK_RTOL
 from .calibration import SUSPECT_SIGMA as SUSPECT_SIGMA
@@ -141,6 +143,7 @@ from .reach import AXES as AXES
 from .reach import CHECKS as CHECKS
 from .reach import STATUSES as STATUSES
 from .reach import Datasheet as Datasheet
+from .reach import LoadCapacity as LoadCapacity
 from .reach import NearestPoses as NearestPoses
 from .reach import Reachability as Reachability
 from .reach import datasheet as datasheet

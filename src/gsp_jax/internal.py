@@ -57,5 +57,6 @@ from .platform._platform import SHAPES as SHAPES
 from .plotting._style import condition_scale as condition_scale
 from .plotting._style import envelope as envelope
 from .plotting._style import force_scale as force_scale
+from .reach._nearest import REFINE_STEPS as REFINE_STEPS
 from .sweeps._workspace_goal import log_good_fraction as log_good_fraction
 from .trajectories import _csv as trajectory_reading

@@ -1,6 +1,7 @@
 """``gsp-jax datasheet``: what the machine can do, from its geometry — travel per axis from
 home with the check binding each end, the largest tilt in every direction and the
-translational workspace's volume — printed, and with ``--json``/``--plot`` written; `add_parser`
+translational workspace's volume — and from its actuators' ratings (load, stiffness,
+resolution, speed), printed, and with ``--json``/``--plot`` written; `add_parser`
 adds the command, `run` executes it."""
 
 import json
@@ -27,7 +28,10 @@ def add_parser(subparsers) -> None:
         "through the pivot (roll, pitch, yaw), each alone, with the check that binds each end "
         "(stroke or crank limits, a rod's reach, joints, clearance, singularity); the largest "
         "tilt in every direction; the translational workspace's volume at home orientation. "
-        "Load, stiffness, resolution and speed are not given (no limits for them are read).",
+        "Where the platform file rates its actuators (force_limit or torque_limit, "
+        "speed_limit, leg_stiffness or crank_stiffness, encoder_resolution; or a drive's "
+        "peak_torque and max_speed, a servo's stall torque and no-load speed), also the load "
+        "capacity at the pivot, the stiffness, resolution and speed per axis.",
     )
     sheet.add_argument("--platform", required=True, help="platform file (.json or .toml)")
     sheet.add_argument(
@@ -62,7 +66,13 @@ def run(args) -> int:
             check_output(option, path, input_files(args), plot=option == "--plot")
     machine, _ = load_command_machine(args, uses=())
     sheet = read_inputs(
-        datasheet, machine.platform, home=args.home, pivot=args.pivot, margin=args.margin
+        datasheet,
+        machine.platform,
+        home=args.home,
+        pivot=args.pivot,
+        margin=args.margin,
+        ratings=machine.ratings,
+        legs=machine.legs,
     )
     print(sheet.summary())
     if args.json:

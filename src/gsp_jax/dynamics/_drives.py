@@ -27,6 +27,9 @@ class BallScrewDrive(NamedTuple):
         motor_inertia, screw_inertia: kg m², about the screw axis.
         torque_constant: N m/A (= V s/rad).
         resistance: winding resistance, Ω.
+        peak_torque: optional, the most torque the motor gives, N m (the datasheet's load
+            capacity: see `gsp_jax.ActuatorRatings`).
+        max_speed: optional, the motor's top speed, rad/s (the datasheet's speed).
     """
 
     lead: ArrayLike
@@ -35,6 +38,8 @@ class BallScrewDrive(NamedTuple):
     screw_inertia: ArrayLike
     torque_constant: ArrayLike
     resistance: ArrayLike
+    peak_torque: ArrayLike | None = None
+    max_speed: ArrayLike | None = None
 
 
 class DriveRequirements(NamedTuple):
@@ -56,7 +61,8 @@ class DriveRequirements(NamedTuple):
 
 
 def check_drive(drive: BallScrewDrive) -> None:
-    """Concrete values only: finite scalars or (6,), inertias >= 0, the rest > 0, η <= 1."""
+    """Concrete values only: finite scalars or (6,), inertias >= 0, the rest > 0 (the optional
+    ``peak_torque`` and ``max_speed`` where given), η <= 1."""
     check_motor_fields(drive)
 
 
@@ -66,7 +72,7 @@ def check_motor_fields(record) -> None:
     ``ValueError`` naming the class and the field."""
     kind = type(record).__name__
     for name, value in record._asdict().items():
-        if isinstance(value, jax.core.Tracer):
+        if value is None or isinstance(value, jax.core.Tracer):
             continue
         arr = np.asarray(value, dtype=float)
         if arr.shape not in ((), (6,)) or not np.all(np.isfinite(arr)):

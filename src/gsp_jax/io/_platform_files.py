@@ -9,12 +9,17 @@ optionally, ``mass`` (kg), ``inertia`` (3x3, kg m², about the centre of mass, p
 machine needs to be built, see [`layout_check`][gsp_jax.layout_check].
 It may also hold the sections ``legs`` ([`Legs`][gsp_jax.Legs] fields), ``friction``
 ([`JointFriction`][gsp_jax.JointFriction] fields) and ``drive``
-([`BallScrewDrive`][gsp_jax.BallScrewDrive] fields, all required), each an object (a TOML table) of
+([`BallScrewDrive`][gsp_jax.BallScrewDrive] fields, all required but ``peak_torque`` and
+``max_speed``), each an object (a TOML table) of
 numbers or six numbers per field, SI units. A section can also stand alone in its own file, one
 object of its fields. A ``calibration`` section ([`CalibrationSection`][gsp_jax.CalibrationSection],
 written by ``gsp-jax calibrate``) holds the leg encoders' offsets, which the platform takes as
-``Platform.leg_offsets``, and how well they and the anchors are known. Numbers must be numbers: a
-boolean (``true`` would read as 1), a string or a null is refused, naming the file and the key."""
+``Platform.leg_offsets``, and how well they and the anchors are known. The actuators' ratings
+(``force_limit`` or, for cranks, ``torque_limit``; ``speed_limit``; ``leg_stiffness`` or
+``crank_stiffness``; ``encoder_resolution``: a number or six, > 0, the actuation's units) become
+``Machine.ratings`` ([`ActuatorRatings`][gsp_jax.ActuatorRatings]), what the datasheet rates.
+Numbers must be numbers: a boolean (``true`` would read as 1), a string or a null is refused,
+naming the file and the key."""
 
 import json
 import tomllib
@@ -24,6 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..actuation._ratings import RATING_KEYS, ActuatorRatings, actuator_ratings, ratings_to_keys
 from ..actuation._rotary import Rotary
 from ..dynamics._drives import BallScrewDrive, check_drive
 from ..dynamics._servo import Servo, check_servo
@@ -117,6 +123,7 @@ class Machine(NamedTuple):
     drive: BallScrewDrive | None = None
     calibration: CalibrationSection | None = None
     servo: Servo | None = None
+    ratings: ActuatorRatings | None = None
 
 
 def _read_object(path: Path) -> dict:
@@ -250,10 +257,13 @@ def load_machine(path) -> Machine:
     path = Path(path)
     data = _read_object(path)
     actuation = _actuation(path, data)
+    kind = "prismatic" if actuation is None else "rotary"
+    rating_keys = _rating_keys(path, data, kind)
     sections = {name: _section(path, name, data.pop(name)) for name in SECTIONS if name in data}
     if "calibration" in data:
         sections["calibration"] = _calibration(path, data.pop("calibration"))
-    allowed = (*FILE_FIELDS, *SECTIONS, "calibration", "actuation", *ROTARY_KEYS)
+    ratings = actuator_ratings(kind, rating_keys, sections.get("drive"), sections.get("servo"))
+    allowed = (*FILE_FIELDS, *SECTIONS, "calibration", "actuation", *ROTARY_KEYS, *RATINGS)
     unknown = sorted(set(data) - set(FILE_FIELDS) - set(ROTARY_KEYS))
     if unknown:
         raise ValueError(
@@ -275,7 +285,35 @@ def load_machine(path) -> Machine:
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
     _suspect_millimetres(path, sizes)
-    return Machine(platform, **sections)
+    return Machine(platform, **sections, ratings=ratings)
+
+
+#: Every rating key of either kind (`RATING_KEYS`).
+RATINGS = tuple(dict.fromkeys(k for keys in RATING_KEYS.values() for k in keys))
+
+
+def _rating_keys(path: Path, data: dict, kind: str) -> dict:
+    """Pop the actuators' rating keys (`gsp_jax.ActuatorRatings`) from ``data``, each a
+    number or six, finite and > 0; ``ValueError`` naming the key for the other kind's key
+    (a force limit on cranks) or a bad value."""
+    other = "rotary" if kind == "prismatic" else "prismatic"
+    for key in RATING_KEYS[other]:
+        if key in data and key not in RATING_KEYS[kind]:
+            twin = RATING_KEYS[kind][RATING_KEYS[other].index(key)]
+            raise ValueError(
+                f"{path}: {key}: a {other} leg's rating on a {kind} platform (use {twin})"
+            )
+    values = {}
+    for key in RATING_KEYS[kind]:
+        if key not in data:
+            continue
+        arr = _numeric(path, key, data.pop(key), "not a number")
+        if arr.shape not in ((), (6,)) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+            raise ValueError(
+                f"{path}: {key}: expected a number or six, all > 0, got {arr.tolist()}"
+            )
+        values[key] = arr
+    return values
 
 
 def _actuation(path: Path, data: dict) -> Rotary | None:
@@ -372,7 +410,11 @@ def machine_to_dict(machine: Machine) -> dict:
     for name in SECTIONS:
         section = getattr(machine, name)
         if section is not None:
-            data[name] = {k: np.asarray(v, float).tolist() for k, v in section._asdict().items()}
+            data[name] = {
+                k: np.asarray(v, float).tolist()
+                for k, v in section._asdict().items()
+                if v is not None
+            }
     if machine.calibration is not None:
         record = {k: v for k, v in machine.calibration._asdict().items() if v is not None}
         record = {
@@ -382,7 +424,8 @@ def machine_to_dict(machine: Machine) -> dict:
         data["calibration"] = record | {
             "leg_offsets": np.asarray(machine.platform.leg_offsets).tolist()
         }
-    return data
+    kind = "rotary" if machine.platform.actuation.name == "rotary" else "prismatic"
+    return data | ratings_to_keys(kind, machine.ratings)
 
 
 def write_platform_json(path, platform: Platform | Machine) -> Path:

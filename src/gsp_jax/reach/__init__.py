@@ -1,6 +1,8 @@
 """What a machine reaches: each check by name, the home pose, the nearest reachable pose and
-the datasheet (travel, tilt, workspace volume)."""
+the datasheet (travel, tilt, workspace volume, and where rated load, stiffness, resolution
+and speed)."""
 
+from ._capability import LoadCapacity as LoadCapacity
 from ._checks import CHECKS as CHECKS
 from ._checks import Reachability as Reachability
 from ._checks import reachable as reachable

@@ -72,15 +72,22 @@ class Reachability(NamedTuple):
 
 def pose_check_margins(platform: Platform, p_world, R_world_platform, threshold, margin) -> Array:
     """The five margins of one pose ``(p_world, R_world_platform)``, ``(5,)``."""
+    items = pose_check_items(platform, p_world, R_world_platform, threshold, margin)
+    return jnp.stack([jnp.min(item) for item in items])
+
+
+def pose_check_items(platform: Platform, p_world, R_world_platform, threshold, margin):
+    """Each check's margins item by item (per leg, per joint, per pair of rods; a check's
+    margin is its least), one 1-d array per check in the order of `CHECKS`."""
     actuation = platform.actuation
     legs = leg_vectors_pose(platform, p_world, R_world_platform)
     q = actuation.coordinates(platform, legs)
     low, high = actuator_limits(platform)
     readings = leg_readings(platform, q)
     span = high - low
-    stroke = jnp.min(jnp.minimum((readings - low) / span, (high - readings) / span)) - margin
+    stroke = jnp.concatenate([(readings - low) / span, (high - readings) / span]) - margin
     reach = actuation.reach_margin(platform, legs)
-    reach = jnp.ones((), legs.dtype) if reach is None else jnp.min(reach) - margin
+    reach = jnp.ones((1,), legs.dtype) if reach is None else jnp.ravel(reach) - margin
     angles = pose_buildability(platform, p_world, R_world_platform, q)
     joints = []
     for angle, limit in [
@@ -89,19 +96,20 @@ def pose_check_margins(platform: Platform, p_world, R_world_platform, threshold,
     ]:
         edge, judged = jnp.cos(limit), limit < jnp.pi
         share = (jnp.cos(angle) - edge) / jnp.where(judged, 1 - edge, 1)
-        joints.append(jnp.min(jnp.where(judged, share - margin, 1.0)))
+        joints.append(jnp.ravel(jnp.where(judged, share - margin, 1.0)))
     diameter_sq = platform.leg_diameter**2
     judged = diameter_sq > 0
     clear = angles.leg_clearance**2 / jnp.where(judged, diameter_sq, 1) - 1 - margin
-    clear = jnp.where(judged, clear, 1.0)
+    clear = jnp.ravel(jnp.where(judged, clear, 1.0))
     J = twist_jacobian_pose(platform, p_world, R_world_platform, q)
     bound = jnp.log(threshold * (1 - margin))
     singular = bound - jnp.log(homogenised_condition(J, characteristic_length(platform)))
+    singular = singular[None]
     if actuation.serial_singularities:
         dpsi_dq = actuation.psi_q_derivative(platform, q, legs)
         authority = jnp.min(actuation.authority(platform, dpsi_dq, J))
-        singular = jnp.minimum(singular, bound + jnp.log(authority))
-    return jnp.stack([stroke, reach, jnp.minimum(*joints), clear, singular])
+        singular = jnp.concatenate([singular, (bound + jnp.log(authority))[None]])
+    return stroke, reach, jnp.concatenate(joints), clear, singular
 
 
 @partial(jax.jit, static_argnames="parametrisation")

@@ -9,7 +9,10 @@ each end with the check that binds it (`CHECKS`, or ``"bound"`` where none did w
 search bound). The first failing sample ends the travel (the reachable stretch from home).
 Tilt: the same about horizontal axes through the pivot in 72 directions. Volume: the
 reachable share of a 21³ grid of positions at home orientation, over the single-axis travel
-box grown by half each way, times its volume.
+box grown by half each way, times its volume. With the actuators' ratings
+(`gsp_jax.ActuatorRatings`), also the load capacity, stiffness, resolution and speed per axis
+(their formulas: [`LoadCapacity`][gsp_jax.LoadCapacity] and the datasheet page); without, none
+of them: no figure is made up.
 """
 
 from typing import NamedTuple
@@ -19,10 +22,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._checks import check_array
+from ..actuation._ratings import ActuatorRatings
+from ..forces._loads import STANDARD_GRAVITY
 from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION, characteristic_length
 from ..platform._platform import Platform
 from ..poses._parametrisations import rotation_from_coordinates
 from ..poses._rotations import so3_exp
+from ._capability import LoadCapacity, axis_jacobian, per_axis, pose_load, travel_offsets
 from ._checks import CHECKS, check_margin, pose_check_margins, reachable, reachable_stretch
 from ._home import home_pose
 
@@ -42,6 +48,16 @@ class Datasheet(NamedTuple):
         max_tilt: the largest tilt about each, rad ``(72,)``; ``tilt_limited_by`` its check.
         volume: of the translational workspace at home orientation, m³.
         extent: its reachable positions' ``(min, max)`` per axis relative to home, m ``(3, 2)``.
+        unjudged: the checks the platform gives no limits for (``joint``, ``clearance``):
+            they pass everywhere, so the travel says nothing about them.
+        ratings: the actuators' [`ActuatorRatings`][gsp_jax.ActuatorRatings] used, or None.
+        load: [`LoadCapacity`][gsp_jax.LoadCapacity] where a force (torque) limit is
+            rated, else None.
+        stiffness: per axis ``(6,)``, N/m and N m/rad, where the actuators' stiffness is rated.
+        resolution: per axis ``(6,)``, the smallest step an encoder sees, m and rad, and
+            ``uncertainty`` the pose's worst error with every reading within half a step,
+            where the encoder step is rated.
+        speed: per axis ``(6,)``, m/s and rad/s, where a speed limit is rated.
     """
 
     home: np.ndarray
@@ -53,11 +69,20 @@ class Datasheet(NamedTuple):
     tilt_limited_by: np.ndarray
     volume: float
     extent: np.ndarray
+    unjudged: tuple = ()
+    ratings: ActuatorRatings | None = None
+    load: LoadCapacity | None = None
+    stiffness: np.ndarray | None = None
+    resolution: np.ndarray | None = None
+    uncertainty: np.ndarray | None = None
+    speed: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         """The JSON form: ``home``, ``pivot``, ``travel`` (per axis ``range`` and
-        ``limited_by``), ``tilt``, ``workspace``; no key for what the geometry cannot give."""
-        return {
+        ``limited_by``), ``tilt``, ``workspace``, ``unjudged``, and ``load``, ``stiffness``,
+        ``resolution``, ``speed`` where rated (no key where not: never a made-up number).
+        Per-axis figures are objects keyed by `AXES` with their ``units``."""
+        data = {
             "home": self.home.tolist(),
             "pivot": self.pivot.tolist(),
             "travel": {
@@ -70,7 +95,39 @@ class Datasheet(NamedTuple):
                 "limited_by": list(self.tilt_limited_by),
             },
             "workspace": {"volume": self.volume, "extent": self.extent.tolist()},
+            "unjudged": list(self.unjudged),
         }
+        for key, values, units in [
+            ("stiffness", self.stiffness, ("N/m", "N m/rad")),
+            ("speed", self.speed, ("m/s", "rad/s")),
+        ]:
+            if values is not None:
+                data[key] = _per_axis(values, units)
+        if self.resolution is not None:
+            data["resolution"] = {
+                "step": _per_axis(self.resolution, ("m", "rad")),
+                "uncertainty": _per_axis(self.uncertainty, ("m", "rad")),
+            }
+        if self.load is not None:
+            load = self.load
+            data["load"] = {
+                "unit": "N",
+                "point": "pivot",
+                "home": {
+                    "worst": load.worst,
+                    "direction": load.worst_direction.tolist(),
+                    "vertical": load.vertical,
+                    "vertical_payload_kg": load.vertical / STANDARD_GRAVITY,
+                },
+                "travel_worst": {
+                    "force": load.travel_worst,
+                    "direction": load.travel_direction.tolist(),
+                    "axis": load.travel_axis,
+                    "offset": load.travel_offset,
+                },
+                "own_weight_limited": load.own_weight_limited,
+            }
+        return data
 
     def summary(self) -> str:
         """A few lines for a person: travel in mm and degrees, the least tilt, the volume."""
@@ -89,11 +146,50 @@ class Datasheet(NamedTuple):
             f"{self.tilt_limited_by[worst]})"
         )
         lines.append(f"  translational workspace at home orientation: {self.volume * 1e6:.4g} cm^3")
+        if self.unjudged:
+            lines.append(f"  not judged (the platform gives no limits): {', '.join(self.unjudged)}")
+        lines += self._rated_lines()
         return "\n".join(lines)
 
+    def _rated_lines(self) -> list[str]:
+        lines = []
+        for label, values, units in [
+            ("stiffness", self.stiffness, ("N/um", "N m/mrad", 1e-6, 1e-3)),
+            ("resolution", self.resolution, ("um", "urad", 1e6, 1e6)),
+            ("uncertainty", self.uncertainty, ("um", "urad", 1e6, 1e6)),
+            ("speed", self.speed, ("mm/s", "deg/s", 1e3, 180 / np.pi)),
+        ]:
+            if values is None:
+                lines.append(f"  {label}: not rated in the platform file")
+                continue
+            text = ", ".join(
+                f"{axis} {v * units[2 + (k >= 3)]:.4g}"
+                for k, (axis, v) in enumerate(zip(AXES, values, strict=True))
+            )
+            lines.append(f"  {label} ({units[0]}; {units[1]}): {text}")
+        if self.load is None:
+            lines.append("  load: no force or torque limit in the platform file")
+        else:
+            load = self.load
+            lines.append(
+                f"  load at the pivot: {load.vertical:.4g} N straight down "
+                f"({load.vertical / STANDARD_GRAVITY:.4g} kg); {load.worst:.4g} N in the worst "
+                f"direction {np.round(load.worst_direction, 3).tolist()}; over the travel "
+                f"{load.travel_worst:.4g} N (at {load.travel_axis} {load.travel_offset:+.4g})"
+            )
+            if load.own_weight_limited:
+                lines.append("  the machine's own weight takes an actuator past its rating")
+        return lines
 
-def _paths(home, pivot_world):
-    """``path(k, t)``: the pose ``(p, R)`` t along axis k from home."""
+
+def _per_axis(values, units) -> dict:
+    data = {axis: float(v) for axis, v in zip(AXES, values, strict=True)}
+    return data | {"units": {axis: units[k >= 3] for k, axis in enumerate(AXES)}}
+
+
+def axis_paths(home, pivot_world):
+    """``path(direction, t)``: the pose ``(p, R)`` t along ``direction`` (a 6-vector: the
+    translation, then the rotation vector about the pivot, world frame) from home."""
     p_h = home[:3]
     R_h = rotation_from_coordinates(home[3:], "zxz")
     eye = jnp.eye(3, dtype=home.dtype)
@@ -130,7 +226,7 @@ def _search(platform, path, directions, bound, threshold, margin):
 def _travel_and_tilt(platform, home, pivot, threshold, margin):
     R_h = rotation_from_coordinates(home[3:], "zxz")
     pivot_world = home[:3] + R_h @ pivot
-    path = _paths(home, pivot_world)
+    path = axis_paths(home, pivot_world)
     eye = jnp.eye(6, dtype=home.dtype)
     directions = jnp.concatenate([eye, -eye])  # +x .. +yaw, then -x .. -yaw
     length = 4 * characteristic_length(platform)
@@ -165,11 +261,17 @@ def datasheet(
     pivot=None,
     margin: float = 0.0,
     threshold: float = NEAR_SINGULAR_CONDITION,
+    ratings: ActuatorRatings | None = None,
+    legs=None,
+    gravity: float = STANDARD_GRAVITY,
 ) -> Datasheet:
     """The machine's [`Datasheet`][gsp_jax.Datasheet] (see the module): travel per axis from
     ``home`` (default [`home_pose`][gsp_jax.home_pose]; Z-X-Z, m and rad), rotations about
     ``pivot`` (platform frame, m; default the platform frame's origin), every check of
-    [`reachable`][gsp_jax.reachable] passing with ``margin``."""
+    [`reachable`][gsp_jax.reachable] passing with ``margin``. With ``ratings`` (a platform
+    file's `Machine.ratings`), the load, stiffness, resolution and speed it rates; the load on
+    top of the platform's weight (``gravity``, m/s²) and, with ``legs``
+    ([`Legs`][gsp_jax.Legs], prismatic), the legs'."""
     margin = check_margin(margin)
     home = home_pose(platform) if home is None else np.asarray(home, float)
     check_array("home", home, (6,))
@@ -189,8 +291,97 @@ def datasheet(
     names = _names(binding)
     limited = np.stack([names[6:], names[:6]], -1)
     volume, extent = _volume(platform, home, ranges[:3], threshold, margin)
-    return Datasheet(
-        home, pivot, ranges, limited, azimuth, tilt, _names(tilt_binding), volume, extent
+    sheet = Datasheet(
+        home,
+        pivot,
+        ranges,
+        limited,
+        azimuth,
+        tilt,
+        _names(tilt_binding),
+        volume,
+        extent,
+        _unjudged(platform),
+    )
+    if ratings is None or not ratings.given:
+        return sheet
+    return _rated(sheet, platform, ratings, legs, gravity, dtype)
+
+
+def _unjudged(platform) -> tuple:
+    joints = np.concatenate(
+        [
+            np.broadcast_to(np.asarray(platform.base_joint_limit), (6,)),
+            np.broadcast_to(np.asarray(platform.platform_joint_limit), (6,)),
+        ]
+    )
+    unjudged = []
+    if np.all(joints >= np.pi):
+        unjudged.append("joint")
+    if not np.any(np.asarray(platform.leg_diameter) > 0):
+        unjudged.append("clearance")
+    return tuple(unjudged)
+
+
+@jax.jit
+def _rated_figures(platform, home, pivot, offsets, ratings, legs, gravity):
+    R_h = rotation_from_coordinates(home[3:], "zxz")
+    pivot_world = home[:3] + R_h @ pivot
+    path = axis_paths(home, pivot_world)
+    J = axis_jacobian(platform, path, home.dtype)
+    figures = per_axis(J, ratings.speed_limit, ratings.stiffness, ratings.resolution)
+    if ratings.force_limit is not None:
+        eye = jnp.eye(6, dtype=home.dtype)
+
+        def load_at(k, t):
+            p, R = path(eye[k], t)
+            return pose_load(platform, p, R, p + R @ pivot, ratings.force_limit, legs, gravity)
+
+        figures["home_load"] = load_at(0, jnp.zeros((), home.dtype))
+        axes = jnp.repeat(jnp.arange(6), offsets.shape[1])
+        figures["travel_load"] = jax.vmap(load_at)(axes, offsets.reshape(-1))
+    return figures
+
+
+def _rated(sheet, platform, ratings, legs, gravity, dtype) -> Datasheet:
+    arrays = {
+        k: None if v is None else jnp.asarray(v, dtype)
+        for k, v in zip(ratings._fields[:4], ratings[:4], strict=True)
+    }
+    given = ratings._replace(**arrays, sources=None)
+    offsets = travel_offsets(sheet.travel)
+    figures = _rated_figures(
+        platform,
+        jnp.asarray(sheet.home, dtype),
+        jnp.asarray(sheet.pivot, dtype),
+        jnp.asarray(offsets, dtype),
+        given,
+        legs,
+        jnp.asarray(gravity, dtype),
+    )
+    figures = jax.tree.map(np.asarray, figures)
+    load = None
+    if "home_load" in figures:
+        worst, direction, vertical = figures["home_load"]
+        along, directions, _ = figures["travel_load"]
+        k = int(np.argmin(along))
+        load = LoadCapacity(
+            max(float(worst), 0.0),
+            direction,
+            max(float(vertical), 0.0),
+            max(float(along[k]), 0.0),
+            directions[k],
+            AXES[k // offsets.shape[1]],
+            float(offsets.reshape(-1)[k]),
+            bool(min(float(worst), float(along[k])) < 0),
+        )
+    return sheet._replace(
+        ratings=ratings,
+        load=load,
+        stiffness=figures.get("stiffness"),
+        resolution=figures.get("step"),
+        uncertainty=figures.get("uncertainty"),
+        speed=figures.get("speed"),
     )
 
 
