@@ -77,6 +77,7 @@ nav:
       - Calibration and tolerances: calibration.md
       - Rotary (servo) platforms: rotary.md
       - Reachability and the datasheet: reach.md
+      - The machine in MuJoCo: mujoco.md
   - Notebooks:
       - The paper's example: notebooks/paper_example.ipynb
       - Trajectory sweeps: notebooks/trajectory_sweep.ipynb
@@ -98,6 +99,7 @@ nav:
       - Jacobian checking: api/jacobians.md
       - Calibration and tolerances: api/calibration.md
       - Reachability and the datasheet: api/reach.md
+      - MuJoCo export: api/mjcf.md
       - Files: api/files.md
       - The paper's example: api/paper.md
       - Plotting: api/plotting.md

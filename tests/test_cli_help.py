@@ -10,7 +10,7 @@ from gsp_jax.cli import build_parser, main
 
 #: Words that carry a unit or say the value has none, one of which every real-valued option's
 #: help names (SI units, degrees only with --degrees; integer options are counts).
-UNIT_WORDS = re.compile(r"\b(m|rad|N|Hz|HZ|m/s\^2|condition number|weight|fraction)\b")
+UNIT_WORDS = re.compile(r"\b(m|rad|N|Hz|HZ|m/s\^2|condition number|weight|fraction|seconds)\b")
 
 
 def _commands():

@@ -62,3 +62,12 @@ def test_cli_reference_renders_every_command():
         assert f"## gsp-jax {command}\n" in rendered
         assert f"usage: gsp-jax {command}" in rendered
     assert "(default: 9.80665)" in rendered
+
+
+def test_mujoco_example_runs(tmp_path, monkeypatch):
+    """The MuJoCo page's script: the library's forces drive the exported model along a logged
+    trajectory open loop within 1e-4 m over 0.5 s (seen: 5.5e-6 m) and plot the error."""
+    monkeypatch.chdir(tmp_path)
+    namespace = _run_first_python_block(ROOT / "docs" / "mujoco.md")
+    assert max(namespace["error"]) < 1e-4
+    assert (tmp_path / "tracking.png").stat().st_size > 5_000

@@ -1,5 +1,6 @@
-"""MuJoCo as referee for the legs: each leg a cylinder on a universal joint (two hinges at A_i)
-and a piston on a slide joint, closed on the platform (a free body) at B_i.
+"""MuJoCo as referee for the legs, on the library's own MJCF export (`gsp_jax.mjcf.to_mjcf`):
+each leg a cylinder on a universal joint (two hinges at A_i) and a piston on a slide joint,
+closed on the platform (a free body) at B_i.
 
 Inverse dynamics: MuJoCo's ``mj_inverse`` of the open tree (platform 6 + legs 6 × 3 = 24
 degrees of freedom) gives the generalised forces that produce the planned accelerations; the
@@ -23,6 +24,7 @@ from reference import random_platform
 from test_mujoco import planned_pose, set_state
 
 import gsp_jax
+from gsp_jax.mjcf import to_mjcf
 
 G = gsp_jax.STANDARD_GRAVITY
 AXIAL = 1e-9  # kg m²: the axial inertias, both models
@@ -59,54 +61,12 @@ def _legs_at(platform, rho):
 
 
 def _model(platform, legs, rho0, dt=1e-4, damping=(0.0,) * 6):
-    """The closed chain with the hinges at zero at the pose ``rho0``; ``damping`` of the slide
-    joints in N s/m (MuJoCo's passive joint damping, a viscous force ``-c q̇``)."""
-    c, I = np.asarray(platform.com), np.asarray(platform.inertia)
-    u, q = _legs_at(platform, rho0)
-    legs = [np.broadcast_to(np.asarray(x, float), (6,)) for x in legs]
-    m1, e1, i1p, i1a, m2, e2, i2p, i2a = legs
-    quat = np.zeros(4)  # the platform sits at rho0 in the model's reference configuration,
-    mujoco.mju_mat2Quat(quat, np.asarray(gsp_jax.rotation_matrix(rho0[3:])).ravel())
-    pose = f'pos="{" ".join(map(str, np.asarray(rho0[:3])))}" quat="{" ".join(map(str, quat))}"'
-    bodies, constraints, motors = [], [], []  # where MuJoCo takes the connect anchors from
-    for i in range(6):
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, _frame(u[i]).ravel())
-        a = np.asarray(platform.base_anchors[i])
-        bodies.append(f"""
-        <body name="cylinder{i}" pos="{a[0]} {a[1]} {a[2]}" quat="{" ".join(map(str, quat))}">
-          <joint name="u{i}" type="hinge" axis="1 0 0"/>
-          <joint name="v{i}" type="hinge" axis="0 1 0"/>
-          <inertial pos="0 0 {e1[i]}" mass="{m1[i]}" diaginertia="{i1p[i]} {i1p[i]} {i1a[i]}"/>
-          <body name="piston{i}" pos="0 0 {q[i]}">
-            <joint name="slide{i}" type="slide" axis="0 0 1" damping="{damping[i]}"/>
-            <inertial pos="0 0 {-e2[i]}" mass="{m2[i]}"
-              diaginertia="{i2p[i]} {i2p[i]} {i2a[i]}"/>
-          </body>
-        </body>""")
-        b = np.asarray(platform.platform_anchors[i])
-        constraints.append(
-            f'<connect body1="platform" body2="piston{i}" anchor="{b[0]} {b[1]} {b[2]}"'
-            ' solref="0.0002 1" solimp="0.9999 0.9999 0.001"/>'
-        )
-        motors.append(f'<motor joint="slide{i}" gear="1" ctrllimited="false"/>')
-    xml = f"""
-    <mujoco>
-      <option timestep="{dt}" gravity="0 0 {-G}" integrator="RK4">
-        <flag refsafe="disable"/>
-      </option>
-      <worldbody>
-        <body name="platform" {pose}>
-          <freejoint/>
-          <inertial pos="{c[0]} {c[1]} {c[2]}" mass="{float(platform.mass)}"
-            fullinertia="{I[0, 0]} {I[1, 1]} {I[2, 2]} {I[0, 1]} {I[0, 2]} {I[1, 2]}"/>
-        </body>
-        {"".join(bodies)}
-      </worldbody>
-      <equality>{"".join(constraints)}</equality>
-      <actuator>{"".join(motors)}</actuator>
-    </mujoco>"""
-    return mujoco.MjModel.from_xml_string(xml)
+    """The exported closed chain (`gsp_jax.mjcf.to_mjcf`), built at the pose ``rho0`` with
+    every hinge at zero; ``damping`` of the slide joints in N s/m (the friction section's
+    viscous friction, which the export gives MuJoCo as joint damping, ``-c q̇``)."""
+    friction = gsp_jax.JointFriction(viscous=np.asarray(damping, float))
+    machine = gsp_jax.Machine(platform, legs=legs, friction=friction)
+    return mujoco.MjModel.from_xml_string(to_mjcf(machine, home=np.asarray(rho0), timestep=dt))
 
 
 def _leg_rates(platform, rho_of_t, t):
@@ -142,7 +102,8 @@ def _set_closed_state(model, data, platform, rho_of_t, t):
         # the leg, u × ü, is θ̈_a a + θ̈_b b (the rest, θ̇_a θ̇_b u, is the joint's spin).
         frame = _frame(u[i])
         omega, epsilon = np.cross(u[i], u_dot[i]), np.cross(u[i], u_ddot[i])
-        dofs = [model.joint(f"{name}{i}").dofadr[0] for name in ("u", "v", "slide")]
+        names = (f"leg{i + 1}_base_u", f"leg{i + 1}_base_v", f"leg{i + 1}")
+        dofs = [model.joint(name).dofadr[0] for name in names]
         data.qvel[dofs] = np.append(frame[:, :2].T @ omega, q_dot[i])
         qacc[dofs] = np.append(frame[:, :2].T @ epsilon, q_ddot[i])
     mujoco.mj_forward(model, data)  # positions and velocities (and a qacc, replaced here)
@@ -154,10 +115,10 @@ def _closure_jacobians(model, data):
     """(J_platform(B_i) - J_piston(B_i)) for every leg, ``(6, 3, nv)``."""
     jacobians = []
     for i in range(6):
-        point = data.xpos[model.body(f"piston{i}").id].copy()
+        point = data.xpos[model.body(f"piston{i + 1}").id].copy()
         j_platform, j_piston = np.zeros((3, model.nv)), np.zeros((3, model.nv))
         mujoco.mj_jac(model, data, j_platform, None, point, model.body("platform").id)
-        mujoco.mj_jac(model, data, j_piston, None, point, model.body(f"piston{i}").id)
+        mujoco.mj_jac(model, data, j_piston, None, point, model.body(f"piston{i + 1}").id)
         jacobians.append(j_platform - j_piston)
     return np.stack(jacobians)
 
@@ -174,7 +135,7 @@ def _mujoco_slide_forces(model, data):
     closure = _closure_jacobians(model, data).reshape(18, model.nv)
     slides = np.zeros((6, model.nv))
     for i in range(6):
-        slides[i, model.joint(f"slide{i}").dofadr[0]] = 1.0
+        slides[i, model.joint(f"leg{i + 1}").dofadr[0]] = 1.0
     unknowns = np.linalg.solve(np.concatenate([closure, slides]).T, data.qfrc_inverse)
     return unknowns[18:], unknowns[:18].reshape(6, 3)
 

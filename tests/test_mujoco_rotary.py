@@ -1,14 +1,15 @@
-"""MuJoCo as referee for rotary (6-RSS) legs: each leg a crank on a hinge about u_i at its pivot
+"""MuJoCo as referee for rotary (6-RSS) legs, on the library's own MJCF export
+(`gsp_jax.mjcf.to_mjcf`): each leg a crank on a hinge about u_i at its pivot
 a_i and a rod on a ball joint at the crank's tip C_i, closed on the platform (a free body) at
 B_i by a stiff ``connect`` constraint; six ``motor`` actuators (gear 1) on the hinges take the
 library's torques open-loop, tabulated every DT/2 (the RK4 stage times) by one
 ``actuator_forces_batch`` call.
 
 The model follows `gsp_jax.Rotary`'s conventions and is built at the motion's first pose, so
-every hinge is at zero there (MuJoCo's hinge angle is q - q(0); the crank frame's z axis is
-u_i, its x axis the crank at q(0), so a positive hinge angle turns the crank by the right-hand
-rule about +u_i, as a positive q does) and every ball joint at the identity (the rod frame's z
-axis along C_i -> B_i). The crank: a mass (the rod's; any would do) at the fixed pivot and the
+every ball joint is at the identity there (the rod frame's z axis along C_i -> B_i) and every
+hinge at its crank angle q(0) (its ``ref``; the crank frame's z axis is u_i, its x axis the
+crank at q(0), so a positive hinge turn turns the crank by the right-hand rule about +u_i, as
+a positive q does). The crank: a light, gravity-compensated mass at the fixed pivot and the
 inertia I about every axis through it (only the one about the shaft does work; equal values
 keep MuJoCo's triangle inequality), so gravity does no work on it. The rod: the mass m at the
 midpoint, m L²/12 across it and 1e-3 of that along it; started without spin about its own
@@ -39,11 +40,12 @@ from rotary_machines import HOME, desktop_rotary
 from test_mujoco import set_state
 
 import gsp_jax
+from gsp_jax.mjcf import to_mjcf
 
 G = gsp_jax.STANDARD_GRAVITY
 DT, STEPS = 1e-4, 5000  # RK4, 0.5 s open loop
-SOLREF = "0.00005 1"  # time constant below 2 DT: refsafe off (2e-5 s diverges at this DT)
-SOLIMP = "0.9999 0.9999 0.001"
+SOLREF = 5e-5  # s, the constraints' time constant, below 2 DT: the export then switches
+# MuJoCo's refsafe off (2e-5 s diverges at this DT)
 SIZE = 0.1  # m, the machine's size (pivot circle radius; plate radius 0.08 m, rods 0.13 m)
 #: Crank inertia (kg m²) and rod mass (kg): the desktop machine's, and 1e-4 of them.
 MASSIVE = (2e-5, 0.01)
@@ -66,17 +68,6 @@ def planned_states(t):
     )
 
 
-def _quat(matrix):
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(matrix, float).ravel())
-    return " ".join(map(str, quat))
-
-
-def _frame(z, x):
-    """A rotation whose z axis is ``z`` and x axis ``x`` (⊥ z), as columns."""
-    return np.column_stack([x, np.cross(z, x), z])
-
-
 def _legs(platform, rho):
     """Crank angles q, crank tips C and platform anchors B (world frame) at the pose ρ."""
     q = gsp_jax.actuator_coordinates(platform, rho)
@@ -84,53 +75,12 @@ def _legs(platform, rho):
     return q, platform.base_anchors + platform.actuation.tips(q), B
 
 
-def _model(platform, crank_inertia, rod_mass, rho0):
-    act = platform.actuation
-    q0, C, B = (np.asarray(x) for x in _legs(platform, jnp.asarray(rho0)))
-    a, u, L = (np.asarray(x) for x in (platform.base_anchors, act.crank_axes, act.rod_length))
-    c, I = np.asarray(platform.com), np.asarray(platform.inertia)
-    bodies, constraints, motors = [], [], []
-    for i in range(6):
-        h = np.linalg.norm(C[i] - a[i])
-        crank = _frame(u[i], (C[i] - a[i]) / h)
-        r = (B[i] - C[i]) / np.linalg.norm(B[i] - C[i])
-        across = np.cross(r, [0.0, 0.0, 1.0])
-        rod = _frame(r, across / np.linalg.norm(across))
-        perp = rod_mass * L[i] ** 2 / 12
-        bodies.append(f"""
-        <body name="crank{i}" pos="{a[i][0]} {a[i][1]} {a[i][2]}" quat="{_quat(crank)}">
-          <joint name="hinge{i}" type="hinge" axis="0 0 1"/>
-          <inertial pos="0 0 0" mass="{rod_mass}"
-            diaginertia="{crank_inertia} {crank_inertia} {crank_inertia}"/>
-          <body name="rod{i}" pos="{h} 0 0" quat="{_quat(crank.T @ rod)}">
-            <joint name="ball{i}" type="ball"/>
-            <inertial pos="0 0 {L[i] / 2}" mass="{rod_mass}"
-              diaginertia="{perp} {perp} {1e-3 * perp}"/>
-          </body>
-        </body>""")
-        constraints.append(
-            f'<connect body1="rod{i}" body2="platform" anchor="0 0 {L[i]}" solref="{SOLREF}"'
-            f' solimp="{SOLIMP}"/>'
-        )
-        motors.append(f'<motor joint="hinge{i}" gear="1" ctrllimited="false"/>')
-    R0 = np.asarray(gsp_jax.rotation_matrix(jnp.asarray(rho0[3:])))
-    xml = f"""
-    <mujoco>
-      <option timestep="{DT}" gravity="0 0 {-G}" integrator="RK4">
-        <flag refsafe="disable" contact="disable"/>
-      </option>
-      <worldbody>
-        <body name="platform" pos="{rho0[0]} {rho0[1]} {rho0[2]}" quat="{_quat(R0)}">
-          <freejoint/>
-          <inertial pos="{c[0]} {c[1]} {c[2]}" mass="{float(platform.mass)}"
-            fullinertia="{I[0, 0]} {I[1, 1]} {I[2, 2]} {I[0, 1]} {I[0, 2]} {I[1, 2]}"/>
-        </body>
-        {"".join(bodies)}
-      </worldbody>
-      <equality>{"".join(constraints)}</equality>
-      <actuator>{"".join(motors)}</actuator>
-    </mujoco>"""
-    return mujoco.MjModel.from_xml_string(xml), q0
+def _model(crank_inertia, rod_mass, rho0):
+    """The desktop machine with these parts as the library exports it, built at ``rho0``, with
+    the stiffer constraints of this file (``SOLREF``'s time constant)."""
+    platform = desktop_rotary(crank_inertia=crank_inertia, rod_mass=rod_mass)
+    xml = to_mjcf(platform, home=np.asarray(rho0), timestep=DT, constraint_time=SOLREF)
+    return mujoco.MjModel.from_xml_string(xml)
 
 
 def _set_initial_state(model, data, platform, rho, rho_dot):
@@ -148,9 +98,9 @@ def _set_initial_state(model, data, platform, rho, rho_dot):
     for i in range(6):
         r = B[i] - C[i]
         omega = np.cross(r, B_dot[i] - C_dot[i]) / (r @ r)  # the rod's, without spin
-        rod_frame = data.xmat[model.body(f"rod{i}").id].reshape(3, 3)
-        ball = model.joint(f"ball{i}").dofadr[0]
-        data.qvel[model.joint(f"hinge{i}").dofadr[0]] = q_dot[i]
+        rod_frame = data.xmat[model.body(f"rod{i + 1}").id].reshape(3, 3)
+        ball = model.joint(f"leg{i + 1}_rod").dofadr[0]
+        data.qvel[model.joint(f"leg{i + 1}").dofadr[0]] = q_dot[i]
         data.qvel[ball : ball + 3] = rod_frame.T @ (omega - q_dot[i] * u[i])
     mujoco.mj_forward(model, data)
 
@@ -159,7 +109,7 @@ def _simulate(platform, parts, torques_on_half_steps):
     """MuJoCo's RK4 run from the planned state at t = 0; the platform's qpos after each step
     and the crank angles q at the end."""
     rho, rho_dot, _ = (x[0] for x in planned_states([0.0]))
-    model, q0 = _model(platform, *parts, rho)
+    model = _model(*parts, rho)
     data = mujoco.MjData(model)
     _set_initial_state(model, data, platform, rho, rho_dot)
     assert np.max(np.abs(data.efc_pos)) < 1e-12  # m: the loops closed (seen: 3e-17)
@@ -176,8 +126,8 @@ def _simulate(platform, parts, torques_on_half_steps):
             qpos.append(data.qpos[:7].copy())
     finally:
         mujoco.set_mjcb_control(None)
-    hinges = [model.joint(f"hinge{i}").qposadr[0] for i in range(6)]
-    return np.array(qpos), q0 + data.qpos[hinges]
+    hinges = [model.joint(f"leg{i + 1}").qposadr[0] for i in range(6)]
+    return np.array(qpos), data.qpos[hinges]  # the export's hinges read the crank angle
 
 
 def _tracking_errors(qpos):

@@ -110,7 +110,7 @@ def _rows(path):
 
 def test_every_command_takes_a_rotary_file(machine_files, tmp_path, capsys):
     """forces (torques in N m, the servo's verdict), workspace, tolerance (rad encoders),
-    plan-calibration, calibrate (the servos' zeros back to 0.01°) and optimise run on the TOML
+    plan-calibration, calibrate (the servos' zeros back to 0.01°), export and optimise run on the TOML
     file; their numbers are the library's on the same machine."""
     tmp, _, traj = machine_files
     platform_file = str(tmp / "servo.toml")
@@ -169,6 +169,15 @@ def test_every_command_takes_a_rotary_file(machine_files, tmp_path, capsys):
     np.testing.assert_allclose(
         np.rad2deg(np.asarray(found.leg_offsets)), np.rad2deg(zeros), atol=0.01
     )
+
+    import mujoco
+
+    mjcf = tmp_path / "servo.xml"
+    args = ["export", "--platform", platform_file, "--mjcf", str(mjcf), "--actuators", "position"]
+    assert cli.main([*args, "--kp", "5"]) == 0
+    model = mujoco.MjModel.from_xml_path(str(mjcf))
+    assert model.actuator("leg4").gainprm[0] == 5.0  # a position servo on the crank angle
+    np.testing.assert_allclose(model.actuator_ctrlrange, [[-1.4, 1.4]] * 6)
 
     args = ["optimise", "--platform", platform_file, "--trajectory", str(traj), "--smooth", "10"]
     args += ["--steps", "3", "--samples", "16", "--check-samples", "64", "--no-plot"]

@@ -86,7 +86,10 @@ class Rotary(Actuation):
 
         Raises ``ValueError`` naming the argument: axes not unit (within 1e-6) or zero
         directions not perpendicular to them, lengths not positive, limits not ``min < max``,
-        negative masses, an unknown ``branch``.
+        negative masses, an unknown ``branch``. Accepted axes are normalised and the zero
+        directions made exactly perpendicular and unit (in float64, before the cast to
+        ``dtype``): Ψ and the closed-form inverse kinematics assume it, and disagree by the
+        defect otherwise.
         """
         if branch not in BRANCHES:
             raise ValueError(f"branch: one of {BRANCHES}, got {branch!r}")
@@ -107,6 +110,10 @@ class Rotary(Actuation):
                 f"crank_zero: row {i + 1} is not perpendicular to crank_axes row {i + 1} "
                 f"(dot product {dots[i]:.3g})"
             )
+        axes = values["crank_axes"] / np.linalg.norm(values["crank_axes"], axis=-1, keepdims=True)
+        zero = values["crank_zero"] - np.sum(values["crank_zero"] * axes, -1, keepdims=True) * axes
+        values["crank_axes"] = axes
+        values["crank_zero"] = zero / np.linalg.norm(zero, axis=-1, keepdims=True)
         lower, upper = (-np.pi, np.pi) if crank_limits is None else _limits(crank_limits)
         for name, value, positive in (
             ("crank_length", crank_length, True),

@@ -1,6 +1,6 @@
 """``gsp-jax clamp``: a trajectory's poses brought within reach, each to the nearest reachable
-pose along the way from home, written in the input's own pose columns with ``clamped`` and
-``limited_by`` columns; `add_parser` adds the command, `run` executes it."""
+pose (the way back from home, then along the edge), written in the input's own pose columns
+with ``clamped`` and ``limited_by`` columns; `add_parser` adds the command, `run` executes it."""
 
 import csv
 from pathlib import Path
@@ -26,7 +26,8 @@ def add_parser(subparsers) -> None:
         help="bring a trajectory's poses within reach (the nearest reachable pose)",
         description="Each pose of the trajectory the machine cannot reach (stroke or crank "
         "limits, a rod's reach, joint cones, leg clearance, singularity) is replaced by the "
-        "nearest reachable pose on the way from the home pose (every reading mid-range); "
+        "nearest reachable pose (in |dp|^2 + l^2 |dphi|^2, l the characteristic length: from "
+        "the way back to the home pose, every reading mid-range, along the edge); "
         "reachable poses are kept as they are. The output has the input's t and pose columns "
         "(the same parametrisation, degrees if --degrees), then clamped (0/1) and limited_by "
         "(the check that binds: stroke, unreachable, joint, clearance, singular).",

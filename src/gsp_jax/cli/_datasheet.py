@@ -14,7 +14,7 @@ from ._inputs import (
     load_command_machine,
     read_inputs,
 )
-from ._options import add_command, add_margin_option
+from ._options import add_command, add_margin_option, add_pose_option
 
 
 def add_parser(subparsers) -> None:
@@ -41,12 +41,8 @@ def add_parser(subparsers) -> None:
         metavar=("X", "Y", "Z"),
         help="centre of the rotations, platform frame, m (default: its origin)",
     )
-    sheet.add_argument(
-        "--home",
-        type=float,
-        nargs=6,
-        metavar=("X", "Y", "Z", "PSI", "THETA", "PHI"),
-        help="the home pose, m and rad (Z-X-Z; default: every actuator mid-range)",
+    add_pose_option(
+        sheet, "--home", "the home pose, m and rad (Z-X-Z; default: every actuator mid-range)"
     )
     add_margin_option(sheet)
     sheet.add_argument("--json", metavar="OUT.json", help="write the datasheet as JSON")

@@ -18,6 +18,7 @@ from ._calibrate import add_parser as add_calibrate
 from ._clamp import add_parser as add_clamp
 from ._compile_cache import CACHE_ENV, cache_dir, default_cache_dir, use_compile_cache
 from ._datasheet import add_parser as add_datasheet
+from ._export import add_parser as add_export
 from ._forces import add_parser as add_forces
 from ._inputs import InputError, Terminated, on_sigterm, terminate
 from ._optimise import add_parser as add_optimise
@@ -38,6 +39,7 @@ COMMANDS = (
     add_optimise,
     add_datasheet,
     add_clamp,
+    add_export,
 )
 
 

@@ -62,6 +62,18 @@ def add_margin_option(parser) -> None:
     )
 
 
+def add_pose_option(parser, flag: str, help: str, *, repeat: bool = False) -> None:
+    """A Z-X-Z pose option (six numbers, m and rad), given once or, ``repeat``, any times."""
+    parser.add_argument(
+        flag,
+        type=float,
+        nargs=6,
+        action="append" if repeat else "store",
+        metavar=("X", "Y", "Z", "PSI", "THETA", "PHI"),
+        help=help,
+    )
+
+
 def add_grid_options(parser, points: int) -> None:
     """The options of a map's grid: a position map (``--x --y --z``, ``--orientation``) or
     an orientation map (``--position --tilt``)."""
