@@ -14,7 +14,7 @@ from rotary_machines import LIMITS, desktop_rotary
 
 import gsp_jax
 from gsp_jax import cli
-from gsp_jax.mjcf import pose_qpos, to_mjcf
+from gsp_jax.mjcf import to_mjcf
 
 LEGS = {"m1": 0.05, "e1": 0.05, "i1_perp": 2e-4, "i1_axial": 1e-6}
 LEGS |= {"m2": 0.03, "e2": 0.04, "i2_perp": 1e-4, "i2_axial": 1e-6}
@@ -48,6 +48,25 @@ def exported(tmp_path_factory):
     return machine, home, tilted, mujoco.MjModel.from_xml_path(str(out)), tmp
 
 
+def _leg_ends(model, data, kind):
+    """Where MuJoCo's kinematics puts each leg's top, world frame ``(6, 3)``: a piston's
+    origin, or a rod's far end (the ``connect`` equalities close at the build configuration
+    whatever it is, so they do not tell)."""
+    if kind == "prismatic":
+        return np.stack([data.xpos[model.body(f"piston{i}").id] for i in range(1, 7)])
+    ends = []
+    for i in range(1, 7):
+        rod = model.body(f"rod{i}").id
+        length = 2 * model.body_ipos[rod][2]  # the rod's centre of mass is at its middle
+        ends.append(data.xpos[rod] + data.xmat[rod].reshape(3, 3) @ [0.0, 0.0, length])
+    return np.stack(ends)
+
+
+def _anchors(platform, pose):
+    R = np.asarray(gsp_jax.rotation_matrix(pose[3:]))
+    return pose[:3] + np.asarray(platform.platform_anchors) @ R.T
+
+
 def _residual(model, key):
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key(key).id)
@@ -60,10 +79,11 @@ def test_exported_file_is_the_machine_assembled_at_home(exported, tmp_path, caps
     """Names, masses, ranges, damping and ctrl limits are the file's; home and the --pose
     keyframe close every loop (seen: 1e-16 m); a position servo without --kp is refused."""
     machine, home, tilted, model, tmp = exported
-    for key in ("home", "pose1"):
+    for key, pose in (("home", home), ("pose1", tilted)):
         residual, data = _residual(model, key)
         assert residual <= 1e-9
-    np.testing.assert_allclose(data.qpos, pose_qpos(machine, tilted), atol=1e-15)
+        ends = _leg_ends(model, data, "prismatic")
+        np.testing.assert_allclose(ends, _anchors(machine.platform, pose), atol=1e-12)
     np.testing.assert_allclose(data.xpos[model.body("platform").id], tilted[:3], atol=1e-15)
     assert [model.actuator(i).name for i in range(6)] == [f"leg{i}" for i in range(1, 7)]
     np.testing.assert_allclose(model.actuator_ctrlrange, [[-80.0, 80.0]] * 6)
@@ -169,3 +189,28 @@ def test_light_parts_hold_the_library_forces_at_rest():
         atol=1e-12,
     )
     np.testing.assert_allclose(model.jnt_range[[h.id for h in hinges]], [LIMITS] * 6)
+
+
+def test_rotary_keyframes_and_calibrated_ranges():
+    """A servo platform's keyframe away from home puts every rod's end on its anchor (MuJoCo's
+    kinematics, not the closures' residual); a calibrated file's ranges are on the joints'
+    values (crank angles = readings - offsets); a pose no rod reaches is refused by name."""
+    platform = desktop_rotary(crank_inertia=2e-5, rod_mass=0.01)
+    offsets = np.array([0.02, -0.01, 0.0, 0.03, -0.02, 0.01])
+    platform = platform.replace(leg_offsets=offsets)
+    home = gsp_jax.home_pose(platform)
+    tilted = home + np.array([0.008, -0.006, 0.005, 0.15, 0.1, -0.2])
+    model = mujoco.MjModel.from_xml_string(to_mjcf(platform, poses={"tilted": tilted}))
+    for key, pose in (("home", home), ("tilted", tilted)):
+        _, data = _residual(model, key)
+        np.testing.assert_allclose(
+            _leg_ends(model, data, "rotary"), _anchors(platform, pose), atol=1e-12
+        )
+        hinges = [model.joint(f"leg{i}").qposadr[0] for i in range(1, 7)]
+        np.testing.assert_allclose(
+            data.qpos[hinges], gsp_jax.actuator_coordinates(platform, pose), atol=1e-12
+        )
+    ranges = model.jnt_range[[model.joint(f"leg{i}").id for i in range(1, 7)]]
+    np.testing.assert_allclose(ranges, np.array(LIMITS)[None] - offsets[:, None], atol=1e-15)
+    with pytest.raises(ValueError, match="poses\\['far'\\]: a leg cannot reach"):
+        to_mjcf(platform, poses={"far": home + np.array([0, 0, 0.2, 0, 0, 0])})

@@ -100,19 +100,20 @@ def test_margin_shrinks_the_range(prismatic):
 
 
 def test_rotary_commands_are_clamped_inside_every_check():
-    """Random commands about a servo platform's home: the clamped poses pass every check, the
-    reasons name the failing ones, and the fractions lie in [0, 1)."""
+    """Random commands about a servo platform's home (roll-pitch-yaw, as the clamp command's
+    log below: one compiled program for both): the clamped poses pass every check, the reasons
+    name the failing ones, the fractions lie in [0, 1), the slide never moves away."""
     platform = desktop_rotary()
-    home = gsp_jax.home_pose(platform)
+    home = gsp_jax.home_pose(platform, "xyz")
     rng = np.random.default_rng(0)
-    commands = home + rng.uniform(-1, 1, (64, 6)) * np.array([0.05, 0.05, 0.05, 0.4, 0.4, 0.4])
-    before = gsp_jax.reachable(platform, commands)
+    commands = home + rng.uniform(-1, 1, (64, 6)) * np.array([0.03, 0.03, 0.03, 0.12, 0.12, 0.3])
+    before = gsp_jax.reachable(platform, commands, parametrisation="xyz")  # 30 % reachable
     assert 0 < np.mean(np.asarray(before.reachable)) < 0.5
     assert set("+".join(before.reasons).split("+")) - {""} <= set(gsp_jax.CHECKS)
-    result = gsp_jax.nearest_reachable(platform, commands)
+    result = gsp_jax.nearest_reachable(platform, commands, parametrisation="xyz")
     status = np.asarray(result.status)
     assert np.array_equal(status == 0, np.asarray(before.reachable))
-    after = gsp_jax.reachable(platform, result.poses)
+    after = gsp_jax.reachable(platform, result.poses, parametrisation="xyz")
     assert bool(np.all(np.asarray(after.reachable)))
     clamped = status == 1
     assert np.all(
@@ -123,7 +124,8 @@ def test_rotary_commands_are_clamped_inside_every_check():
     )
     assert jnp.asarray(result.poses).dtype == jnp.float64
     distance, path = np.asarray(result.distance), np.asarray(result.path_distance)
-    assert np.all(distance <= path) and np.mean(distance[clamped] < 0.99 * path[clamped]) > 0.5
+    assert np.all(distance <= path * (1 + 1e-12))  # equal where no step was kept (to rounding)
+    assert np.mean(distance[clamped] < 0.99 * path[clamped]) > 0.5  # most slide 1 % or more
 
 
 def test_nearest_pose_against_slsqp_on_the_lengths(prismatic):
@@ -298,6 +300,10 @@ def test_ratings_are_read_checked_and_written_back(rated, tmp_path):
     np.testing.assert_allclose(cranks.force_limit, 1.2)  # the key wins over the servo
     np.testing.assert_allclose(cranks.speed_limit, 8.7 / 2.0)
     assert cranks.sources == {"force_limit": "torque_limit", "speed_limit": "servo"}
+    with pytest.raises(ValueError, match="servo: not a prismatic leg's motor"):
+        gsp_jax.actuator_ratings("prismatic", {}, servo=servo)
+    with pytest.raises(ValueError, match="ratings: a rotary leg's ratings"):
+        gsp_jax.datasheet(machine.platform, ratings=cranks)
     drive = gsp_jax.BallScrewDrive(0.005, 0.9, 1e-5, 1e-6, 0.05, 1.0, peak_torque=0.3)
     legs = gsp_jax.actuator_ratings("prismatic", {}, drive=drive)
     np.testing.assert_allclose(legs.force_limit, 2 * np.pi * 0.9 * 0.3 / 0.005)
@@ -333,6 +339,7 @@ def test_load_capacity_against_forces_by_brute_force(rated):
     assert lo[:-2].min() <= load.worst * 1.005
     np.testing.assert_allclose(lo[-2:], [load.worst, load.vertical], rtol=1e-8)
     assert load.travel_worst <= load.worst and not load.own_weight_limited
+    np.testing.assert_allclose(load.payload_kg, load.vertical / gsp_jax.STANDARD_GRAVITY)
     assert 0 < load.worst < load.vertical
 
 

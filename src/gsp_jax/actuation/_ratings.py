@@ -33,6 +33,7 @@ class ActuatorRatings(NamedTuple):
             and frame are taken rigid.
         resolution: one encoder step of the reading (m, or rad).
         sources: where each given rating came from (a key, or ``"drive"``/``"servo"``).
+        kind: the actuation they rate (``"prismatic"`` or ``"rotary"``: their units).
     """
 
     force_limit: np.ndarray | None = None
@@ -40,6 +41,7 @@ class ActuatorRatings(NamedTuple):
     stiffness: np.ndarray | None = None
     resolution: np.ndarray | None = None
     sources: dict | None = None
+    kind: str | None = None
 
     @property
     def given(self) -> bool:
@@ -53,7 +55,13 @@ def _six(value) -> np.ndarray:
 def actuator_ratings(kind: str, keys: dict, drive=None, servo=None) -> ActuatorRatings | None:
     """The ratings of a machine whose file gives ``keys`` (a subset of ``RATING_KEYS[kind]``,
     checked values) and the optional ``drive`` or ``servo`` section; None where nothing is
-    rated. A key wins over the motor's figure."""
+    rated. A key wins over the motor's figure. A servo's speed is its no-load speed: an upper
+    bound, where it has no torque left. ``ValueError`` for a drive on cranks or a servo on
+    prismatic legs (the units would be the other kind's)."""
+    if kind not in RATING_KEYS:
+        raise ValueError(f"kind: one of {', '.join(RATING_KEYS)}, got {kind!r}")
+    if (kind == "rotary" and drive is not None) or (kind == "prismatic" and servo is not None):
+        raise ValueError(f"{'drive' if drive is not None else 'servo'}: not a {kind} leg's motor")
     pairs = list(zip(ActuatorRatings._fields[:4], RATING_KEYS[kind], strict=True))
     values = {field: keys.get(key) for field, key in pairs}
     sources = {field: key for field, key in pairs if key in keys}
@@ -76,7 +84,7 @@ def actuator_ratings(kind: str, keys: dict, drive=None, servo=None) -> ActuatorR
     if all(v is None for v in values.values()):
         return None
     values = {k: None if v is None else _six(v) for k, v in values.items()}
-    return ActuatorRatings(**values, sources=sources)
+    return ActuatorRatings(**values, sources=sources, kind=kind)
 
 
 def ratings_to_keys(kind: str, ratings: ActuatorRatings | None) -> dict:

@@ -138,6 +138,22 @@ class Rotary(Actuation):
         arrays = {k: jnp.asarray(v, dtype) for k, v in values.items()}
         return cls(**arrays, moving_parts=moving, branch=branch)
 
+    def astype(self, dtype) -> "Rotary":
+        """The same actuation in ``dtype``, validated and normalised again there (a float32
+        one's axes are unit only to float32's precision)."""
+        limits = np.stack([np.asarray(self.crank_min), np.asarray(self.crank_max)], -1)
+        return Rotary.create(
+            np.asarray(self.crank_axes, float),
+            np.asarray(self.crank_zero, float),
+            np.asarray(self.crank_length, float),
+            np.asarray(self.rod_length, float),
+            crank_limits=limits,
+            crank_inertia=np.asarray(self.crank_inertia, float),
+            rod_mass=np.asarray(self.rod_mass, float),
+            branch=self.branch,
+            dtype=dtype,
+        )
+
     # -- the position equation and its closed-form inverse -------------------------------------
 
     def tips(self, q: Array) -> Array:

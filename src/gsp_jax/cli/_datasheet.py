@@ -60,7 +60,7 @@ def run(args) -> int:
     for option, path in outputs:
         if path is not None:
             check_output(option, path, input_files(args), plot=option == "--plot")
-    machine, _ = load_command_machine(args, uses=())
+    machine, _ = load_command_machine(args, uses=("legs", "drive", "servo"))
     sheet = read_inputs(
         datasheet,
         machine.platform,

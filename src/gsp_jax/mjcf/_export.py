@@ -13,13 +13,15 @@ library's forces for that file hold the model. A
 loss (Coulomb; MuJoCo's is dry, the library's a smoothed sign); its spherical-joint friction
 has no joint to go on in MuJoCo's ``connect`` and is left out.
 
-Limits: the slides' range is the stroke ``[leg_min, leg_max]``, the cranks' ``crank_limits``
-(values: leg lengths, crank angles). The passive joints' cones are not given to MuJoCo: its
-ball's range is measured from the joint's reference orientation, a universal joint's two
-hinges bound a box, neither the library's cone about the joint's axis (`gsp_jax.reachable`
-judges them). Geometry: capsules for the legs (``leg_diameter``, or a share of the
-characteristic length) and discs for the base and the platform, without contacts
-(``contype=0``), for MuJoCo's viewer.
+Limits: the slides' range is the stroke ``[leg_min, leg_max]``, the cranks' ``crank_limits``,
+both less the encoders' offsets of a calibrated file (the joints' values are leg lengths and
+crank angles, the limits bound the readings). The home pose and every keyframe pose must be
+reachable by every leg (``ValueError`` naming the pose). The passive joints' cones are not
+given to MuJoCo: its ball's range is measured from the joint's reference orientation, a
+universal joint's two hinges bound a box, neither the library's cone about the joint's axis
+(`gsp_jax.reachable` judges them). Geometry: capsules for the legs (``leg_diameter``, or a
+share of the characteristic length) and discs for the base and the platform, without
+contacts (``contype=0``), for MuJoCo's viewer.
 """
 
 import functools
@@ -37,6 +39,7 @@ from ..kinematics._kinematics import actuator_coordinates, characteristic_length
 from ..legs._legs import Legs
 from ..platform._platform import Platform, actuator_limits
 from ..poses._rotations import rotation_matrix
+from ..reach._checks import CHECKS, reachable
 from ..reach._home import home_pose
 from ._legs import (
     LIGHT,
@@ -72,20 +75,7 @@ def _in_float64(function):
             machine = _machine(machine)
             platform = jax.tree.map(lambda x: jnp.asarray(x, jnp.float64), machine.platform)
             if isinstance(platform.actuation, Rotary):  # unit axes again in float64
-                act = platform.actuation
-                limits = np.stack([np.asarray(act.crank_min), np.asarray(act.crank_max)], -1)
-                rotary = Rotary.create(
-                    np.asarray(act.crank_axes),
-                    np.asarray(act.crank_zero),
-                    np.asarray(act.crank_length),
-                    np.asarray(act.rod_length),
-                    crank_limits=limits,
-                    crank_inertia=np.asarray(act.crank_inertia),
-                    rod_mass=np.asarray(act.rod_mass),
-                    branch=act.branch,
-                    dtype=jnp.float64,
-                )
-                platform = platform.replace(actuation=rotary)
+                platform = platform.replace(actuation=platform.actuation.astype(jnp.float64))
             return function(machine._replace(platform=platform), *args, **kwargs)
 
     return wrapped
@@ -176,8 +166,11 @@ def to_mjcf(
     light = LIGHT[platform.actuation.name] * max(float(platform.mass), 1e-3)
     a = np.asarray(platform.base_anchors, float)
     b = np.asarray(platform.platform_anchors, float)
+    _check_assembly(platform, "home", home)
+    for key, pose in named.items():
+        _check_assembly(platform, f"poses[{key!r}]", pose)
     q, C, u = _leg_geometry(platform, home)
-    low, high = (np.broadcast_to(np.asarray(x, float), (6,)) for x in actuator_limits(platform))
+    low, high = _coordinate_limits(platform)
     legs = machine.legs if machine.legs is not None else Legs()
     parts = np.stack([np.broadcast_to(np.asarray(x, float), (6,)) for x in legs], 1)
     friction = _friction(machine)
@@ -253,6 +246,32 @@ def to_mjcf(
         name=model_name,
         sizes=(radius, length),
     )
+
+
+def _coordinate_limits(platform):
+    """The actuated joints' limits on their value q (leg length, crank angle): the readings'
+    limits less the encoders' offsets (a calibrated file's readings are q + offsets)."""
+    low, high = (jnp.broadcast_to(jnp.asarray(x), (6,)) for x in actuator_limits(platform))
+    act = platform.actuation
+    return (np.asarray(act.from_readings(platform, x), float) for x in (low, high))
+
+
+def _check_assembly(platform, name, pose) -> None:
+    """Every leg reaches its anchor at ``pose``, and the model's legs end at B_i there (the
+    ``connect`` equalities close at the build configuration whatever it is, so they would not
+    tell); ``ValueError`` naming the pose otherwise."""
+    verdict = reachable(platform, pose[None])
+    if not bool(np.asarray(verdict.margins)[0, CHECKS.index("unreachable")] >= 0):
+        raise ValueError(f"{name}: a leg cannot reach its anchor at {np.round(pose, 6).tolist()}")
+    q, C, u = _leg_geometry(platform, pose)
+    B = np.asarray(leg_vectors(platform, pose)) + np.asarray(platform.base_anchors)
+    if platform.actuation.name == "rotary":
+        ends = C + np.asarray(platform.actuation.rod_length)[:, None] * u
+    else:
+        ends = np.asarray(platform.base_anchors) + q[:, None] * u
+    gap = float(np.max(np.linalg.norm(ends - B, axis=1)))
+    if not gap <= 1e-9 * max(1.0, float(characteristic_length(platform))):
+        raise ValueError(f"{name}: the legs end {gap:.3g} m from their anchors")
 
 
 def _named_poses(poses) -> dict:

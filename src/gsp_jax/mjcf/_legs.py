@@ -10,13 +10,16 @@ tip on the ball ``leg{i}_rod``, z along the rod. The loops close at B_i by ``con
 equalities (the platform's ball joints). Names count legs from 1, as the library's columns do.
 """
 
+import jax.numpy as jnp
 import numpy as np
+
+from ..poses._parametrisations import coordinates_from_rotation
 
 #: Mass of a part the file gives none for, as a share of the platform's, per kind of leg;
 #: such parts are gravity-compensated. Light enough not to change the library's massless
 #: forces much (their inertia is what is left), heavy enough for MuJoCo's soft loop
 #: constraints, whose error grows as their time constant² over the parts' mass: at the
-#: default timestep, a desktop platform held by its static forces stays within 2e-8 m
+#: default timestep, a desktop platform held by its static forces stays within 1.5e-8 m
 #: (pistons, 1e-6) and 1.1e-6 m (cranks and rods, 1e-3; 1.1e-3 m at 1e-6).
 LIGHT = {"prismatic": 1e-6, "rotary": 1e-3}
 
@@ -38,16 +41,8 @@ def leg_frame(u) -> np.ndarray:
 
 
 def quat(R) -> np.ndarray:
-    """The unit quaternion ``(w, x, y, z)`` of a rotation matrix (w >= 0)."""
-    m = R
-    w = np.sqrt(max(0.0, 1 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
-    x = np.sqrt(max(0.0, 1 + m[0, 0] - m[1, 1] - m[2, 2])) / 2
-    y = np.sqrt(max(0.0, 1 - m[0, 0] + m[1, 1] - m[2, 2])) / 2
-    z = np.sqrt(max(0.0, 1 - m[0, 0] - m[1, 1] + m[2, 2])) / 2
-    x = np.copysign(x, m[2, 1] - m[1, 2])
-    y = np.copysign(y, m[0, 2] - m[2, 0])
-    z = np.copysign(z, m[1, 0] - m[0, 1])
-    q = np.array([w, x, y, z])
+    """The unit quaternion ``(w, x, y, z)`` of a rotation matrix (the library's conversion)."""
+    q = np.asarray(coordinates_from_rotation(jnp.asarray(R, jnp.float64), "quaternion"))
     return q / np.linalg.norm(q)
 
 
@@ -97,7 +92,7 @@ def rotary_leg(i, a, crank, rod, q, h, L, limits, inertia, rod_mass, light_mass,
     """The bodies of rotary leg ``i`` (1-based) at crank angle ``q``: ``crank`` the crank
     body's frame (world), ``rod`` the rod's, ``h`` and ``L`` the crank and rod lengths."""
     comp = ' gravcomp="1"'
-    crank_inertia = max(float(inertia), light_mass * h**2 / 12)
+    crank_inertia = float(inertia) if inertia > 0 else light_mass * h**2 / 12
     m, perp, axial, rod_comp = body_mass(
         float(rod_mass), float(rod_mass) * L**2 / 12, 0.0, light_mass, L
     )

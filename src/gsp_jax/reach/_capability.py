@@ -39,13 +39,15 @@ class LoadCapacity(NamedTuple):
 
     Attributes:
         worst: in the worst direction at home; ``worst_direction`` that direction (world, unit).
-        vertical: straight down at home (a payload of ``vertical / g`` kg).
-        travel_worst: the least worst-direction capacity over the single-axis travel
-            (`LOAD_SAMPLES` poses per axis, ends included); ``travel_direction`` its direction,
-            ``travel_axis`` and ``travel_offset`` where (the axis's name and the offset from
-            home, m or rad).
+        vertical: straight down at home (a payload of ``vertical / gravity`` kg).
+        travel_worst: the least worst-direction capacity over home and the single-axis
+            travel (`LOAD_SAMPLES` poses per axis, ends included); ``travel_direction`` its
+            direction, ``travel_axis`` and ``travel_offset`` where (the axis's name and the
+            offset from home, m or rad).
         own_weight_limited: the machine's own weight alone takes some actuator past its
             rating somewhere on the travel (capacities there are 0).
+        gravity: the gravity the loads were found under, m/s² (``vertical / gravity`` is
+            the payload in kg; none without gravity).
     """
 
     worst: float
@@ -56,6 +58,12 @@ class LoadCapacity(NamedTuple):
     travel_axis: str
     travel_offset: float
     own_weight_limited: bool
+    gravity: float = 9.80665
+
+    @property
+    def payload_kg(self) -> float | None:
+        """The payload straight down, kg (None without gravity)."""
+        return self.vertical / self.gravity if self.gravity > 0 else None
 
 
 def axis_jacobian(platform, path, dtype) -> jax.Array:

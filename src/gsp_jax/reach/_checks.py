@@ -77,8 +77,9 @@ def pose_check_margins(platform: Platform, p_world, R_world_platform, threshold,
 
 
 def pose_check_items(platform: Platform, p_world, R_world_platform, threshold, margin):
-    """Each check's margins item by item (per leg, per joint, per pair of rods; a check's
-    margin is its least), one 1-d array per check in the order of `CHECKS`."""
+    """Each check's margins item by item (per leg end and per joint; the clearance of the
+    closest pair of rods alone; a check's margin is its least), one 1-d array per check in
+    the order of `CHECKS`."""
     actuation = platform.actuation
     legs = leg_vectors_pose(platform, p_world, R_world_platform)
     q = actuation.coordinates(platform, legs)

@@ -24,6 +24,7 @@ import numpy as np
 from .._checks import check_array
 from ..actuation._ratings import ActuatorRatings
 from ..forces._loads import STANDARD_GRAVITY
+from ..kinematics._buildability import limits_given
 from ..kinematics._kinematics import NEAR_SINGULAR_CONDITION, characteristic_length
 from ..platform._platform import Platform
 from ..poses._parametrisations import rotation_from_coordinates
@@ -117,7 +118,7 @@ class Datasheet(NamedTuple):
                     "worst": load.worst,
                     "direction": load.worst_direction.tolist(),
                     "vertical": load.vertical,
-                    "vertical_payload_kg": load.vertical / STANDARD_GRAVITY,
+                    "vertical_payload_kg": load.payload_kg,
                 },
                 "travel_worst": {
                     "force": load.travel_worst,
@@ -173,7 +174,7 @@ class Datasheet(NamedTuple):
             load = self.load
             lines.append(
                 f"  load at the pivot: {load.vertical:.4g} N straight down "
-                f"({load.vertical / STANDARD_GRAVITY:.4g} kg); {load.worst:.4g} N in the worst "
+                f"({load.payload_kg or 0:.4g} kg); {load.worst:.4g} N in the worst "
                 f"direction {np.round(load.worst_direction, 3).tolist()}; over the travel "
                 f"{load.travel_worst:.4g} N (at {load.travel_axis} {load.travel_offset:+.4g})"
             )
@@ -273,6 +274,9 @@ def datasheet(
     top of the platform's weight (``gravity``, m/s²) and, with ``legs``
     ([`Legs`][gsp_jax.Legs], prismatic), the legs'."""
     margin = check_margin(margin)
+    kind = platform.actuation.name
+    if ratings is not None and ratings.kind not in (None, kind):
+        raise ValueError(f"ratings: a {ratings.kind} leg's ratings (units) for {kind} legs")
     home = home_pose(platform) if home is None else np.asarray(home, float)
     check_array("home", home, (6,))
     pivot = np.zeros(3) if pivot is None else np.asarray(pivot, float)
@@ -309,18 +313,13 @@ def datasheet(
 
 
 def _unjudged(platform) -> tuple:
-    joints = np.concatenate(
-        [
-            np.broadcast_to(np.asarray(platform.base_joint_limit), (6,)),
-            np.broadcast_to(np.asarray(platform.platform_joint_limit), (6,)),
-        ]
+    given = limits_given(platform)
+    joint = given["base_joint_limit"] or given["platform_joint_limit"]
+    return tuple(
+        name
+        for name, judged in (("joint", joint), ("clearance", given["leg_diameter"]))
+        if not judged
     )
-    unjudged = []
-    if np.all(joints >= np.pi):
-        unjudged.append("joint")
-    if not np.any(np.asarray(platform.leg_diameter) > 0):
-        unjudged.append("clearance")
-    return tuple(unjudged)
 
 
 @jax.jit
@@ -348,7 +347,7 @@ def _rated(sheet, platform, ratings, legs, gravity, dtype) -> Datasheet:
         k: None if v is None else jnp.asarray(v, dtype)
         for k, v in zip(ratings._fields[:4], ratings[:4], strict=True)
     }
-    given = ratings._replace(**arrays, sources=None)
+    given = ratings._replace(**arrays, sources=None, kind=None)
     offsets = travel_offsets(sheet.travel)
     figures = _rated_figures(
         platform,
@@ -365,15 +364,27 @@ def _rated(sheet, platform, ratings, legs, gravity, dtype) -> Datasheet:
         worst, direction, vertical = figures["home_load"]
         along, directions, _ = figures["travel_load"]
         k = int(np.argmin(along))
+        at_home = float(worst) <= float(along[k])  # home is on every axis's travel
+        travel = (
+            (float(worst), direction, AXES[0], 0.0)
+            if at_home
+            else (
+                float(along[k]),
+                directions[k],
+                AXES[k // offsets.shape[1]],
+                float(offsets.reshape(-1)[k]),
+            )
+        )
         load = LoadCapacity(
             max(float(worst), 0.0),
             direction,
             max(float(vertical), 0.0),
-            max(float(along[k]), 0.0),
-            directions[k],
-            AXES[k // offsets.shape[1]],
-            float(offsets.reshape(-1)[k]),
-            bool(min(float(worst), float(along[k])) < 0),
+            max(travel[0], 0.0),
+            travel[1],
+            travel[2],
+            travel[3],
+            bool(travel[0] < 0),
+            float(gravity),
         )
     return sheet._replace(
         ratings=ratings,

@@ -66,9 +66,12 @@ class NearestPoses(NamedTuple):
             reachable pose comes back unchanged.
         status: 0 ``ok`` (reachable as commanded), 1 ``clamped``, 2 ``failed`` (home itself
             fails the checks: the pose comes back unchanged), ``(...)``.
-        fraction: how far along the way from home the result lies, 1 for ``ok``, ``(...)``.
-        limited_by: the index in `CHECKS` of the check that binds at the result (the least
-            margin there), -1 for ``ok``, ``(...)``.
+        fraction: how far along the way from home its edge lies (where the slide along the
+            edge starts; the result itself is off that way once it slides), 1 for ``ok``,
+            ``(...)``.
+        limited_by: the index in `CHECKS` of the check that binds: at the result (its least
+            margin) when it slid, just beyond the way's edge with ``refine=0``, home's failing
+            check for ``failed``; -1 for ``ok``, ``(...)``.
         distance: from the command, ``sqrt(|Δp|² + ℓ²|Δφ|²)``, m (0 for ``ok``), ``(...)``;
             ``path_distance`` that of the path's edge before the slide along it.
     """
@@ -186,10 +189,12 @@ def _nearest_one(platform, target, home, threshold, margin, parametrisation, ref
         ]
     )
     y = _slide(items_of, on_path, inside, refine) if refine else on_path
+    y = jnp.where(status == 1, y, on_path)  # only a clamped pose slides
     p, R = pose_of(y)
     clamped = jnp.concatenate([p, coordinates_from_rotation(R, parametrisation, target[3:])])
     pose = jnp.where(status == 1, clamped, target)
-    binding = jnp.argmin(margins_of(y)) if refine else jnp.argmin(margins_at(high))
+    edge = jnp.argmin(margins_of(y)) if refine else jnp.argmin(margins_at(high))
+    binding = jnp.where(status == 2, jnp.argmin(margins_at(jnp.zeros_like(one))), edge)
     moved = status == 1
     distance = jnp.where(moved, jnp.linalg.norm(y), 0.0)
     path_distance = jnp.where(moved, jnp.linalg.norm(on_path), 0.0)
@@ -217,9 +222,10 @@ def nearest_reachable(
     check of [`reachable`][gsp_jax.reachable] passing with ``margin`` (a fraction of each
     limit's range): the edge of the way from ``home`` (default
     [`home_pose`][gsp_jax.home_pose]), then ``refine`` steps along the edge (0: the path's
-    edge alone, a third of the work); see the module. A reachable pose comes back unchanged;
-    the status says which were clamped. Batched and jit-able (the checks run ``33 + 32``
-    times per pose, and three times per step)."""
+    edge alone: a third of one pose's latency, a seventh of a batch's time); see the module.
+    A reachable pose comes back unchanged; the status says which were clamped. Batched and
+    jit-able (the checks run ``33 + 32`` times per pose, and per step three times and once
+    forward-differentiated)."""
     size = pose_size(parametrisation)
     check_array("poses", poses, (-1,) * (np.ndim(poses) - 1) + (size,))
     margin = check_margin(margin)
