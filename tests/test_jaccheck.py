@@ -221,3 +221,46 @@ def test_platform_form_bad_inputs(platform, poses):
         gsp_jax.check_jacobian(lambda r: np.eye(6)[:, :5], platform, poses)
     with pytest.raises(ValueError, match="only with a platform as the reference"):
         gsp_jax.check_jacobian(lambda r: np.eye(6), lambda r: np.eye(6), poses, "world")
+
+
+# --- Samples that cannot judge: one orientation, NaN -----------------------------------------
+
+
+def test_poses_that_cannot_tell_the_frames_apart_are_ambiguous(platform, poses):
+    """A body-frame Jacobian at poses of the home orientation (R = I: ω is the same in both
+    frames) matches 'world' too: the check names both and does not pass; the default samples
+    (tilted, around home) tell them apart."""
+    unturned = np.asarray(poses).copy()
+    unturned[:, 3:] = 0.0
+    report = gsp_jax.check_jacobian(lambda r: _classic(platform, r, "body"), platform, unturned)
+    assert report.ambiguous == ("world", "body") and report.convention is None
+    assert not report.passed
+    assert report.diagnosis.startswith("ambiguous between 'world' and 'body'; these poses")
+    named = gsp_jax.check_jacobian(
+        lambda r: _classic(platform, r, "body"), platform, unturned, "body"
+    )
+    assert named.ambiguous == ("body", "world") and not named.passed
+    drawn = gsp_jax.check_jacobian(lambda r: _classic(platform, r, "body"), platform)
+    assert drawn.convention == "body" and drawn.passed and drawn.ambiguous == ()
+    assert drawn.num_samples == 32
+
+
+def test_nonfinite_samples_fail_by_index(platform, poses):
+    """A hand Jacobian NaN at one pose, and a pose with NaN, fail those samples by index; the
+    convention is judged on the rest (no NumPy 'All-NaN slice' error)."""
+
+    def hand(rho):
+        J = _classic(platform, rho)
+        return J * np.nan if np.allclose(rho, poses[3]) else J
+
+    report = gsp_jax.check_jacobian(hand, platform, poses)
+    assert report.nonfinite == (3,) and not report.passed
+    assert report.convention == "world" and report.worst_index == 3
+    assert "sample(s) 3 not finite" in report.diagnosis
+    with_nan = np.asarray(poses).copy()
+    with_nan[[5, 7], 2] = np.nan
+    report = gsp_jax.check_jacobian(lambda r: _classic(platform, r), platform, with_nan)
+    assert report.nonfinite == (5, 7) and not report.passed and report.convention == "world"
+    assert np.isinf(report.max_abs_error)
+    every = gsp_jax.check_jacobian(lambda r: np.full((6, 6), np.nan), platform, poses[:2])
+    assert every.nonfinite == (0, 1) and "no sample is finite" in every.diagnosis

@@ -9,9 +9,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..kinematics._kinematics import leg_vectors_pose, split_pose
+from ..kinematics._kinematics import (
+    characteristic_length,
+    leg_vectors_pose,
+    sample_poses,
+    split_pose,
+)
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation, pose_size
+from ..reach._home import home_pose
 from ._reference import JACOBIAN_CONVENTIONS, check_convention, reference_jacobian
 
 
@@ -40,6 +46,13 @@ class JacobianCheckReport:
         diagnosis: one line, e.g. ``"matches 'world' except entry (2, 4): sign"``.
         evaluation: ``"vmapped"`` (the hand function traced once for all samples) or
             ``"looped"`` (called sample by sample: it is NumPy code or does not trace).
+        ambiguous: the conventions the hand Jacobian matches equally well at these samples
+            (e.g. ``('world', 'body')`` at poses of the home orientation, where the two frames
+            coincide): the
+            samples cannot tell which it is written in, and the check does not pass; empty
+            otherwise.
+        nonfinite: indices of the samples where the hand Jacobian or the sample itself has
+            NaN or inf; they fail, and the convention is judged on the others.
     """
 
     max_abs_error: float
@@ -57,6 +70,8 @@ class JacobianCheckReport:
     slip: str | None = None
     diagnosis: str = ""
     evaluation: str = "looped"
+    ambiguous: tuple[str, ...] = ()
+    nonfinite: tuple[int, ...] = ()
 
     @property
     def failing_entries(self) -> list[tuple[int, ...]]:
@@ -108,25 +123,35 @@ def _evaluate(fn: Callable, samples: np.ndarray, name: str) -> tuple[np.ndarray,
     return np.stack(values), "looped"
 
 
+def _nonfinite(hand, samples) -> tuple[int, ...]:
+    """Indices of the samples where the hand Jacobian or the sample has NaN or inf."""
+    bad = ~np.isfinite(hand).reshape(len(hand), -1).all(axis=1)
+    bad |= ~np.isfinite(samples).reshape(len(samples), -1).all(axis=1)
+    return tuple(int(i) for i in np.flatnonzero(bad))
+
+
 def _report(hand, auto, samples, rtol, atol, **named) -> JacobianCheckReport:
-    """The report of ``hand`` against ``auto``, both ``(N, ...)``."""
-    abs_err = np.abs(hand - auto)
+    """The report of ``hand`` against ``auto``, both ``(N, ...)``; a non-finite value fails
+    its sample (an infinite error) rather than being skipped or crashing."""
+    abs_err = np.nan_to_num(np.abs(hand - auto), nan=np.inf)
     scale = np.abs(auto).reshape(len(samples), -1).max(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         per_sample = abs_err.reshape(len(samples), -1).max(axis=1)
         rel = np.where(scale > 0, per_sample / np.where(scale > 0, scale, 1.0), per_sample)
     rel = np.where(np.isnan(rel), np.inf, rel)
     worst = int(np.argmax(rel))
-    worst_entry = np.unravel_index(np.nanargmax(abs_err[worst]), abs_err.shape[1:])
+    worst_entry = np.unravel_index(np.argmax(abs_err[worst]), abs_err.shape[1:])
+    named.setdefault("nonfinite", _nonfinite(hand, samples))
+    passed = bool(np.all(per_sample <= atol + rtol * scale)) and not named.get("ambiguous")
     return JacobianCheckReport(
-        max_abs_error=float(np.nanmax(abs_err)),
+        max_abs_error=float(np.max(abs_err)),
         max_rel_error=float(rel[worst]),
         worst_index=worst,
         worst_sample=samples[worst],
         worst_entry=tuple(int(i) for i in worst_entry),
-        entry_error=np.nan_to_num(abs_err, nan=np.inf).max(axis=0),
-        passed=bool(np.all(per_sample <= atol + rtol * scale)),
-        scale=float(np.max(scale)),
+        entry_error=abs_err.max(axis=0),
+        passed=passed,
+        scale=float(np.nanmax(scale, initial=0.0)),
         rtol=rtol,
         atol=atol,
         num_samples=len(samples),
@@ -137,7 +162,7 @@ def _report(hand, auto, samples, rtol, atol, **named) -> JacobianCheckReport:
 def check_jacobian(
     hand_fn: Callable,
     reference,
-    samples,
+    samples=None,
     convention: str | None = "auto",
     *,
     parametrisation: Parametrisation = "zxz",
@@ -167,7 +192,9 @@ def check_jacobian(
         hand_fn: ``x -> J`` for one sample.
         reference: a [`Platform`][gsp_jax.Platform], or the reference function ``x -> J``.
         samples: poses ``(N, m)`` (or one pose ``(m,)``; m entries in ``parametrisation``),
-            or for an explicit reference any ``(N, ...)``.
+            or for an explicit reference any ``(N, ...)``. Left out (platform form), 32 poses
+            drawn around the home pose (`home_pose`), tilted up to 0.3 rad per angle and moved
+            up to a tenth of the platform's size, so that every convention is told apart.
         convention: ``"auto"`` or one of the conventions (platform form only).
         parametrisation: how the poses write the orientation (platform form).
         point: platform-frame point whose velocity the twist conventions take (default P).
@@ -184,6 +211,8 @@ def check_jacobian(
         report.failing_entries     # [(2, 4)]
     """
     if isinstance(reference, Platform):
+        if samples is None:
+            samples = _drawn_poses(reference, parametrisation)
         return _check_against_platform(
             hand_fn, reference, samples, convention, parametrisation, point, rtol, atol
         )
@@ -193,6 +222,8 @@ def check_jacobian(
             "(check_jacobian(hand, platform, poses, ...)); an explicit reference function is "
             "compared as it is"
         )
+    if samples is None:
+        raise ValueError("samples: required with an explicit reference function")
     samples = np.asarray(samples)
     if samples.ndim < 1 or samples.shape[0] == 0:
         raise ValueError(f"samples: expected a non-empty batch (N, ...), got shape {samples.shape}")
@@ -203,6 +234,20 @@ def check_jacobian(
             f"hand_fn gave shape {hand.shape[1:]} but the reference gave {auto.shape[1:]}"
         )
     return _report(hand, auto, samples, rtol, atol, evaluation=how)
+
+
+def _drawn_poses(platform: Platform, parametrisation) -> np.ndarray:
+    """The default samples: tilted and moved poses around home, reproducible (key 0)."""
+    try:
+        home = home_pose(platform, parametrisation)
+    except ValueError as err:
+        raise ValueError(f"samples: none given, and none can be drawn around home: {err}") from None
+    size = float(characteristic_length(platform))
+    key = jax.random.key(0)
+    poses = sample_poses(
+        key, 32, home, translation=0.1 * size, rotation=0.3, parametrisation=parametrisation
+    )
+    return np.asarray(poses)
 
 
 @partial(jax.jit, static_argnames="parametrisation")
@@ -339,16 +384,62 @@ def _check_against_platform(
             f"hand_fn: a {hand.shape[1:]} matrix fits no convention {convention!r} "
             f"(twist conventions are (6, 6); 'pose' ones (6, {size}))"
         )
+    nonfinite = _nonfinite(hand, poses)
+    if len(nonfinite) == len(poses):
+        name = candidates[0][0]
+        diagnosis = f"no sample is finite (hand Jacobian or pose NaN or inf at all {len(poses)})"
+        named = dict(convention=name, diagnosis=diagnosis, evaluation=how, nonfinite=nonfinite)
+        return _report(hand, refs[name], poses, rtol, atol, **named)
+    # Judge the convention on the finite samples; they fail by index in the report.
+    keep = np.setdiff1d(np.arange(len(poses)), nonfinite)
+    scored = [_score(hand[keep], J[keep], rtol, atol) for _, _, J in candidates]
     # The best: most entries explained; on a tie no slip, then the order of the candidates.
-    scored = [(_score(hand, J, rtol, atol), k) for k, (_, _, J) in enumerate(candidates)]
-    (_, matches, signs), best = max(
-        scored, key=lambda s: (s[0][0], candidates[s[1]][1] is None, -s[1])
+    best = max(
+        range(len(candidates)),
+        key=lambda k: (scored[k][0], candidates[k][1] is None, -k),
     )
+    _, matches, signs = scored[best]
     name, slip, _ = candidates[best]
+    ambiguous = _ambiguous(candidates, scored, scored[best][0], convention)
     if not matches.any() and not signs.any():
         diagnosis = f"matches no known convention (nearest {name!r})"
         slip = None
+    elif ambiguous:
+        rest = _describe(name, slip, matches, signs)[len(f"matches {name!r}") :]
+        diagnosis = (
+            f"ambiguous between {' and '.join(map(repr, ambiguous))}{rest}; these poses do not "
+            "tell them apart (at the home orientation the platform and world frames coincide): "
+            "sample turned and tilted poses (gsp_jax.sample_poses, or leave samples out for "
+            "drawn ones)"
+        )
+        if convention == "auto":
+            name = None
     else:
         diagnosis = _describe(name, slip, matches, signs)
-    named = dict(convention=name, slip=slip, diagnosis=diagnosis, evaluation=how)
-    return _report(hand, refs[name], poses, rtol, atol, **named)
+    if nonfinite:
+        shown = ", ".join(map(str, nonfinite[:8])) + (", …" if len(nonfinite) > 8 else "")
+        diagnosis += f"; sample(s) {shown} not finite (NaN or inf in the hand Jacobian or pose)"
+    named = dict(
+        convention=name,
+        slip=slip,
+        diagnosis=diagnosis,
+        evaluation=how,
+        ambiguous=ambiguous,
+        nonfinite=nonfinite,
+    )
+    return _report(hand, refs[name or ambiguous[0]], poses, rtol, atol, **named)
+
+
+def _ambiguous(candidates, scored, top, convention) -> tuple[str, ...]:
+    """The conventions matching as well as the best where the samples cannot tell them apart:
+    other conventions as written (not their slips, some of which are conventions too: rows by
+    2q), or with a named convention the same matrix in the other frame; () if one stands
+    out."""
+    tied = [
+        c
+        for (c, slip, _), (score, _, _) in zip(candidates, scored, strict=True)
+        if score == top and (slip is None or (convention != "auto" and slip.startswith("ω in")))
+    ]
+    if convention != "auto" and len(tied) > 1:
+        return (convention, _other_frame(convention))
+    return tuple(dict.fromkeys(tied)) if len(set(tied)) > 1 else ()
