@@ -62,6 +62,19 @@ def add_margin_option(parser) -> None:
     )
 
 
+def add_quaternion_order_option(parser) -> None:
+    """``--quaternion-order``: what a quaternion log's four columns hold, in file order."""
+    parser.add_argument(
+        "--quaternion-order",
+        choices=("wxyz", "xyzw"),
+        default=None,
+        help="what a quaternion log's four columns hold in the order they stand in the file: "
+        "wxyz (scalar first) or xyzw (scalar last, as ROS writes it), whatever the header calls "
+        "them; without it they are read by name, and a log whose qw behaves like a vector part "
+        "is refused",
+    )
+
+
 def add_pose_option(parser, flag: str, help: str, *, repeat: bool = False) -> None:
     """A Z-X-Z pose option (six numbers, m and rad), given once or, ``repeat``, any times."""
     parser.add_argument(

@@ -11,6 +11,12 @@ from typing import NamedTuple
 import numpy as np
 
 from ..poses._parametrisations import check_parametrisation
+from ._log_checks import (
+    check_quaternion_order,
+    check_rates,
+    order_columns,
+    suspect_radians,
+)
 from ._splines import Spline, fit_spline
 
 #: The orientation columns of a trajectory CSV, by parametrisation (see
@@ -81,7 +87,9 @@ class TrajectoryLog(NamedTuple):
     columns: tuple[str, ...]
 
 
-def _read_table(path, *, degrees: bool, rates: bool) -> TrajectoryLog:
+def _read_table(
+    path, *, degrees: bool, rates: bool, quaternion_order: str | None = None
+) -> TrajectoryLog:
     """The one reader behind the trajectory readers. Rows are numbered as lines of the file
     (the header is row 1)."""
     path = Path(path)
@@ -94,6 +102,12 @@ def _read_table(path, *, degrees: bool, rates: bool) -> TrajectoryLog:
             parametrisation, names, groups = _columns(path, header, rates)
             if degrees and parametrisation == "quaternion":
                 raise ValueError(f"{path}: degrees: a quaternion log has no angles to convert")
+            if quaternion_order is not None and parametrisation != "quaternion":
+                raise ValueError(
+                    f"{path}: quaternion_order: the log's orientation is {parametrisation!r} "
+                    "(no quaternion columns)"
+                )
+            header = order_columns(header, quaternion_order)
             data, lines = read_rows(path, reader, header, names)
     except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise ValueError(f"{path}: cannot read ({err})") from None
@@ -112,11 +126,16 @@ def _read_table(path, *, degrees: bool, rates: bool) -> TrajectoryLog:
         )
     size = 3 + len(ORIENTATION_COLUMNS[parametrisation])
     poses = data[:, 1 : 1 + size]
+    angle_names = names[4 : 1 + size]
     if parametrisation == "quaternion":
         check_unit(path, poses[:, 3:], lines)
-    elif not degrees:
-        suspect_degrees(path, poses[:, 3:], names[4 : 1 + size])
+        check_quaternion_order(path, poses[:, 3:], quaternion_order)
+    elif degrees:
+        suspect_radians(path, poses[:, 3:], angle_names, MAX_PLAUSIBLE_TILT)
+    else:
+        suspect_degrees(path, poses[:, 3:], angle_names)
     blocks = [poses] + [data[:, groups[g]] if g in groups else None for g in RATE_SUFFIXES]
+    check_rates(path, data[:, 0], *blocks, names[1 : 1 + size])
     if degrees:  # angles, angular rates and accelerations: degrees to radians
         blocks = [
             b if b is None else np.column_stack([b[:, :3], np.deg2rad(b[:, 3:])]) for b in blocks
@@ -252,7 +271,9 @@ def suspect_degrees(path: Path, angles: np.ndarray, names) -> None:
     )
 
 
-def read_trajectory(path, *, degrees: bool = False) -> TrajectoryLog:
+def read_trajectory(
+    path, *, degrees: bool = False, quaternion_order: str | None = None
+) -> TrajectoryLog:
     """Read a trajectory CSV with a header row: ``t, x, y, z`` and the orientation in one
     parametrisation, read from the header: ``psi, theta, phi`` (the paper's Z-X-Z, "zxz"),
     ``roll, pitch, yaw`` (about the fixed X, Y, Z axes, "xyz"), ``qw, qx, qy, qz`` (a unit
@@ -270,14 +291,22 @@ def read_trajectory(path, *, degrees: bool = False) -> TrajectoryLog:
     strictly or a quaternion whose norm is not 1 (within
     [`QUATERNION_NORM_TOLERANCE`][gsp_jax.QUATERNION_NORM_TOLERANCE]). Warns when radians were
     declared but the angles look like degrees (a tilt beyond
-    [`MAX_PLAUSIBLE_TILT`][gsp_jax.MAX_PLAUSIBLE_TILT] or a turn beyond 2π).
+    [`MAX_PLAUSIBLE_TILT`][gsp_jax.MAX_PLAUSIBLE_TILT] or a turn beyond 2π), when degrees were
+    declared but every angle is within that value (radians?), and when logged rate columns
+    contradict the poses' own derivatives beyond the printed precision (naming the columns and
+    the factor: 57.3 for deg/s beside radians, 0 for a column left at zero).
+
+    A quaternion log is read by its column names, unless ``quaternion_order`` (``"wxyz"`` or
+    ``"xyzw"``) says what the four columns hold in the order they stand in the file; a log
+    whose ``qw`` column behaves like a vector part and another like the scalar (written
+    scalar-last under a scalar-first header) is refused without one.
 
     Returns:
         a [`TrajectoryLog`][gsp_jax.TrajectoryLog]; pass its ``parametrisation`` on to
         [`trajectory_forces`][gsp_jax.trajectory_forces] or
         [`force_analysis`][gsp_jax.force_analysis].
     """
-    return _read_table(path, degrees=degrees, rates=True)
+    return _read_table(path, degrees=degrees, rates=True, quaternion_order=quaternion_order)
 
 
 def _zxz_only(log: TrajectoryLog, path, reader: str) -> TrajectoryLog:
