@@ -13,9 +13,10 @@ from ._inputs import (
     check_output,
     input_files,
     load_command_machine,
+    log_in_metres,
     read_inputs,
 )
-from ._options import add_command, add_margin_option
+from ._options import add_command, add_margin_option, add_quaternion_order_option
 
 
 def add_parser(subparsers) -> None:
@@ -36,6 +37,7 @@ def add_parser(subparsers) -> None:
     clamp.add_argument("--platform", required=True, help="platform file (.json or .toml)")
     clamp.add_argument("-o", "--output", required=True, help="output CSV")
     clamp.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
+    add_quaternion_order_option(clamp)
     add_margin_option(clamp)
     clamp.set_defaults(run=run)
 
@@ -47,8 +49,14 @@ def run(args) -> int:
 
     check_option(args, "fraction", "margin")
     out = check_output("-o/--output", args.output, input_files(args))
-    log = read_inputs(read_trajectory, args.trajectory, degrees=args.degrees)
+    log = read_inputs(
+        read_trajectory,
+        args.trajectory,
+        degrees=args.degrees,
+        quaternion_order=args.quaternion_order,
+    )
     machine, _ = load_command_machine(args, uses=())
+    log = log_in_metres(args, machine.platform, log)
     if log.parametrisation == "quaternion" and args.degrees:
         raise InputError("--degrees: a quaternion has no angles")
     result = read_inputs(

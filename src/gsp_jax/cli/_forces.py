@@ -15,9 +15,10 @@ from ._inputs import (
     check_output,
     input_files,
     load_command_machine,
+    log_in_metres,
     read_inputs,
 )
-from ._options import add_command, add_load_options
+from ._options import add_command, add_load_options, add_quaternion_order_option
 
 
 def add_parser(subparsers) -> None:
@@ -42,6 +43,14 @@ def add_parser(subparsers) -> None:
         "--plot", help="image of forces and condition number (.png, .pdf, .svg, ...)"
     )
     forces.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
+    add_quaternion_order_option(forces)
+    forces.add_argument(
+        "--units",
+        choices=("m", "mm"),
+        default=None,
+        help="the log's positions and their rates: m (the default) or mm; without it, "
+        "positions far beyond the platform's size are refused as likely mm",
+    )
     add_load_options(forces, "external wrench at P, world frame: force N, moment N m")
     add_section_options(forces)
     forces.add_argument(
@@ -132,7 +141,12 @@ def run(args) -> int:
     from .. import read_trajectory, sizing_report, write_forces_csv
 
     check_options(args)
-    log = read_inputs(read_trajectory, args.trajectory, degrees=args.degrees)
+    log = read_inputs(
+        read_trajectory,
+        args.trajectory,
+        degrees=args.degrees,
+        quaternion_order=args.quaternion_order,
+    )
     times = log[0]
     if log.parametrisation != "zxz":
         print(
@@ -141,6 +155,7 @@ def run(args) -> int:
             file=sys.stderr,
         )
     machine, model = load_command_machine(args)
+    log = log_in_metres(args, machine.platform, log)
     result = solve(args, machine, log)
     for line in result.warnings:
         print(f"gsp-jax: warning: {line}", file=sys.stderr)

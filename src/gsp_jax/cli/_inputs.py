@@ -10,6 +10,10 @@ import sys
 import threading
 from pathlib import Path
 
+import numpy as np
+
+from ..io._atomic import probe_folder
+
 
 class InputError(Exception):
     """Bad input from the user: exit status 2, a message, no traceback."""
@@ -96,8 +100,12 @@ def check_folder(option: str, folder: Path) -> None:
         existing = existing.parent
     if not existing.is_dir():
         raise InputError(f"{option}: cannot create the folder {folder}: {existing} is a file")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise InputError(f"{option}: cannot write in the folder {existing} (permission denied)")
+    try:
+        probe_folder(existing)
+    except OSError as err:
+        raise InputError(
+            f"{option}: cannot write in the folder {existing} ({err.strerror or err})"
+        ) from None
 
 
 def check_plot_format(option: str, path: Path) -> None:
@@ -226,7 +234,7 @@ def check_workspace_options(args) -> None:
     """The grid options: one kind of map, finite values, ranges that are ranges, an
     orientation with as many coordinates as its parametrisation has, and radians that do not
     look like degrees."""
-    from .. import MAX_PLAUSIBLE_TILT, pose_columns
+    from .. import pose_columns
     from ..trajectories._csv import TILT_COORDINATES
 
     check_parametrisation_option(args)
@@ -258,27 +266,72 @@ def check_workspace_options(args) -> None:
         raise InputError("--degrees: a quaternion --orientation has no angles to convert")
     if args.degrees:
         return
-    # Radians declared: a tilt beyond a half turn is none, one beyond any real tilt is suspect.
-    if args.tilt is not None and args.tilt > math.pi:
+    if args.tilt is not None:
+        check_radians("--tilt", args.tilt)
+    elif args.parametrisation != "quaternion":
+        given = dict(zip(names, args.orientation or [0.0] * len(names), strict=True))
+        for n in TILT_COORDINATES:
+            if n in given:
+                check_radians(f"--orientation {n.upper()}", given[n], refuse=False)
+
+
+def check_radians(option: str, tilt: float, *, refuse: bool = True) -> None:
+    """A tilt given in radians that looks like degrees: beyond a half turn it is none (refused,
+    or only warned of with ``refuse=False``), beyond any real tilt (`MAX_PLAUSIBLE_TILT`)
+    it is suspect (warned of); both name the option and ``--degrees``."""
+    from .. import MAX_PLAUSIBLE_TILT
+
+    if refuse and abs(tilt) > math.pi:
         raise InputError(
-            f"--tilt: {args.tilt:g} rad is more than a half turn (pi): were they degrees? "
+            f"{option}: {tilt:g} rad is more than a half turn (pi): were they degrees? "
             "use --degrees"
         )
-    if args.tilt is not None:
-        tilts = {"--tilt": args.tilt}
-    elif args.parametrisation == "quaternion":
-        tilts = {}
-    else:
-        given = dict(zip(names, args.orientation or [0.0] * len(names), strict=True))
-        tilts = {f"--orientation {n.upper()}": given[n] for n in TILT_COORDINATES if n in given}
-    for name, tilt in tilts.items():
-        if abs(tilt) > MAX_PLAUSIBLE_TILT:
-            print(
-                f"gsp-jax: warning: {name} {tilt:g} rad ({math.degrees(tilt):.0f} deg) is "
-                f"beyond any real tilt ({MAX_PLAUSIBLE_TILT:g} rad): were they degrees? use "
-                "--degrees",
-                file=sys.stderr,
+    if abs(tilt) > MAX_PLAUSIBLE_TILT:
+        print(
+            f"gsp-jax: warning: {option} {tilt:g} rad ({math.degrees(tilt):.0f} deg) is "
+            f"beyond any real tilt ({MAX_PLAUSIBLE_TILT:g} rad): were they degrees? use "
+            "--degrees",
+            file=sys.stderr,
+        )
+
+
+#: A log's positions farther than this many times the platform's size from the base's origin
+#: are judged in another unit (the same motion in mm is 1000 times farther).
+PLAUSIBLE_REACH_RATIO = 100.0
+
+
+def log_in_metres(args, platform, log):
+    """The log with its positions (and their rates) in metres: converted from mm with
+    ``--units mm``; without it, refused when they reach beyond `PLAUSIBLE_REACH_RATIO` times
+    the platform's size (its base radius plus its longest leg) from the base's origin."""
+    if getattr(args, "units", None) == "mm":
+        scale = np.r_[np.full(3, 1e-3), np.ones(log.poses.shape[1] - 3)]
+        rates = {
+            k: None if getattr(log, k) is None else getattr(log, k) * scale
+            for k in ("velocities", "accelerations")
+        }
+        return log._replace(poses=log.poses * scale, **rates)
+    base = np.asarray(platform.base_anchors, float)
+    from .. import actuator_limits
+
+    longest = float(np.max(np.asarray(actuator_limits(platform)[1], float)))
+    size = float(np.linalg.norm(base, axis=-1).max())
+    if platform.actuation.coordinate_unit == "m" and longest < 1e3:
+        size += longest
+    else:  # cranks, or no stroke limit: the platform's own radius and the base's
+        size += float(np.linalg.norm(np.asarray(platform.platform_anchors), axis=-1).max())
+    reach = float(np.linalg.norm(log.poses[:, :3], axis=-1).max())
+    if reach > PLAUSIBLE_REACH_RATIO * size:
+        raise InputError(
+            f"{args.trajectory}: its positions reach {reach:.4g} m from the base's origin, "
+            f"{reach / size:.0f} times the platform's size ({size:.3g} m): is the log in mm? "
+            + (
+                "give --units mm (positions and their rates in mm; angles stay as they are)"
+                if hasattr(args, "units")
+                else "convert its x, y, z to metres"
             )
+        )
+    return log
 
 
 def terminate(signum, frame):

@@ -11,6 +11,7 @@ from ._inputs import (
     check_option,
     check_output,
     check_parametrisation_option,
+    check_radians,
     input_files,
     read_inputs,
 )
@@ -87,6 +88,8 @@ def check_options(args) -> None:
 
     check_option(args, "count", "n", "candidates")
     check_option(args, "positive", "translation", "rotation")
+    if args.rotation is not None and not args.degrees:
+        check_radians("--rotation", args.rotation)
     check_option(args, "condition", "condition")
     check_option(args, "finite", "center")
     check_parametrisation_option(args)
