@@ -119,6 +119,33 @@ def test_successful_write_replaces_with_an_ordinary_file(tmp_path):
     assert stat.S_IMODE(path.stat().st_mode) == stat.S_IMODE(plain.stat().st_mode)
 
 
+def test_a_killed_runs_leftover_is_removed_by_the_next_write(tmp_path):
+    """A SIGKILLed writer leaves its hidden temporary file: the next write of the same output
+    removes it; a live process's file (a concurrent run's) stays."""
+    import signal
+    import subprocess
+    import sys
+
+    path = _existing(tmp_path)
+    code = (
+        "import sys, time; from pathlib import Path; from gsp_jax.io._atomic import replacing\n"
+        "with replacing(Path(sys.argv[1])) as f:\n    f.write('part'); f.flush()\n"
+        "    print('writing', flush=True); time.sleep(60)\n"
+    )
+    writer = subprocess.Popen([sys.executable, "-c", code, str(path)], stdout=subprocess.PIPE)
+    assert writer.stdout.readline() == b"writing\n"
+    writer.send_signal(signal.SIGKILL)
+    writer.wait()
+    writer.stdout.close()
+    (left,) = [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    live = tmp_path / f".result.csv.{os.getpid()}-0123456789ab.tmp"
+    live.write_text("a concurrent run's")
+    result = _workspace((2, 2))
+    write_workspace_csv(path, result.poses, result)
+    assert not left.exists() and live.exists()
+    assert sorted(os.listdir(tmp_path)) == [live.name, "result.csv"]
+
+
 def test_forces_csv_flags(tmp_path):
     analysis = SimpleNamespace(
         forces=np.arange(18.0).reshape(3, 6),
@@ -161,17 +188,42 @@ def test_non_numbers_refused(tmp_path, changes, message):
         gsp_jax.load_machine(_platform_json(tmp_path, **changes))
 
 
-def test_millimetres_suspected(tmp_path):
-    import warnings
-
+def test_millimetres_judged_and_declared(tmp_path):
+    """A file without ``units`` whose sizes are implausible for metres is refused naming the
+    file and the likely unit: the paper's machine in mm (anchors beyond 50 m), and a desktop
+    stage in mm whose anchors (45 mm) alone would pass but whose 0.3 kg plate would be lighter
+    than paper; declared ``"mm"``, both read as the same machine in metres."""
     paper = gsp_jax.platform_to_dict(gsp_jax.paper_platform())
-    mm = {k: (np.asarray(paper[k]) * 1000).tolist() for k in ("base_anchors", "platform_anchors")}
-    mm |= {"leg_min": 1000 * np.min(paper["leg_min"]), "leg_max": 1000 * np.max(paper["leg_max"])}
-    with pytest.warns(UserWarning, match=r"base_anchors reach .* m from the origin.*leg_max is "):
-        platform = gsp_jax.load_platform(_platform_json(tmp_path, **mm))
-    assert float(platform.leg_max[0]) > 100  # warned, not refused
-    with pytest.warns(UserWarning, match=r"p.json: leg_max is up to 150 m: are the anchors in mm"):
-        gsp_jax.load_platform(_platform_json(tmp_path, leg_max=150.0))
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        gsp_jax.load_platform(_platform_json(tmp_path))  # the paper's platform, in metres
+    lengths = ("base_anchors", "platform_anchors", "leg_min", "leg_max")
+    mm = {k: (np.asarray(paper[k]) * 1000).tolist() for k in (*lengths, "com")}
+    mm["inertia"] = (np.asarray(paper["inertia"]) * 1e6).tolist()  # kg mm²
+    with pytest.raises(ValueError, match=r"p.json: base_anchors reach .* is the file in mm\?"):
+        gsp_jax.load_platform(_platform_json(tmp_path, **mm))
+    declared = gsp_jax.load_platform(_platform_json(tmp_path, **mm, units="mm"))
+    for key in (*lengths, "com", "inertia"):
+        np.testing.assert_allclose(getattr(declared, key), paper[key], rtol=1e-15, atol=1e-15)
+    vouched = gsp_jax.load_platform(_platform_json(tmp_path, leg_max=150.0, units="m"))
+    assert float(vouched.leg_max[0]) == 150.0  # "m" said: taken as given
+    radius = np.sqrt(np.mean(np.sum(np.asarray(paper["platform_anchors"]) ** 2, axis=-1)))
+    desk_m = {k: (np.asarray(paper[k]) * 0.045 / radius).tolist() for k in lengths}
+    desk_m |= {"mass": 0.3, "inertia": np.diag([1.5e-4, 1.5e-4, 3e-4]).tolist()}
+    desk_mm = {k: (np.asarray(desk_m[k]) * 1000).tolist() for k in lengths}
+    desk_mm |= {"mass": 0.3, "inertia": np.diag([150.0, 150.0, 300.0]).tolist()}  # kg mm²
+    with pytest.raises(ValueError, match=r"a mass of 0.3 kg spread over a plate of radius 45 m"):
+        gsp_jax.load_platform(_platform_json(tmp_path, **desk_mm))
+    in_mm = gsp_jax.load_platform(_platform_json(tmp_path, **desk_mm, units="mm"))
+    in_m = gsp_jax.load_platform(_platform_json(tmp_path, **desk_m))
+    pose = np.array([0.0, 0.0, 0.05, 0.1, 0.05, 0.0])
+    np.testing.assert_allclose(
+        gsp_jax.leg_lengths(in_mm, pose), gsp_jax.leg_lengths(in_m, pose), rtol=1e-14
+    )
+    np.testing.assert_allclose(in_mm.inertia, in_m.inertia, rtol=1e-14)
+    mixed = desk_mm | {"inertia": desk_m["inertia"]}  # kg m² beside lengths in mm
+    with pytest.raises(ValueError, match=r"radius of gyration .* different units \(units 'mm'\)"):
+        gsp_jax.load_platform(_platform_json(tmp_path, **mixed, units="mm"))
+    legs = {"m1": 1.0, "e1": 0.1, "i1_perp": 0.01, "m2": 1.0, "e2": 0.1, "i2_perp": 0.01}
+    with pytest.raises(ValueError, match=r"units 'mm' converts .*; legs must then be given"):
+        gsp_jax.load_platform(_platform_json(tmp_path, **desk_mm, units="mm", legs=legs))
+    with pytest.raises(ValueError, match=r"units: expected one of 'm', 'mm', got 'inch'"):
+        gsp_jax.load_platform(_platform_json(tmp_path, units="inch"))
+    gsp_jax.load_platform(_platform_json(tmp_path))  # the paper's platform, in metres

@@ -359,13 +359,15 @@ def test_orientation_radians_suspected(inputs, tmp_path, capsys, monkeypatch):
     assert "warning" not in capsys.readouterr().err
 
 
-def test_unwritable_folder(inputs, tmp_path, capsys, monkeypatch):
-    # As root every folder is writable, so the permission is denied by os.access itself.
-    real = os.access
-    monkeypatch.setattr(os, "access", lambda p, mode: real(p, mode) and p != tmp_path)
-    assert cli.main(_fill(FORCES, inputs, tmp_path)) == 2
-    assert f"cannot write in the folder {tmp_path} (permission denied)" in capsys.readouterr().err
-    assert not (tmp_path / "f.csv").exists()
+def test_unwritable_folder(inputs, tmp_path, capsys):
+    """/sys refuses new files even to root, whose permission bits (os.access) say yes: the
+    folder is tried before any work, and the message names the user's path."""
+    argv = _fill(FORCES, inputs, tmp_path)
+    argv[argv.index("-o") + 1] = "/sys/f.csv"
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert "-o/--output: cannot write in the folder /sys (Permission denied)" in err
+    assert ".tmp" not in err and "Traceback" not in err
 
 
 def test_plot_format_matplotlib_cannot_render(inputs, tmp_path, capsys, monkeypatch):

@@ -23,7 +23,6 @@ naming the file and the key."""
 
 import json
 import tomllib
-import warnings
 from pathlib import Path
 from typing import NamedTuple
 
@@ -38,6 +37,7 @@ from ..legs._legs import Legs
 from ..platform._calibration_section import CalibrationSection
 from ..platform._platform import FIELDS, Platform
 from ._atomic import replacing
+from ._units import check_scale, declared_unit, to_metres
 
 REQUIRED = ("base_anchors", "platform_anchors")
 SECTIONS = {"legs": Legs, "friction": JointFriction, "drive": BallScrewDrive, "servo": Servo}
@@ -107,13 +107,6 @@ def _calibration(path: Path, data) -> CalibrationSection:
     return CalibrationSection(**values)
 
 
-#: Beyond these a platform file is suspected of millimetres: an anchor farther than 50 m from
-#: the origin, a stroke limit above 100 m. Hexapods range from centimetres (micro-positioners)
-#: to ~10 m (flight simulators); the same machine in mm is 1000 times larger.
-PLAUSIBLE_ANCHOR_RADIUS = 50.0
-PLAUSIBLE_LEG_LENGTH = 100.0
-
-
 class Machine(NamedTuple):
     """A platform with what a platform file may add to it (None where absent)."""
 
@@ -169,29 +162,6 @@ def _numeric(path: Path, label: str, value, what: str) -> np.ndarray:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError):  # ragged lists
         raise ValueError(f"{path}: {label}: {what}: {value!r}") from None
-
-
-def _suspect_millimetres(path: Path, values: dict) -> None:
-    """Warn (not refuse) when the sizes look like millimetres read as metres."""
-    found = []
-    for key in REQUIRED:
-        arr = values.get(key)
-        if arr is not None and arr.ndim == 2 and arr.shape[-1] == 3 and np.isfinite(arr).all():
-            reach = float(np.linalg.norm(arr, axis=-1).max(initial=0.0))
-            if reach > PLAUSIBLE_ANCHOR_RADIUS:
-                found.append(f"{key} reach {reach:.4g} m from the origin")
-    for key in ("leg_min", "leg_max"):
-        arr = values.get(key)
-        if arr is not None and arr.size and np.isfinite(arr).all():
-            longest = float(np.abs(arr).max())
-            if longest > PLAUSIBLE_LEG_LENGTH:
-                found.append(f"{key} is up to {longest:.4g} m")
-    if found:
-        warnings.warn(
-            f"{path}: {'; '.join(found)}: are the anchors in mm? (platform files are in metres)",
-            UserWarning,
-            stacklevel=3,
-        )
 
 
 def _section(path: Path, name: str, data) -> NamedTuple:
@@ -250,13 +220,15 @@ def load_machine(path) -> Machine:
 
     Raises ``ValueError`` naming the file and the field for an unreadable file, an unknown or
     missing key, or a bad value (a boolean or string for a number, wrong shape, five legs,
-    non-positive-definite inertia, a negative mass, an efficiency above 1, ...). Warns, without
-    refusing, when the sizes look like millimetres (an anchor beyond
-    `PLAUSIBLE_ANCHOR_RADIUS` or a stroke limit beyond `PLAUSIBLE_LEG_LENGTH`).
+    non-positive-definite inertia, a negative mass, an efficiency above 1, ...), and for sizes
+    implausible for metres in a file without a ``units`` key (``"m"`` or ``"mm"``; see
+    the io module's units check): an anchor beyond 50 m, a plate lighter than paper, an
+    inertia whose radius of gyration disagrees with the anchors by a factor of 100.
     """
     path = Path(path)
     data = _read_object(path)
-    actuation = _actuation(path, data)
+    unit = declared_unit(path, data)
+    actuation = _actuation(path, data, unit)
     kind = "prismatic" if actuation is None else "rotary"
     rating_keys = _rating_keys(path, data, kind)
     sections = {name: _section(path, name, data.pop(name)) for name in SECTIONS if name in data}
@@ -275,7 +247,8 @@ def load_machine(path) -> Machine:
     values = {}
     for key, value in data.items():
         values[key] = _numeric(path, f"Platform.{key}", value, "not a numeric array")
-    sizes = dict(values)
+    values = to_metres(values, unit)
+    check_scale(path, values, unit)
     if "calibration" in sections:
         values["leg_offsets"] = sections["calibration"].leg_offsets
     if actuation is not None:
@@ -284,7 +257,6 @@ def load_machine(path) -> Machine:
         platform = Platform(values.pop("base_anchors"), values.pop("platform_anchors"), **values)
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
-    _suspect_millimetres(path, sizes)
     return Machine(platform, **sections, ratings=ratings)
 
 
@@ -316,7 +288,7 @@ def _rating_keys(path: Path, data: dict, kind: str) -> dict:
     return values
 
 
-def _actuation(path: Path, data: dict) -> Rotary | None:
+def _actuation(path: Path, data: dict, unit: str | None) -> Rotary | None:
     """Pop the ``actuation`` key and its kind's keys from ``data``: None for prismatic legs (the
     default), a validated [`Rotary`][gsp_jax.Rotary] for ``"rotary"``; ``ValueError`` naming
     the key for an unknown kind, a crank key on a prismatic platform, a stroke limit or a
@@ -348,6 +320,7 @@ def _actuation(path: Path, data: dict) -> Rotary | None:
     branch = values.pop("crank_branch", "nearest")
     for key, value in values.items():
         values[key] = _numeric(path, key, value, "not a numeric array")
+    values = to_metres(values, unit)
     limits = values.pop("crank_limits", None)
     try:
         return Rotary.create(
