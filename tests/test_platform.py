@@ -101,3 +101,37 @@ def test_fields_and_shapes_come_from_one_declaration():
         bad = np.zeros((*SHAPES[name], 2))
         with pytest.raises(ValueError, match=f"Platform.{name}: expected shape"):
             platform.replace(**{name: bad})
+
+
+def test_whole_numbers_are_floats_and_non_numbers_are_named():
+    """Integer anchors, mass and limits (a desktop stage in whole millimetres, say) are floats
+    of the default precision, and give the same leg lengths as the float platform; strings and
+    booleans are refused naming the field, not by a JAX TypeError."""
+    paper = gsp_jax.platform_to_dict(gsp_jax.paper_platform())
+    base = np.round(np.asarray(paper["base_anchors"]) * 1000).astype(int)
+    top = np.round(np.asarray(paper["platform_anchors"]) * 1000).astype(int)
+    whole = gsp_jax.Platform(base, top, mass=15, leg_min=1000, leg_max=4000)
+    floats = gsp_jax.Platform(base * 1.0, top * 1.0, mass=15.0, leg_min=1000.0, leg_max=4000.0)
+    default = jnp.result_type(float)
+    for name in ("base_anchors", "platform_anchors", "mass", "leg_min", "leg_max"):
+        assert getattr(whole, name).dtype == default, name
+    pose = np.array([0.0, 0.0, 2500.0, 0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(
+        gsp_jax.leg_lengths(whole, pose), gsp_jax.leg_lengths(floats, pose)
+    )
+    with pytest.raises(ValueError, match=r"Platform.base_anchors: not a numeric array \(strings"):
+        gsp_jax.Platform(base.astype(str), top)
+    with pytest.raises(ValueError, match=r"Platform.leg_max: not a numeric array \(booleans"):
+        gsp_jax.Platform(base, top, leg_max=True)
+
+
+def test_spline_end_velocities_checked_by_name():
+    t = np.arange(5)  # whole seconds and whole values: floats inside
+    values = np.arange(10).reshape(5, 2)
+    spline = gsp_jax.fit_spline(t, values, boundary="natural")
+    assert spline.knots.dtype == spline.slopes.dtype == jnp.result_type(float)
+    np.testing.assert_allclose(spline.slopes, np.full((5, 2), 2.0), rtol=1e-12)  # a line
+    with pytest.raises(ValueError, match=r"end_velocities: expected shape \(2, 2\).*got \(2,\)"):
+        gsp_jax.fit_spline(t, values, end_velocities=[0.0, 1.0])
+    with pytest.raises(ValueError, match="end_velocities: only with boundary='clamped'"):
+        gsp_jax.fit_spline(t, values, boundary="natural", end_velocities=np.zeros((2, 2)))

@@ -275,6 +275,14 @@ def plan_calibration(
     kind = "position" if positions_only else "pose"
     target = np.zeros(3) if target_platform is None else np.asarray(target_platform, float)
     J = _jacobians(platform, reachable, kind, instrument, target, parametrisation)
+    equations, parameters = J.shape[1], J.shape[2]
+    if n_poses * equations < parameters:
+        raise ValueError(
+            f"n_poses: {n_poses} poses give {n_poses * equations} equations ({equations} each) "
+            f"for the {parameters} parameters identified: at least "
+            f"{-(-parameters // equations)} poses are needed, and several times that to "
+            "average the measurement noise"
+        )
     info = np.einsum("kri,krj->kij", J, J)
     residuals = J.shape[1] * n_poses
     chosen = _greedy_start(info, n_poses)

@@ -101,7 +101,10 @@ class Platform:
         leg_offsets=None,
         actuation: Actuation | None = None,
     ):
-        # New fields' defaults take the anchors' dtype, so a float32 platform stays float32.
+        # New fields' defaults take the anchors' dtype, so a float32 platform stays float32;
+        # whole numbers (integer anchors, masses, limits) become floats of that dtype.
+        if _is_concrete(base_anchors):
+            _check_kind("base_anchors", base_anchors)
         dtype = jnp.result_type(jnp.asarray(base_anchors))
         if not jnp.issubdtype(dtype, jnp.floating):
             dtype = jnp.result_type(float)
@@ -132,6 +135,8 @@ class Platform:
                 _check_array(name, value)
             if name in _AXES and _is_concrete(value):
                 value = _unit_rows(name, value)
+            if _is_concrete(value) and not jnp.issubdtype(jnp.result_type(value), jnp.floating):
+                value = jnp.asarray(value, dtype)
             object.__setattr__(self, name, jnp.asarray(value))
         if all(_is_concrete(v) for v in values.values()):
             _check_physics(values)
@@ -186,7 +191,23 @@ def _unit_rows(name: str, value):
     return arr / jnp.linalg.norm(arr, axis=-1, keepdims=True)
 
 
+def _check_kind(name: str, value) -> None:
+    """``ValueError`` naming the field for strings, booleans, objects or complex numbers (NumPy
+    would read ``"0.5"`` as 0.5 and ``True`` as 1)."""
+    try:
+        kind = np.asarray(value).dtype.kind
+    except (TypeError, ValueError) as err:  # ragged lists
+        raise ValueError(f"Platform.{name}: not a numeric array ({err})") from None
+    if kind not in "iuf":
+        what = {"U": "strings", "S": "bytes", "b": "booleans", "c": "complex numbers"}
+        raise ValueError(
+            f"Platform.{name}: not a numeric array ({what.get(kind, 'objects')} where numbers "
+            "are expected)"
+        )
+
+
 def _check_array(name: str, value) -> None:
+    _check_kind(name, value)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:

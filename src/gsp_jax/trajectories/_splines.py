@@ -45,12 +45,26 @@ def fit_spline(
         end_velocities: ``(2, d)`` start and end velocities for ``"clamped"`` (default zeros).
     """
     knots, values = jnp.asarray(knots), jnp.asarray(values)
+    if not jnp.issubdtype(values.dtype, jnp.floating):  # whole numbers: the default float
+        values = values.astype(jnp.result_type(float))
+    if not jnp.issubdtype(knots.dtype, jnp.floating):
+        knots = knots.astype(values.dtype)
     _check_knots(knots, values)
     if boundary not in ("clamped", "natural"):
         raise ValueError(f"boundary: expected 'clamped' or 'natural', got {boundary!r}")
     ends = jnp.zeros((2, values.shape[1]), values.dtype)
     if end_velocities is not None:
+        if boundary != "clamped":
+            raise ValueError(
+                "end_velocities: only with boundary='clamped' (a natural spline's "
+                "ends have zero second derivative, their velocities follow)"
+            )
         ends = jnp.asarray(end_velocities, values.dtype)
+        if ends.shape != (2, values.shape[1]):
+            raise ValueError(
+                f"end_velocities: expected shape (2, {values.shape[1]}) (the start's and the "
+                f"end's velocity of each of the values' columns), got {ends.shape}"
+            )
     return _fit(knots, values, ends, boundary)
 
 
