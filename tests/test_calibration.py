@@ -206,6 +206,16 @@ def test_planned_poses_calibrate_better_than_random_ones(case):
         ]
         errors[name] = np.sqrt(np.mean([(r.estimates - delta) ** 2 for r in runs]))
     assert errors["planned"] < 0.8 * errors["random"], errors
+    # Too few poses for the 42 parameters: refused, not an infinite noise amplification.
+    with pytest.raises(ValueError, match=r"n_poses: 2 poses give 12 equations \(6 each\) for "):
+        gsp_jax.plan_calibration(nominal, 2, num_candidates=600)
+    # Measurements in mm beside a platform in metres: refused naming the argument and the unit.
+    readings = readings_at(true, plan.poses)
+    in_mm = np.asarray(plan.poses) * np.r_[[1e3] * 3, [1] * 3]
+    with pytest.raises(ValueError, match=r"measured_poses: the positions reach .* in mm\?"):
+        gsp_jax.calibrate(nominal, in_mm, readings)
+    with pytest.raises(ValueError, match=r"leg_readings: the readings reach .* in mm\?"):
+        gsp_jax.calibrate(nominal, plan.poses, 1e3 * np.asarray(readings))
 
 
 def test_observability_indices_of_known_singular_values():

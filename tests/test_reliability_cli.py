@@ -26,8 +26,17 @@ RATES = ",".join(f"{c}_dot" for c in HEADER.split(",")[1:])
 ACCELS = ",".join(f"{c}_ddot" for c in HEADER.split(",")[1:])
 ZEROS = ",0,0,0,0,0,0"
 
+_QUAT = "t,x,y,z,qw,qx,qy,qz\n"
+
 #: Extra input files of the catalogue, by name: (file name, text).
 FILES = {
+    "traj_mm": ("traj_mm.csv", f"{HEADER}\n0,0,0,2500,0,0,0\n1,100,0,2500,0,0.1,0\n"),
+    "ros": ("ros.csv", f"{_QUAT}0,0,0,2.5,0,0,0.0499792,0.9987503\n1,0,0,2.5,0,0,0,1\n"),
+    "mm_measured": (
+        "mm_measured.csv",
+        "x,y,z,psi,theta,phi,q1,q2,q3,q4,q5,q6\n"
+        + "".join(f"{d},0,2500,0,0,0,{','.join(['2600'] * 6)}\n" for d in (0, 10, 20, 30)),
+    ),
     "dup": ("dup.csv", "t,x,y,z,psi,theta,phi,z\n0,0,0,2.5,0,0,0,1\n1,0,0,2.5,0,0,0,1\n"),
     "wide": ("wide.csv", f"{HEADER}\n0,0,0,2.5,0,0,0\n1,0,0,2.5,0,0,0,7\n"),
     "half_rates": (
@@ -63,7 +72,21 @@ def _legs_true() -> str:
     return _platform_file(legs=legs)
 
 
+def _in_mm(scale=1000.0, **changes) -> str:
+    """The paper's platform with its lengths multiplied by ``scale`` (in mm: no units key)."""
+    data = gsp_jax.platform_to_dict(gsp_jax.paper_platform())
+    for key in ("base_anchors", "platform_anchors", "leg_min", "leg_max"):
+        data[key] = (np.asarray(data[key]) * scale).tolist()
+    return json.dumps(data | changes)
+
+
+#: A small stage drawn in mm: anchors within 30 mm and strokes within 90 mm (within the
+#: 50 m and 100 m that alone would pass), a 0.3 kg plate.
+_DESK = 15.0
+
 PLATFORMS = {
+    "mm_paper": ("mm_paper.json", lambda: _in_mm()),
+    "mm_desk": ("mm_desk.json", lambda: _in_mm(_DESK, mass=0.3)),
     "mass_true": ("mass_true.json", lambda: _platform_file(mass=True)),
     "mass_string": ("mass_string.json", lambda: _platform_file(mass="15")),
     "mass_null": ("mass_null.json", lambda: _platform_file(mass=None)),
@@ -301,6 +324,93 @@ CATALOGUE = [
     ),
     # paper
     ("paper-out-is-a-file", ["paper", "--out", "{file}"], r"--out: .*a_file is a file"),
+    # units and scale: the data judged together (issue 43)
+    (
+        "platform-in-mm",
+        [*FORCES[:3], "{mm_paper}", *FORCES[4:]],
+        r"mm_paper.json: base_anchors reach .* is the file in mm\? .*\"units\": \"mm\"",
+    ),
+    (
+        "desk-platform-in-mm",
+        [*FORCES[:3], "{mm_desk}", *FORCES[4:]],
+        r"mm_desk.json: a mass of 0.3 kg spread over a plate of radius 23.99 m .*lighter than paper",
+    ),
+    (
+        "log-in-mm",
+        ["forces", "{traj_mm}", *FORCES[2:]],
+        r"traj_mm.csv: its positions reach 2502 m .*is the log in mm\? give --units mm",
+    ),
+    (
+        "clamp-log-in-mm",
+        ["clamp", "{traj_mm}", "--platform", "{platform}", "-o", "{out}/c.csv"],
+        r"traj_mm.csv: its positions reach .*convert its x, y, z to metres",
+    ),
+    (
+        "calibrate-measurements-in-mm",
+        ["calibrate", "{mm_measured}", "--platform", "{platform}", "-o", "{out}/cal.json"],
+        r"mm_measured.csv: measured_poses: the positions reach 2500 m, .*are they in mm\?",
+    ),
+    (
+        "tolerance-anchor-tol-in-micrometres",
+        ["tolerance", "--platform", "{platform}", "-o", "{out}/t.csv", "--anchor-tol", "50"]
+        + ["--leg-tol", "1e-6", *PLANE],
+        r"--anchor-tol: 50 m is more than 0.05 of the machine's size .*typed in µm or mm\?",
+    ),
+    (
+        "tolerance-leg-tol-in-micrometres",
+        ["tolerance", "--platform", "{platform}", "-o", "{out}/t.csv", "--anchor-tol", "1e-4"]
+        + ["--leg-tol", "5", *PLANE],
+        r"--leg-tol: 5 m is more than 0.05 of the stroke",
+    ),
+    (
+        "plan-rotation-in-degrees",
+        ["plan-calibration", "--platform", "{platform}", "-o", "{out}/p.csv", "--rotation", "20"],
+        r"--rotation: 20 rad is more than a half turn \(pi\): were they degrees\?",
+    ),
+    # orders
+    (
+        "quaternion-scalar-last",
+        ["forces", "{ros}", *FORCES[2:]],
+        r"ros.csv: column qw behaves like a vector part .*--quaternion-order xyzw",
+    ),
+    # sizes budgeted before work
+    (
+        "dense-absurd",
+        [*FORCES, "--dense", "100000000"],
+        r"--dense 100000000: 300,000,000 singularity-check samples, more than this command's "
+        r"limit of 50,000,000",
+    ),
+    (
+        "workspace-n-absurd",
+        [*WORKSPACE, *PLANE[:-1], "100000"],
+        r"--n 100000: 10,000,000,000 grid points, more than this command's limit of 4,000,000",
+    ),
+    (
+        "tolerance-n-absurd",
+        ["tolerance", "--platform", "{platform}", "-o", "{out}/t.csv", "--anchor-tol", "1e-4"]
+        + ["--leg-tol", "1e-6", *PLANE[:-1], "1000"],
+        r"--n 1000: 1,000,000 grid points, more than this command's limit of 250,000",
+    ),
+    ("steps-absurd", [*OPTIMISE, "--steps", str(10**25)], r"--steps 10{25}: .*limit of 100,000"),
+    ("starts-absurd", [*OPTIMISE, "--starts", "100000"], r"--starts 100000: .*limit of 64"),
+    (
+        "candidates-absurd",
+        ["plan-calibration", "--platform", "{platform}", "-o", "{out}/p.csv"]
+        + ["--candidates", "100000000"],
+        r"--candidates 100000000: 100,000,000 candidates, more than .*limit of 1,000,000",
+    ),
+    (
+        "plan-n-beyond-candidates",
+        ["plan-calibration", "--platform", "{platform}", "-o", "{out}/p.csv", "--n", "50"]
+        + ["--candidates", "40"],
+        r"--n: 50 poses chosen among --candidates 40",
+    ),
+    # outputs tried before any work
+    (
+        "output-in-sys",
+        [*FORCES[:-1], "/sys/f.csv"],
+        r"-o/--output: cannot write in the folder /sys",
+    ),
 ]
 
 
@@ -545,3 +655,39 @@ def test_rate_columns_used_as_given(log, capsys):
     assert cli.main(argv) == 0, capsys.readouterr().err
     ref = gsp_jax.force_analysis(gsp_jax.paper_platform(), poses, rates, 2 * accels)
     np.testing.assert_allclose(_forces(out), ref.forces, rtol=1e-8)
+
+
+#: The catalogue's cases of issue 43 run again as real processes: the exit status and the one
+#: error line as a user sees them.
+AS_PROCESSES = (
+    "platform-in-mm",
+    "desk-platform-in-mm",
+    "log-in-mm",
+    "calibrate-measurements-in-mm",
+    "tolerance-anchor-tol-in-micrometres",
+    "plan-rotation-in-degrees",
+    "quaternion-scalar-last",
+    "dense-absurd",
+    "workspace-n-absurd",
+    "steps-absurd",
+    "output-in-sys",
+)
+
+
+def test_catalogue_cases_as_real_processes(inputs, tmp_path):
+    import re
+    import subprocess
+    import sys
+
+    cases = {c[0]: c[1:] for c in CATALOGUE}
+    runs = {}
+    for name in AS_PROCESSES:
+        argv, _ = cases[name]
+        command = [sys.executable, "-m", "gsp_jax.cli", *_fill(argv, inputs, tmp_path / name)]
+        runs[name] = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    for name, run in runs.items():
+        out, err = (s.decode() for s in run.communicate(timeout=300))
+        assert run.returncode == 2, (name, err)
+        assert re.search(cases[name][1], err), (name, err)
+        assert err.startswith("gsp-jax: error: ") and "Traceback" not in err, (name, err)
+        assert not (tmp_path / name).exists(), name

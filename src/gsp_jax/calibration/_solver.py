@@ -10,7 +10,7 @@ from ..kinematics._kinematics import (
     characteristic_length,
     forward_kinematics,
 )
-from ..platform._platform import Platform
+from ..platform._platform import PLAUSIBLE_REACH_RATIO, Platform, machine_size
 from ..poses._parametrisations import (
     Parametrisation,
     coordinates_from_rotation,
@@ -45,6 +45,25 @@ def _check_data(measured, readings, parametrisation):
     check_array("measured_poses", measured, (-1, measured.shape[1]), states=True)
     check_array("leg_readings", readings, (measured.shape[0], 6), states=True)
     return "position" if measured.shape[1] == 3 and size != 3 else "pose"
+
+
+def _check_scale(platform: Platform, measured, readings) -> None:
+    """``ValueError`` when the measured positions, or a prismatic platform's leg readings, are
+    powers of ten beyond the platform's size (`machine_size`):
+    measurements in mm beside a platform in metres."""
+    size = machine_size(platform)
+    prismatic = platform.actuation.coordinate_unit == "m"
+    checks = [("measured_poses", "positions reach", np.abs(np.asarray(measured)[:, :3]))]
+    if prismatic:
+        checks.append(("leg_readings", "readings reach", np.abs(np.asarray(readings))))
+    for name, what, values in checks:
+        peak = float(np.max(values, initial=0.0))
+        if peak > PLAUSIBLE_REACH_RATIO * size:
+            raise ValueError(
+                f"{name}: the {what} {peak:.4g} m, {peak / size:.0f} times the platform's "
+                f"size ({size:.3g} m): are they in mm? (lengths in metres; gsp-jax calibrate "
+                "--units mm converts the file's)"
+            )
 
 
 def _dtype(nominal: Platform):
@@ -109,6 +128,7 @@ def calibrate(
     import optimistix as optx  # here, not at the top: it adds half a second to every import
 
     kind = _check_data(measured_poses, leg_readings, parametrisation)
+    _check_scale(platform, measured_poses, leg_readings)
     dtype = _dtype(platform)
     measured = jnp.asarray(measured_poses, dtype)
     readings = jnp.asarray(leg_readings, dtype)

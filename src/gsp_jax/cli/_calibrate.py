@@ -10,7 +10,14 @@ import sys
 
 import numpy as np
 
-from ._inputs import InputError, check_option, check_output, input_files, read_inputs
+from ._inputs import (
+    InputError,
+    check_option,
+    check_output,
+    check_tolerances,
+    input_files,
+    read_inputs,
+)
 from ._options import add_command, add_target_option
 
 
@@ -38,6 +45,13 @@ def add_parser(subparsers) -> None:
     )
     calibration.add_argument("--json", action="store_true", help="print the results as JSON")
     calibration.add_argument("--degrees", action="store_true", help="angles in degrees")
+    calibration.add_argument(
+        "--units",
+        choices=("m", "mm"),
+        default=None,
+        help="the measurements' positions and (prismatic) leg readings: m (the default) or mm; "
+        "without it, values far beyond the platform's size are refused as likely mm",
+    )
     calibration.add_argument(
         "--instrument",
         action="store_true",
@@ -164,6 +178,18 @@ def run(args) -> int:
     check_options(args)
     data = read_inputs(read_measurements, args.measurements, degrees=args.degrees)
     machine = read_inputs(load_machine, args.platform)  # its sections go on to the output
+    check_tolerances(
+        args,
+        machine.platform,
+        lengths=("position_std",),
+        angles=() if args.degrees else ("orientation_std",),
+        readings=("reading_std",),
+    )
+    if args.units == "mm":  # positions and, for prismatic legs, readings: mm to m
+        poses = data.poses.copy()
+        poses[:, :3] *= 1e-3
+        prismatic = machine.platform.actuation.coordinate_unit == "m"
+        data = data._replace(poses=poses, readings=data.readings * (1e-3 if prismatic else 1.0))
     result = solve(args, machine, data)
     check_result(args, data, result)
     calibrated = machine._replace(platform=result.platform, calibration=result.section())

@@ -11,6 +11,7 @@ import numpy as np
 from ._inputs import (
     InputError,
     add_section_options,
+    check_budget,
     check_option,
     check_output,
     input_files,
@@ -148,6 +149,7 @@ def run(args) -> int:
         quaternion_order=args.quaternion_order,
     )
     times = log[0]
+    check_budget("--dense", args.dense, len(times) * args.dense, 5e7, "singularity-check samples")
     if log.parametrisation != "zxz":
         print(
             f"gsp-jax: {args.trajectory}: orientation read as {', '.join(log.columns[3:])} "

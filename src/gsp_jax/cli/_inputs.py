@@ -55,6 +55,49 @@ def check_option(args, rule: str, *names: str) -> None:
             raise InputError(f"{option_name(name)}: {message}, got {shown}")
 
 
+#: The most grid points a map command evaluates (``--n`` squared): 2,000 per axis; a
+#: tolerance map, whose points each hold a 6x42 sensitivity, 500 (`MAX_TOLERANCE_POINTS`).
+MAX_MAP_POINTS = 4_000_000
+MAX_TOLERANCE_POINTS = 250_000
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation (Linux's MemAvailable; elsewhere the
+    physical memory), or 0 where neither can be read."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def check_budget(
+    option: str, value, amount: float, most: float, what: str, *, bytes_each: float = 0.0
+) -> None:
+    """An amount of work set by ``option`` (``amount`` ``what``, e.g. grid points) checked
+    before any work: refused beyond ``most`` (the command's sane maximum), or where
+    ``amount * bytes_each`` exceeds half the memory available; the message names the option,
+    the estimate and the limit."""
+    shown = f"{option} {value}"
+    if amount > most:
+        raise InputError(
+            f"{shown}: {amount:,.0f} {what}, more than this command's limit of {most:,.0f}; "
+            "ask for less (a coarser grid, fewer steps), or split the work"
+        )
+    need, free = amount * bytes_each, available_memory()
+    if bytes_each and free and need > free / 2:
+        raise InputError(
+            f"{shown}: {amount:,.0f} {what} need about {need / 2**30:.2g} GiB of memory, more "
+            f"than half of the {free / 2**30:.2g} GiB available; ask for less"
+        )
+
+
 def check_range(args, *names: str) -> None:
     """Each ``MIN MAX`` option that was given is finite with MIN < MAX."""
     check_option(args, "finite", *names)
@@ -239,6 +282,7 @@ def check_workspace_options(args) -> None:
 
     check_parametrisation_option(args)
     check_option(args, "grid", "n")
+    check_budget("--n", args.n, args.n**2, MAX_MAP_POINTS, "grid points", bytes_each=2e3)
     check_option(args, "finite", "z", "orientation", "position")
     check_option(args, "condition", "condition")
     check_option(args, "positive", "tilt")
@@ -295,15 +339,10 @@ def check_radians(option: str, tilt: float, *, refuse: bool = True) -> None:
         )
 
 
-#: A log's positions farther than this many times the platform's size from the base's origin
-#: are judged in another unit (the same motion in mm is 1000 times farther).
-PLAUSIBLE_REACH_RATIO = 100.0
-
-
 def log_in_metres(args, platform, log):
     """The log with its positions (and their rates) in metres: converted from mm with
     ``--units mm``; without it, refused when they reach beyond `PLAUSIBLE_REACH_RATIO` times
-    the platform's size (its base radius plus its longest leg) from the base's origin."""
+    the platform's size (`machine_size`) from the base's origin."""
     if getattr(args, "units", None) == "mm":
         scale = np.r_[np.full(3, 1e-3), np.ones(log.poses.shape[1] - 3)]
         rates = {
@@ -311,15 +350,9 @@ def log_in_metres(args, platform, log):
             for k in ("velocities", "accelerations")
         }
         return log._replace(poses=log.poses * scale, **rates)
-    base = np.asarray(platform.base_anchors, float)
-    from .. import actuator_limits
+    from ..platform._platform import PLAUSIBLE_REACH_RATIO, machine_size
 
-    longest = float(np.max(np.asarray(actuator_limits(platform)[1], float)))
-    size = float(np.linalg.norm(base, axis=-1).max())
-    if platform.actuation.coordinate_unit == "m" and longest < 1e3:
-        size += longest
-    else:  # cranks, or no stroke limit: the platform's own radius and the base's
-        size += float(np.linalg.norm(np.asarray(platform.platform_anchors), axis=-1).max())
+    size = machine_size(platform)
     reach = float(np.linalg.norm(log.poses[:, :3], axis=-1).max())
     if reach > PLAUSIBLE_REACH_RATIO * size:
         raise InputError(
@@ -332,6 +365,39 @@ def log_in_metres(args, platform, log):
             )
         )
     return log
+
+
+#: Largest tolerance, noise or margin taken as a fraction of the machine's size (lengths) or
+#: in radians (angles): beyond them a first-order error model means nothing, and the value
+#: was most likely typed in another unit (µm or mm for m, degrees for rad).
+PLAUSIBLE_TOLERANCE = {"m": 0.05, "rad": 0.1}
+
+
+def check_tolerances(args, platform, lengths=(), angles=(), readings=()) -> None:
+    """Tolerance and noise options refused beyond `PLAUSIBLE_TOLERANCE`: ``lengths`` (m) against
+    the machine's size, ``angles`` (rad) as they are, ``readings`` in the actuation's unit (m
+    against the stroke's span, or rad); the message names the option and its unit."""
+    from ..platform._platform import actuator_limits, machine_size
+
+    size = machine_size(platform)
+    unit = platform.actuation.coordinate_unit
+    low, high = (np.asarray(x, float) for x in actuator_limits(platform))
+    span = float(np.mean(high - low)) if unit == "m" and np.all(high < 1e3) else size
+    for names, kind, scale, of in (
+        (lengths, "m", size, f"the machine's size ({size:.3g} m)"),
+        (angles, "rad", 1.0, "a radian"),
+        (readings, unit, span if unit == "m" else 1.0, "the stroke" if unit == "m" else "a radian"),
+    ):
+        for name in names:
+            value = getattr(args, name, None)
+            limit = PLAUSIBLE_TOLERANCE["m" if kind == "m" else "rad"] * scale
+            if value is not None and value > limit:
+                raise InputError(
+                    f"{option_name(name)}: {value:g} {kind} is more than "
+                    f"{PLAUSIBLE_TOLERANCE['m' if kind == 'm' else 'rad']:g} of {of}, beyond "
+                    f"what a first-order error model describes: the option is in {kind} (was "
+                    f"it typed in {'µm or mm' if kind == 'm' else 'degrees'}?)"
+                )
 
 
 def terminate(signum, frame):

@@ -12,6 +12,7 @@ import numpy as np
 
 from ._inputs import (
     InputError,
+    check_budget,
     check_option,
     check_out_folder,
     check_workspace_goal_options,
@@ -39,6 +40,11 @@ class Track(NamedTuple):
 def check_options(args) -> None:
     """Every option of ``optimise`` and the ``--out`` folder's files, before any work."""
     check_option(args, "count", "steps", "starts", "samples", "check_samples")
+    check_budget("--steps", args.steps, args.steps, 100_000, "optimiser steps")
+    check_budget("--starts", args.starts, args.starts, 64, "layouts optimised side by side")
+    if args.workspace_n is not None:
+        n = args.workspace_n
+        check_budget("--workspace-n", n, n**3, 125_000, "positions of the workspace box")
     check_option(args, "positive", "learning_rate")
     check_option(args, "non-negative", "force_weight", "min_spacing", "stroke_margin")
     check_option(args, "non-negative", "height_tolerance", "base_radius", "platform_radius")

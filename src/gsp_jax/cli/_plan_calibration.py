@@ -8,6 +8,7 @@ import numpy as np
 
 from ._inputs import (
     InputError,
+    check_budget,
     check_option,
     check_output,
     check_parametrisation_option,
@@ -87,6 +88,12 @@ def check_options(args) -> None:
         )
 
     check_option(args, "count", "n", "candidates")
+    # Each candidate holds its 6x48 Jacobian and 48x48 information matrix.
+    check_budget(
+        "--candidates", args.candidates, args.candidates, 1e6, "candidates", bytes_each=2.1e4
+    )
+    if args.n > args.candidates:
+        raise InputError(f"--n: {args.n} poses chosen among --candidates {args.candidates}")
     check_option(args, "positive", "translation", "rotation")
     if args.rotation is not None and not args.degrees:
         check_radians("--rotation", args.rotation)

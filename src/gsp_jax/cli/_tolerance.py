@@ -8,9 +8,12 @@ executes it and returns the exit status.
 import sys
 
 from ._inputs import (
+    MAX_TOLERANCE_POINTS,
     InputError,
     add_section_options,
+    check_budget,
     check_option,
+    check_tolerances,
     load_command_machine,
     read_inputs,
 )
@@ -108,9 +111,11 @@ def run(args) -> int:
     from .. import tolerance_map, write_tolerance_csv
 
     check_option(args, "non-negative", "anchor_tol", "leg_tol")
+    check_budget("--n", args.n, args.n**2, MAX_TOLERANCE_POINTS, "grid points", bytes_each=8e4)
     default_grid(args)
     check_map_options(args)
     machine, model = load_command_machine(args, uses=("legs",))
+    check_tolerances(args, machine.platform, lengths=("anchor_tol",), readings=("leg_tol",))
     grid, axes = map_grid(args)
     options = {} if args.condition is None else {"threshold": args.condition}
     result = tolerance_map(

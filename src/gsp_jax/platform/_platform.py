@@ -105,12 +105,13 @@ class Platform:
         # whole numbers (integer anchors, masses, limits) become floats of that dtype.
         if _is_concrete(base_anchors):
             _check_kind("base_anchors", base_anchors)
-        dtype = jnp.result_type(jnp.asarray(base_anchors))
+        concrete = np.asarray(base_anchors) if _is_concrete(base_anchors) else base_anchors
+        dtype = jnp.result_type(concrete)  # the canonical dtype, with nothing staged
         if not jnp.issubdtype(dtype, jnp.floating):
             dtype = jnp.result_type(float)
 
         def default(value, fill):
-            return jnp.asarray(fill, dtype) if value is None else value
+            return np.asarray(fill, dtype) if value is None else value
 
         values = dict(
             base_anchors=base_anchors,
@@ -127,17 +128,19 @@ class Platform:
             leg_diameter=default(leg_diameter, 0.0),
             leg_offsets=default(leg_offsets, 0.0),
         )
-        for name in _PER_LEG:
-            if jnp.ndim(values[name]) == 0:
-                values[name] = jnp.full((6,), values[name])
+        # Arrays and lists are prepared in NumPy, so that reading a platform file compiles
+        # nothing; Python numbers stay weakly typed (a float32 platform's mass=1.0 stays
+        # float32 in arithmetic), whole ones as floats.
         for name, value in values.items():
-            if _is_concrete(value):
-                _check_array(name, value)
-            if name in _AXES and _is_concrete(value):
-                value = _unit_rows(name, value)
-            if _is_concrete(value) and not jnp.issubdtype(jnp.result_type(value), jnp.floating):
-                value = jnp.asarray(value, dtype)
-            object.__setattr__(self, name, jnp.asarray(value))
+            if isinstance(value, int | float) and not isinstance(value, bool):
+                values[name] = jnp.asarray(float(value))
+        for name in _PER_LEG:
+            value = values[name]
+            if jnp.ndim(value) == 0:
+                weak = isinstance(value, jax.Array)
+                values[name] = jnp.full(6, value) if weak else np.full(6, np.asarray(value))
+        for name, value in values.items():
+            object.__setattr__(self, name, _field(name, value, dtype))
         if all(_is_concrete(v) for v in values.values()):
             _check_physics(values)
         if actuation is None:
@@ -182,13 +185,37 @@ _PER_LEG = ("leg_min", "leg_max", "base_joint_limit", "platform_joint_limit", "l
 _AXES = ("base_joint_axes", "platform_joint_axes")
 
 
+def _field(name: str, value, dtype):
+    """One field as stored: checked where concrete, axes made unit, whole numbers as floats of
+    ``dtype``; a JAX array (or tracer) stays one, anything else goes through NumPy and onto
+    the device by ``device_put`` (``jnp.asarray`` would compile a copy for every shape)."""
+    if isinstance(value, jax.Array):
+        if not _is_concrete(value):
+            return value
+        _check_array(name, value)
+        if not jnp.issubdtype(value.dtype, jnp.floating):
+            value = value.astype(dtype)
+        if name in _AXES:
+            value = jnp.asarray(_unit_rows(name, np.asarray(value)), value.dtype)
+        return value
+    _check_array(name, value)
+    value = np.asarray(value)
+    if name in _AXES:
+        value = _unit_rows(name, value)
+    if not np.issubdtype(value.dtype, np.floating):
+        value = value.astype(dtype)
+    return jax.device_put(value)
+
+
 def _unit_rows(name: str, value):
-    """``value`` with each row scaled to unit length, in its own dtype; a zero row refused."""
-    arr = jnp.asarray(value)
-    norms = np.linalg.norm(np.asarray(arr, dtype=float), axis=-1)
+    """``value`` (NumPy) with each row scaled to unit length, in its own dtype; a zero row
+    refused."""
+    norms = np.linalg.norm(np.asarray(value, dtype=float), axis=-1)
     if np.any(norms < 1e-9):
         raise ValueError(f"Platform.{name}: axis {int(np.argmin(norms)) + 1} has zero length")
-    return arr / jnp.linalg.norm(arr, axis=-1, keepdims=True)
+    if not np.issubdtype(value.dtype, np.floating):
+        return value / norms[:, None]
+    return value / np.linalg.norm(value, axis=-1, keepdims=True)
 
 
 def _check_kind(name: str, value) -> None:
@@ -263,6 +290,23 @@ def actuator_limits(platform: Platform) -> tuple[Array, Array]:
     """The allowed readings ``(lower, upper)``, ``(6,)`` each, by the platform's actuation
     (``(leg_min, leg_max)`` for prismatic legs)."""
     return platform.actuation.limits(platform)
+
+
+#: Positions or lengths beyond this many times a platform's size (`machine_size`) are judged
+#: to be in another unit: mm beside a platform in metres puts them 1000 times too far.
+PLAUSIBLE_REACH_RATIO = 100.0
+
+
+def machine_size(platform: Platform) -> float:
+    """How far the machine reaches from the base's origin, m: its farthest base anchor plus
+    its longest stroke limit (prismatic legs), or plus the platform's farthest anchor (cranks,
+    or legs without a stroke limit). The yardstick of the unit checks on logs and
+    measurements (`PLAUSIBLE_REACH_RATIO`)."""
+    base = float(np.linalg.norm(np.asarray(platform.base_anchors, float), axis=-1).max())
+    longest = float(np.max(np.asarray(platform.leg_max, float)))  # NumPy: nothing compiled
+    if platform.actuation.coordinate_unit == "m" and longest < 1e3:
+        return base + longest
+    return base + float(np.linalg.norm(np.asarray(platform.platform_anchors, float), -1).max())
 
 
 def within_limits(platform: Platform, q: Array, reachable=True) -> Array:
