@@ -115,11 +115,11 @@ def test_logged_rates_in_the_logs_coordinates(tmp_path, paper):
     """Roll-pitch-yaw rates logged beside the poses give the forces of the exact motion."""
     t, position, rotation = _motion()
     rpy = rotation.as_euler("xyz")
-    rates = np.gradient(rpy, t, axis=0)  # any rates: only their mapping is under test
+    # The poses' own rates (central differences): the reader compares logged rates with them.
+    poses = np.column_stack([position, rpy])
     header = ["t", "x", "y", "z", "roll", "pitch", "yaw"]
     header += [f"{c}_dot" for c in header[1:]]
-    poses = np.column_stack([position, rpy])
-    velocities = np.column_stack([0 * position, rates])
+    velocities = np.gradient(poses, t, axis=0)
     path = _write(tmp_path / "rates.csv", header, np.column_stack([t, poses, velocities]))
     log = gsp_jax.read_trajectory(path)
     np.testing.assert_allclose(log.velocities, velocities, atol=1e-9)

@@ -121,10 +121,11 @@ def rates_from_samples(
     ([`fit_spline`][gsp_jax.fit_spline]) gives the rates at the rows. The angles are unwrapped in
     either case, since a 2π jump would otherwise be a spike in the rates. Where ``velocities`` or
     ``accelerations`` are given (logged by the controller), they are returned as given instead of
-    the spline's: not smoothed, and not checked against the poses. In another ``parametrisation``
-    the orientation coordinates are smoothed and splined as they are, angles unwrapped where they
-    are angles (``"xyz"``, ``"zyx"``); a quaternion log's signs are made continuous (``q`` and
-    ``-q`` are one rotation) before (`continuous_orientation`).
+    the spline's: not smoothed (the CSV reader compares logged rates with the poses' own
+    derivatives). In another ``parametrisation`` the orientation coordinates are smoothed and
+    splined as they are, angles unwrapped where they are angles (``"xyz"``, ``"zyx"``); a
+    quaternion log's signs are made continuous (``q`` and ``-q`` are one rotation) before
+    (`continuous_orientation`).
 
     Args:
         times: ``(n,)`` strictly increasing, s (uniformly sampled when smoothing).
