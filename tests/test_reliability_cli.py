@@ -393,6 +393,7 @@ CATALOGUE = [
     ),
     ("steps-absurd", [*OPTIMISE, "--steps", str(10**25)], r"--steps 10{25}: .*limit of 100,000"),
     ("starts-absurd", [*OPTIMISE, "--starts", "100000"], r"--starts 100000: .*limit of 64"),
+    ("samples-absurd", [*OPTIMISE, "--samples", "10000000"], r"--samples 10000000: .*of 1,000"),
     (
         "candidates-absurd",
         ["plan-calibration", "--platform", "{platform}", "-o", "{out}/p.csv"]

@@ -42,6 +42,11 @@ def check_options(args) -> None:
     check_option(args, "count", "steps", "starts", "samples", "check_samples")
     check_budget("--steps", args.steps, args.steps, 100_000, "optimiser steps")
     check_budget("--starts", args.starts, args.starts, 64, "layouts optimised side by side")
+    for name, most in (("samples", 1_000), ("check_samples", 10_000)):
+        value = getattr(args, name)
+        if value is not None:
+            option = "--" + name.replace("_", "-")
+            check_budget(option, value, value, most, "samples per knot interval")
     if args.workspace_n is not None:
         n = args.workspace_n
         check_budget("--workspace-n", n, n**3, 125_000, "positions of the workspace box")

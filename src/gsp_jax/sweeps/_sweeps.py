@@ -358,22 +358,28 @@ class _DenseFlags(NamedTuple):
     within_stroke: jax.Array
     joints_ok: jax.Array
     legs_clear: jax.Array
-    max_base_joint_angle: jax.Array
-    max_platform_joint_angle: jax.Array
-    leg_clearance: jax.Array
 
 
 def _dense_flags(analysis: ForceAnalysis) -> _DenseFlags:
-    """What a long check keeps of each state: 5 numbers and 4 flags."""
+    """What a long check keeps of each state: its condition number and 4 flags (12 bytes)."""
     return _DenseFlags(
         analysis.condition_number,
         analysis.near_singular,
         analysis.within_stroke,
         analysis.joints_ok,
         analysis.legs_clear,
-        jnp.max(analysis.base_joint_angles, axis=-1),
-        jnp.max(analysis.platform_joint_angles, axis=-1),
-        analysis.leg_clearance,
+    )
+
+
+def _extremes(analysis: ForceAnalysis) -> np.ndarray:
+    """The largest base and platform joint angles and the least leg clearance of a batch, as
+    ``[max, max, -min]`` (so that batches combine by ``max``; NaN propagates)."""
+    return np.array(
+        [
+            np.max(np.asarray(analysis.base_joint_angles)),
+            np.max(np.asarray(analysis.platform_joint_angles)),
+            -np.min(np.asarray(analysis.leg_clearance)),
+        ]
     )
 
 
@@ -412,9 +418,9 @@ def check_trajectory(
 
     The dense states are sampled and analysed in chunks of ``chunk_size`` (with a progress bar
     if asked), so memory is bounded by what is kept: with ``keep_analysis=False`` only the
-    condition number, the flags, the largest joint angles and the leg clearance of each dense
-    state (about 36 bytes each, against 360 for
-    the whole [`ForceAnalysis`][gsp_jax.ForceAnalysis]), for logs of millions of rows."""
+    condition number and the flags of each dense state (12 bytes each, against 360 for the
+    whole [`ForceAnalysis`][gsp_jax.ForceAnalysis]; the joint angles' and the clearance's
+    extremes are kept by chunk), for logs of millions of rows."""
     times = np.asarray(dense_times(trajectory, samples_per_interval))
 
     def analyse(t):
@@ -431,11 +437,19 @@ def check_trajectory(
             legs=legs,
             parametrisation=parametrisation,
         )
-        return analysis if keep_analysis else _dense_flags(analysis)
+        if keep_analysis:
+            return analysis
+        # The extremes by chunk (chunks may overlap: max and min do not mind), not by state.
+        extremes.append(_extremes(analysis))
+        return _dense_flags(analysis)
 
+    extremes = []
     mapped = map_chunks(analyse, [times], chunk_size=chunk_size, progress=progress)
     analysis = mapped if keep_analysis else None
     dense = _dense_flags(mapped) if keep_analysis else mapped
+    base_angle, platform_angle, clearance = np.max(
+        [_extremes(mapped)] if keep_analysis else extremes, axis=0
+    )
     return TrajectoryCheck(
         times=times,
         condition_number=dense.condition_number,
@@ -444,7 +458,7 @@ def check_trajectory(
         out_of_stroke_intervals=intervals(times, ~dense.within_stroke),
         joint_limit_intervals=intervals(times, ~dense.joints_ok),
         leg_clash_intervals=intervals(times, ~dense.legs_clear),
-        max_base_joint_angle=float(np.max(np.asarray(dense.max_base_joint_angle))),
-        max_platform_joint_angle=float(np.max(np.asarray(dense.max_platform_joint_angle))),
-        min_leg_clearance=float(np.min(np.asarray(dense.leg_clearance))),
+        max_base_joint_angle=float(base_angle),
+        max_platform_joint_angle=float(platform_angle),
+        min_leg_clearance=float(-clearance),
     )

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._batching._memory import release_freed_memory
 from ..forces._analysis import ForceAnalysis
 from ..forces._loads import STANDARD_GRAVITY
 from ..legs._friction import JointFriction
@@ -115,8 +116,8 @@ def trajectory_forces(
     angles in degrees (converted since), so that their printed step is read in degrees rather than
     judged absent. The spline and the rates are in the log's own coordinates. ``progress`` (default:
     for more than `PROGRESS_ROWS` rows) shows a bar. The dense check keeps its condition numbers and
-    flags, and its whole analysis only if ``keep_dense_analysis`` (memory: about 260 bytes per dense
-    state, against 10).
+    flags, and its whole analysis only if ``keep_dense_analysis`` (memory: about 360 bytes per dense
+    state, against 20 with the dense times).
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
     rho, rho_dot, rho_ddot = rates_from_samples(
@@ -134,6 +135,9 @@ def trajectory_forces(
         noise = printed_noise(times, poses, parametrisation, cutoff_hz, printed_degrees)
     # rho is the poses as the rates were taken from them (smoothed, angles unwrapped).
     spline = fit_spline(times, rho, boundary="natural")
+    # The whole-log programs above leave their temporaries in the heap: hand them back
+    # before the sweeps allocate their results (else the peak is their sum).
+    release_freed_memory()
     options = dict(
         external_wrench=external_wrench,
         gravity=gravity,
@@ -144,6 +148,7 @@ def trajectory_forces(
     progress = len(times) > PROGRESS_ROWS if progress is None else progress
     analysis = sweep(platform, rho, rho_dot, rho_ddot, progress=progress, **options)
     del rho, rho_dot, rho_ddot  # the rows' rates: not needed by the dense check, and large
+    release_freed_memory()
     check = check_trajectory(
         platform,
         spline,

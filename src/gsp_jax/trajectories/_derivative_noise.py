@@ -225,9 +225,19 @@ def _rms(x: np.ndarray) -> np.ndarray:
 def _signal_rms(times, poses, sigma, dt, *, order: int) -> np.ndarray:
     """RMS of the signal's ``order``-th derivative (1 or 2) per column, rounding noise removed:
     Hann-windowed periodogram of the divided differences, over the bins clearly above the
-    noise's expected periodogram."""
+    noise's expected periodogram. Column by column: a long log's transforms are its largest
+    temporaries."""
     if poses.shape[0] < order + 2:
         return np.zeros(poses.shape[1])
+    return np.concatenate(
+        [
+            _column_signal_rms(times, poses[:, j : j + 1], sigma[j : j + 1], dt, order)
+            for j in range(poses.shape[1])
+        ]
+    )
+
+
+def _column_signal_rms(times, poses, sigma, dt, order: int) -> np.ndarray:
     h = np.diff(times)[:, None]
     diff = np.diff(poses, axis=0) / h
     if order == 2:

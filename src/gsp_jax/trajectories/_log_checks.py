@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._smoothing import printed_resolution
+
 #: The orders a log's four quaternion columns may be declared in, read in the order the
 #: columns appear in the file: ``"wxyz"`` scalar first, ``"xyzw"`` scalar last (ROS).
 QUATERNION_ORDERS = ("wxyz", "xyzw")
@@ -22,23 +24,6 @@ _SCALAR_LIKE = 0.8
 _WINDOWS = 20
 #: Disagreement allowed beyond the printed precision's noise, as a fraction of the motion.
 RATE_TOLERANCE = 0.05
-
-
-def quantum(values: np.ndarray) -> np.ndarray:
-    """Per column, the step of the decimals the numbers were printed with: ``10**-k`` for the
-    fewest decimals ``k <= 12`` that reproduce every value (as parsed floats), else the
-    column's float rounding."""
-    values = np.asarray(values, dtype=float)
-    out = np.empty(values.shape[1])
-    for j, column in enumerate(values.T):
-        top = float(np.max(np.abs(column), initial=0.0))
-        out[j] = max(top, 1.0) * 1e-15
-        for k in range(13):
-            scaled = column * 10.0**k
-            if np.all(np.abs(scaled - np.round(scaled)) <= 1e-6 * np.maximum(1.0, np.abs(scaled))):
-                out[j] = 10.0**-k
-                break
-    return out
 
 
 def order_columns(header: list[str], order: str | None) -> list[str]:
@@ -134,11 +119,11 @@ def check_rates(path: Path, times, poses, velocities, accelerations, names) -> N
     the poses' central differences). Named by column, with the factor (57.3: deg/s beside
     radians; 0: a column left at zero while the pose moves)."""
     given = [b for b in (poses, velocities, accelerations) if b is not None]
-    quanta = [quantum(b) for b in given]
+    quanta = [np.atleast_1d(printed_resolution(b)) for b in given]
     # A column of whole numbers (zeros, say) does not show its decimals: take the coarsest
     # of the file's columns that do.
     fractional = np.concatenate(quanta)
-    fractional = fractional[fractional < 1]
+    fractional = fractional[(fractional > 0) & (fractional < 1)]
     if fractional.size:
         quanta = [np.where(q >= 1, fractional.max(), q) for q in quanta]
     q_poses = quanta[0]

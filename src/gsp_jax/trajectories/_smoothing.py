@@ -11,6 +11,7 @@ import math
 import jax
 import numpy as np
 
+from .._batching._memory import release_freed_memory
 from .._checks import check_count
 from ..poses._parametrisations import pose_size
 from ._splines import fit_spline, sample_spline
@@ -164,9 +165,19 @@ def _check_rates(name: str, value, shape: tuple[int, int]):
 
 
 def spline_rates(times, values):
+    """The natural spline's values, first and second derivatives at its knots, float64 NumPy
+    ``(n, d)`` each: fitted and sampled column by column (the columns are independent), so a
+    long log's temporaries are one column's, not all of them."""
+    values = np.asarray(values)
+    out = [np.empty(values.shape, np.float64) for _ in range(3)]
     with jax.enable_x64(True):
-        spline = fit_spline(times, values, boundary="natural")
-        return tuple(np.asarray(a, dtype=np.float64) for a in sample_spline(spline, times))
+        for j in range(values.shape[1]):
+            spline = fit_spline(times, values[:, j : j + 1], boundary="natural")
+            for whole, part in zip(out, sample_spline(spline, times), strict=True):
+                whole[:, j] = np.asarray(part, dtype=np.float64)[:, 0]
+            del spline
+            release_freed_memory()  # XLA's freed temporaries, else they add up by column
+    return tuple(out)
 
 
 def continuous_orientation(poses: np.ndarray, parametrisation: str) -> np.ndarray:
