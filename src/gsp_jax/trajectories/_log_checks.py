@@ -118,6 +118,8 @@ def check_rates(path: Path, times, poses, velocities, accelerations, names) -> N
     velocities against the poses' change, accelerations against the velocities' (logged, or
     the poses' central differences). Named by column, with the factor (57.3: deg/s beside
     radians; 0: a column left at zero while the pose moves)."""
+    if velocities is None and accelerations is None:
+        return
     given = [b for b in (poses, velocities, accelerations) if b is not None]
     quanta = [np.atleast_1d(printed_resolution(b)) for b in given]
     # A column of whole numbers (zeros, say) does not show its decimals: take the coarsest
