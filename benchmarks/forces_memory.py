@@ -1,7 +1,7 @@
 """Peak memory and time of ``gsp-jax forces`` on long logs: is memory bounded and time linear
 in the rows?
 
-Writes a log of each size (the paper's machine, 500 Hz, printed to 6 decimals, a slow motion
+Writes a log of each size (the paper's machine, 500 Hz, printed in full precision, a slow motion
 within the stroke), runs the command in a fresh process on it (default ``--dense 20``, with a
 plot) twice: cold, with an empty compilation cache (a first run: tracing and compiling
 included), then warm, with the cache the cold run filled; and reports each run's peak

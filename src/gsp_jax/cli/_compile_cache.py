@@ -23,6 +23,7 @@ import pickle
 import sys
 from pathlib import Path
 
+from .._batching._memory import release_freed_memory
 from .._batching._programs import keep_programs_with
 
 #: Environment variable naming the cache folder ("" turns the cache off).
@@ -176,7 +177,11 @@ def _load_or_trace(path: Path, fn, leaves, in_tree):
         exported = jax.export.export(jax.jit(flat))(*leaves)
         out_tree = box["out_tree"]
         _write(path, pickle.dumps((exported.serialize(), out_tree)))
-    return jax.jit(exported.call), out_tree
+    # Compiled ahead, and the compiler's freed heap handed back before the program's first
+    # results are allocated: a first run's peak is then the larger of the two, not their sum.
+    compiled = jax.jit(exported.call).lower(*leaves).compile()
+    release_freed_memory()
+    return compiled, out_tree
 
 
 def _write(path: Path, data: bytes) -> None:

@@ -85,6 +85,10 @@ def platform_sweep(
     )
 
 
+#: States per chunk of the chunked sweeps: one chunk's work is what they hold beside results.
+CHUNK_STATES = 1 << 16
+
+
 def sweep(
     platform: Platform,
     rho,
@@ -94,7 +98,7 @@ def sweep(
     external_wrench=None,
     gravity: float = STANDARD_GRAVITY,
     threshold: float = NEAR_SINGULAR_CONDITION,
-    chunk_size: int = 1 << 16,
+    chunk_size: int = CHUNK_STATES,
     progress: bool = False,
     friction: JointFriction | None = None,
     legs: Legs | None = None,
@@ -354,21 +358,25 @@ class TrajectoryCheck:
 
 class _DenseFlags(NamedTuple):
     condition_number: jax.Array
-    near_singular: jax.Array
-    within_stroke: jax.Array
-    joints_ok: jax.Array
-    legs_clear: jax.Array
+    flags: jax.Array  # uint8: near_singular, within_stroke, joints_ok, legs_clear as bits 0..3
+
+
+#: The dense flags' bits, in `_DenseFlags.flags`.
+_FLAG_BITS = ("near_singular", "within_stroke", "joints_ok", "legs_clear")
 
 
 def _dense_flags(analysis: ForceAnalysis) -> _DenseFlags:
-    """What a long check keeps of each state: its condition number and 4 flags (12 bytes)."""
-    return _DenseFlags(
-        analysis.condition_number,
-        analysis.near_singular,
-        analysis.within_stroke,
-        analysis.joints_ok,
-        analysis.legs_clear,
-    )
+    """What a long check keeps of each state: its condition number and its four flags packed
+    in one byte (9 bytes)."""
+    bits = [
+        jnp.asarray(getattr(analysis, name), jnp.uint8) << k for k, name in enumerate(_FLAG_BITS)
+    ]
+    return _DenseFlags(analysis.condition_number, bits[0] | bits[1] | bits[2] | bits[3])
+
+
+def _flag(dense: _DenseFlags, name: str) -> np.ndarray:
+    """One flag of every dense state, bool."""
+    return (np.asarray(dense.flags) >> _FLAG_BITS.index(name)) & 1 == 1
 
 
 def _extremes(analysis: ForceAnalysis) -> np.ndarray:
@@ -407,7 +415,7 @@ def check_trajectory(
     friction: JointFriction | None = None,
     legs: Legs | None = None,
     keep_analysis: bool = True,
-    chunk_size: int = 1 << 16,
+    chunk_size: int = CHUNK_STATES,
     progress: bool = False,
     parametrisation: Parametrisation = "zxz",
 ) -> TrajectoryCheck:
@@ -418,7 +426,7 @@ def check_trajectory(
 
     The dense states are sampled and analysed in chunks of ``chunk_size`` (with a progress bar
     if asked), so memory is bounded by what is kept: with ``keep_analysis=False`` only the
-    condition number and the flags of each dense state (12 bytes each, against 360 for the
+    condition number and the flags of each dense state (9 bytes each, against 360 for the
     whole [`ForceAnalysis`][gsp_jax.ForceAnalysis]; the joint angles' and the clearance's
     extremes are kept by chunk), for logs of millions of rows."""
     times = np.asarray(dense_times(trajectory, samples_per_interval))
@@ -454,10 +462,10 @@ def check_trajectory(
         times=times,
         condition_number=dense.condition_number,
         analysis=analysis,
-        near_singular_intervals=intervals(times, dense.near_singular),
-        out_of_stroke_intervals=intervals(times, ~dense.within_stroke),
-        joint_limit_intervals=intervals(times, ~dense.joints_ok),
-        leg_clash_intervals=intervals(times, ~dense.legs_clear),
+        near_singular_intervals=intervals(times, _flag(dense, "near_singular")),
+        out_of_stroke_intervals=intervals(times, ~_flag(dense, "within_stroke")),
+        joint_limit_intervals=intervals(times, ~_flag(dense, "joints_ok")),
+        leg_clash_intervals=intervals(times, ~_flag(dense, "legs_clear")),
         max_base_joint_angle=float(base_angle),
         max_platform_joint_angle=float(platform_angle),
         min_leg_clearance=float(-clearance),

@@ -16,7 +16,7 @@ from ..trajectories._csv import pose_columns
 from ..trajectories._derivative_noise import derivative_noise
 from ..trajectories._smoothing import continuous_orientation, printed_resolution, rates_from_samples
 from ..trajectories._splines import Spline, fit_spline
-from ._sweeps import TrajectoryCheck, check_trajectory, sweep
+from ._sweeps import CHUNK_STATES, TrajectoryCheck, check_trajectory, sweep
 
 #: Rows above which the solve at the rows shows a progress bar when asked for one.
 PROGRESS_ROWS = 20_000
@@ -120,6 +120,20 @@ def trajectory_forces(
     state, against 20 with the dense times).
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
+    options = dict(
+        external_wrench=external_wrench,
+        gravity=gravity,
+        friction=friction,
+        legs=legs,
+        parametrisation=parametrisation,
+    )
+    if len(times) > CHUNK_STATES:
+        # A long log: the rows' program compiled first, on one chunk of its poses at rest, and
+        # the compiler's heap handed back, before the whole-log work allocates; a first run's
+        # peak is then the larger of the two rather than their sum.
+        first = poses[:CHUNK_STATES]
+        sweep(platform, first, np.zeros_like(first), np.zeros_like(first), **options)
+        release_freed_memory()
     rho, rho_dot, rho_ddot = rates_from_samples(
         times,
         poses,
@@ -138,13 +152,6 @@ def trajectory_forces(
     # The whole-log programs above leave their temporaries in the heap: hand them back
     # before the sweeps allocate their results (else the peak is their sum).
     release_freed_memory()
-    options = dict(
-        external_wrench=external_wrench,
-        gravity=gravity,
-        friction=friction,
-        legs=legs,
-        parametrisation=parametrisation,
-    )
     progress = len(times) > PROGRESS_ROWS if progress is None else progress
     analysis = sweep(platform, rho, rho_dot, rho_ddot, progress=progress, **options)
     del rho, rho_dot, rho_ddot  # the rows' rates: not needed by the dense check, and large
