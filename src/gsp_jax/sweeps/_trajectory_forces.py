@@ -117,7 +117,7 @@ def trajectory_forces(
     judged absent. The spline and the rates are in the log's own coordinates. ``progress`` (default:
     for more than `PROGRESS_ROWS` rows) shows a bar. The dense check keeps its condition numbers and
     flags, and its whole analysis only if ``keep_dense_analysis`` (memory: about 360 bytes per dense
-    state, against 20 with the dense times).
+    state, against 17 with the dense times).
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
     options = dict(
