@@ -20,7 +20,7 @@ from ._optimise_setup import (
     start_objective,
     with_workspace_goal,
 )
-from ._options import add_command, add_load_options
+from ._options import add_command, add_load_options, add_quaternion_order_option
 
 
 def add_parser(subparsers) -> None:
@@ -65,6 +65,7 @@ def add_start_options(optimise) -> None:
         action="store_true",
         help="angles in the CSV and --workspace-tilt are degrees",
     )
+    add_quaternion_order_option(optimise)
     optimise.add_argument(
         "--smooth",
         type=float,

@@ -98,7 +98,12 @@ def read_track(args) -> Track:
 
     if args.trajectory is None:
         return Track(paper_track(), "the paper's track", "zxz")
-    log = read_inputs(read_trajectory, args.trajectory, degrees=args.degrees)
+    log = read_inputs(
+        read_trajectory,
+        args.trajectory,
+        degrees=args.degrees,
+        quaternion_order=args.quaternion_order,
+    )
     parametrisation, name = log.parametrisation, Path(args.trajectory).name
     # The poses' spline, in the log's own coordinates (smoothed if asked, angles
     # unwrapped, a quaternion's sign flips joined); logged rate columns are not used.
