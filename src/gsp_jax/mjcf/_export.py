@@ -404,7 +404,7 @@ def _qpos(platform, pose, home) -> np.ndarray:
 
 
 def write_mjcf(path, machine: Machine | Platform, **options) -> Path:
-    """Write [`to_mjcf`][gsp_jax.to_mjcf]'s model to ``path``, atomically (an existing file is
+    """Write [`to_mjcf`][gsp_jax.mjcf.to_mjcf]'s model to ``path``, atomically (an existing file is
     replaced only by a complete one)."""
     text = to_mjcf(machine, **options)
     path = Path(path)
