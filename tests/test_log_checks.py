@@ -82,7 +82,12 @@ def test_rate_columns_left_at_zero_are_named(tmp_path):
     (said,) = _read(path)[1]
     for name in ("x", "z", "psi", "theta", "phi"):
         assert f"{name}_dot stays near zero while {name} moves" in said
-    assert "y_dot" not in said  # y does not move: nothing to judge
+    assert "y_dot" not in said  # y does not move, nor does its zero rate: nothing to judge
+    moving_rate = 0 * rates
+    moving_rate[:, 1] = 0.01  # y stays at 0 while its logged rate says 1 cm/s
+    path = _write(tmp_path / "y.csv", t, [("", poses), ("_dot", rates + moving_rate)])
+    (said,) = _read(path)[1]
+    assert "y_dot integrates to a motion while y stays put" in said and "x_dot" not in said
 
 
 def test_accelerations_judged_against_the_poses_without_velocities(tmp_path):

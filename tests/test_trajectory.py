@@ -145,7 +145,12 @@ def test_read_rates_in_degrees(tmp_path):
         ",".join(map(str, [*values["acc"], t, *values["pose"], *values["vel"]])) for t in (0, 1)
     ]
     path = _write(tmp_path / "r.csv", "\n".join([header, *rows]) + "\n")
-    t, poses, vel, acc = read_trajectory_rates(path, degrees=True)
+    # Poses at rest beside rates that move: read as given, and the contradiction said.
+    with pytest.warns(UserWarning) as said:
+        t, poses, vel, acc = read_trajectory_rates(path, degrees=True)
+    said = " ".join(str(w.message) for w in said)
+    assert "psi_dot integrates to a motion while psi stays put" in said
+    assert "psi_ddot integrates to a motion while psi stays put" in said
     np.testing.assert_allclose(t, [0, 1])
     np.testing.assert_allclose(poses[0], [1, 2, 3, *np.deg2rad([10, 20, 30])])
     np.testing.assert_allclose(vel[1], [0.1, 0.2, 0.3, np.pi / 2, np.pi, -np.pi / 2])

@@ -24,6 +24,8 @@ _SCALAR_LIKE = 0.8
 _WINDOWS = 20
 #: Disagreement allowed beyond the printed precision's noise, as a fraction of the motion.
 RATE_TOLERANCE = 0.05
+#: Degrees in a radian: the factor between rates in deg/s and rad/s.
+_DEGREE = float(np.degrees(1.0))
 
 
 def order_columns(header: list[str], order: str | None) -> list[str]:
@@ -105,12 +107,15 @@ def _rate_mismatch(times, values, rates, q_values, q_rates):
     curvature = np.abs(np.diff(rates, 2, axis=0)).max(axis=0, initial=0.0)
     noise = q_values + span * q_rates / 2 + span * curvature / 12
     moved = np.linalg.norm(change, axis=0)
+    floor = 3 * np.linalg.norm(noise, axis=0)
     error = np.linalg.norm(change - integral, axis=0)
-    bound = 3 * np.linalg.norm(noise, axis=0) + RATE_TOLERANCE * moved
     with np.errstate(divide="ignore", invalid="ignore"):
         factor = np.sum(integral * change, axis=0) / np.sum(change**2, axis=0)
-    judged = moved > 3 * np.linalg.norm(noise, axis=0)
-    return factor, judged & (error > bound)
+    # Judged where either side shows a motion beyond the noise: a pose that stays put beside
+    # a rate that integrates to a motion disagrees as much as the converse.
+    judged = np.maximum(moved, np.linalg.norm(integral, axis=0)) > floor
+    factor = np.where(moved > floor, factor, np.inf)
+    return factor, judged & (error > floor + RATE_TOLERANCE * moved)
 
 
 def check_rates(path: Path, times, poses, velocities, accelerations, names) -> None:
@@ -122,12 +127,14 @@ def check_rates(path: Path, times, poses, velocities, accelerations, names) -> N
         return
     given = [b for b in (poses, velocities, accelerations) if b is not None]
     quanta = [np.atleast_1d(printed_resolution(b)) for b in given]
-    # A column of whole numbers (zeros, say) does not show its decimals: take the coarsest
-    # of the file's columns that do.
-    fractional = np.concatenate(quanta)
-    fractional = fractional[(fractional > 0) & (fractional < 1)]
-    if fractional.size:
-        quanta = [np.where(q >= 1, fractional.max(), q) for q in quanta]
+    # A constant column (zeros, say) does not show its decimals (printed_resolution gives the
+    # coarsest step its one value fits): take the coarsest of the moving columns' steps.
+    shown = [
+        (np.ptp(b, axis=0) > 0) & (q > 0) & (q < 1) for b, q in zip(given, quanta, strict=True)
+    ]
+    steps = np.concatenate([q[m] for q, m in zip(quanta, shown, strict=True)])
+    if steps.size:
+        quanta = [np.where(m, q, steps.max()) for q, m in zip(quanta, shown, strict=True)]
     q_poses = quanta[0]
     pairs = []
     if velocities is not None:
@@ -146,11 +153,13 @@ def check_rates(path: Path, times, poses, velocities, accelerations, names) -> N
         parts = []
         for j in np.flatnonzero(off):
             col = f"{names[j]}{suffix}"
-            if abs(factor[j]) < 1e-3:
+            if np.isinf(factor[j]):
+                parts.append(f"{col} integrates to a motion while {names[j]} stays put")
+            elif abs(factor[j]) < 1e-3:
                 parts.append(f"{col} stays near zero while {names[j]} moves")
             else:
-                hint = " (degrees beside radians?)" if abs(factor[j] / 57.2958 - 1) < 0.05 else ""
-                hint = " (radians beside degrees?)" if abs(factor[j] * 57.2958 - 1) < 0.05 else hint
+                hint = " (degrees beside radians?)" if abs(factor[j] / _DEGREE - 1) < 0.05 else ""
+                hint = " (radians beside degrees?)" if abs(factor[j] * _DEGREE - 1) < 0.05 else hint
                 parts.append(f"{col} is {factor[j]:.3g} times the poses' own rate{hint}")
         kind = "velocity" if suffix == "_dot" else "acceleration"
         warnings.warn(
