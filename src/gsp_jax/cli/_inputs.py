@@ -380,23 +380,26 @@ def check_tolerances(args, platform, lengths=(), angles=(), readings=()) -> None
     from ..platform._platform import actuator_limits, machine_size
 
     size = machine_size(platform)
-    unit = platform.actuation.coordinate_unit
-    low, high = (np.asarray(x, float) for x in actuator_limits(platform))
-    span = float(np.mean(high - low)) if unit == "m" and np.all(high < 1e3) else size
-    for names, kind, scale, of in (
-        (lengths, "m", size, f"the machine's size ({size:.3g} m)"),
-        (angles, "rad", 1.0, "a radian"),
-        (readings, unit, span if unit == "m" else 1.0, "the stroke" if unit == "m" else "a radian"),
-    ):
+    if platform.actuation.coordinate_unit == "m":  # prismatic readings: against the stroke
+        low, high = (np.asarray(x, float) for x in actuator_limits(platform))
+        stroke = float(np.mean(high - low)) if np.all(high < 1e3) else size
+        reading = ("m", stroke, "the stroke")
+    else:
+        reading = ("rad", 1.0, "a radian")
+    checks = (
+        (lengths, ("m", size, f"the machine's size ({size:.3g} m)")),
+        (angles, ("rad", 1.0, "a radian")),
+        (readings, reading),
+    )
+    for names, (unit, scale, of) in checks:
+        fraction = PLAUSIBLE_TOLERANCE[unit]
         for name in names:
             value = getattr(args, name, None)
-            limit = PLAUSIBLE_TOLERANCE["m" if kind == "m" else "rad"] * scale
-            if value is not None and value > limit:
+            if value is not None and value > fraction * scale:
                 raise InputError(
-                    f"{option_name(name)}: {value:g} {kind} is more than "
-                    f"{PLAUSIBLE_TOLERANCE['m' if kind == 'm' else 'rad']:g} of {of}, beyond "
-                    f"what a first-order error model describes: the option is in {kind} (was "
-                    f"it typed in {'µm or mm' if kind == 'm' else 'degrees'}?)"
+                    f"{option_name(name)}: {value:g} {unit} is more than {fraction:g} of {of}, "
+                    "beyond what a first-order error model describes: the option is in "
+                    f"{unit} (was it typed in {'µm or mm' if unit == 'm' else 'degrees'}?)"
                 )
 
 

@@ -141,7 +141,8 @@ def _report(hand, auto, samples, rtol, atol, **named) -> JacobianCheckReport:
     rel = np.where(np.isnan(rel), np.inf, rel)
     worst = int(np.argmax(rel))
     worst_entry = np.unravel_index(np.argmax(abs_err[worst]), abs_err.shape[1:])
-    named.setdefault("nonfinite", _nonfinite(hand, samples))
+    if "nonfinite" not in named:  # the platform form found them already
+        named["nonfinite"] = _nonfinite(hand, samples)
     passed = bool(np.all(per_sample <= atol + rtol * scale)) and not named.get("ambiguous")
     return JacobianCheckReport(
         max_abs_error=float(np.max(abs_err)),

@@ -296,10 +296,10 @@ def sizing_report(
     lo, hi = q.min(0), q.max(0)
     low, high = (np.asarray(x) for x in actuator_limits(platform))
     span = high - low
-    size = np.abs(Q)  # once: a long log's arrays are large
+    magnitude = np.abs(Q)  # once: a long log's arrays are large
     return SizingReport(
-        peak_force=size.max(0),
-        peak_force_time=t[size.argmax(0)],
+        peak_force=magnitude.max(0),
+        peak_force_time=t[magnitude.argmax(0)],
         rms_force=_rms(Q, t),
         peak_power=power.max(0),
         peak_power_time=t[power.argmax(0)],
