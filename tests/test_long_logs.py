@@ -26,7 +26,12 @@ def track_checks(paper):
 def test_chunked_summary_equals_the_whole_check(track_checks):
     whole, chunked = track_checks
     assert chunked.analysis is None and not chunked.ok
-    np.testing.assert_array_equal(chunked.times, whole.times)
+    # The dense times are computed from the knots when asked, never held: the same numbers as
+    # dense_times' whole array, and the stretches begin and end on them.
+    times = np.asarray(gsp_jax.dense_times(gsp_jax.paper_track(5.0), 40))
+    np.testing.assert_array_equal(chunked.times, times)
+    ends = {t for span in chunked.near_singular_intervals for t in span}
+    assert ends <= set(times.tolist()) and len(ends) >= 4
     # Other chunk sizes, other rounding: a singular value's relative error is about cond · eps.
     cond = whole.condition_number
     assert np.all(np.abs(chunked.condition_number - cond) <= 1e-14 * cond * np.maximum(cond, 1))
@@ -74,7 +79,8 @@ def test_csv_is_read_block_by_block(tmp_path, monkeypatch):
 
 def test_warnings_name_five_stretches_and_count_the_rest():
     check = gsp_jax.TrajectoryCheck(
-        times=np.linspace(0, 1, 5),
+        knots=np.linspace(0, 1, 5),
+        samples_per_interval=1,
         condition_number=np.ones(5),
         analysis=None,
         near_singular_intervals=[[0.1 * i, 0.1 * i + 0.05] for i in range(8)],

@@ -42,7 +42,8 @@ def test_workspace_summary_counts_the_grid():
 
 def test_trajectory_warnings_name_the_stretches():
     check = gsp_jax.TrajectoryCheck(
-        times=np.linspace(0, 1, 5),
+        knots=np.linspace(0, 1, 5),
+        samples_per_interval=1,
         condition_number=np.array([3.0, 5e3, 4e3, 3.0, 3.0]),
         analysis=None,
         near_singular_intervals=[[0.25, 0.5]],

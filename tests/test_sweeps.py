@@ -165,3 +165,38 @@ def test_eager_batches_of_nearby_sizes_share_one_compiled_program(paper):
     np.testing.assert_allclose(eager[50], traced[:50], rtol=1e-12, atol=atol)
     np.testing.assert_allclose(eager[1], traced[:1], rtol=1e-12, atol=atol)
     np.testing.assert_allclose(grid, traced.reshape(6, 10, 6), rtol=1e-12, atol=atol)
+
+
+def test_sizing_report_by_blocks_equals_the_whole_arrays(paper, monkeypatch):
+    """The sizing's reductions run block by block (memory); over several blocks, one of them
+    short, the peaks, their times, the RMS (trapezoidal) and the drive's and a servo's figures
+    equal the same formulas on the whole arrays."""
+    from gsp_jax.sweeps import _sizing
+
+    monkeypatch.setattr(_sizing, "BLOCK_ROWS", 64)
+    track = gsp_jax.paper_track(5.0)
+    t = np.linspace(0.0, 5.0, 301)  # 5 blocks of 64 rows sharing their ends, the last short
+    analysis = gsp_jax.force_analysis(paper, *gsp_jax.sample_spline(track, jnp.asarray(t)))
+    drive = gsp_jax.BallScrewDrive(0.01, 0.9, 1e-4, 5e-5, 0.5, 1.2)
+    servo = gsp_jax.Servo(stall_torque=900.0, no_load_speed=10.0, gear_ratio=2.0, efficiency=0.8)
+    report = gsp_jax.sizing_report(paper, t, analysis, drive=drive, servo=servo)
+
+    def rms(x):
+        return np.sqrt(np.trapezoid(x**2, t, axis=0) / (t[-1] - t[0]))
+
+    Q, P = np.asarray(analysis.forces), np.asarray(analysis.power)
+    np.testing.assert_array_equal(report.peak_force, np.abs(Q).max(0))
+    np.testing.assert_array_equal(report.peak_force_time, t[np.abs(Q).argmax(0)])
+    np.testing.assert_allclose(report.rms_force, rms(Q), rtol=1e-13)
+    np.testing.assert_array_equal(report.peak_power_time, t[np.abs(P).argmax(0)])
+    q = np.asarray(analysis.leg_lengths)
+    np.testing.assert_array_equal([report.stroke_min, report.stroke_max], [q.min(0), q.max(0)])
+    rates = analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
+    req = jax.tree_util.tree_map(np.asarray, gsp_jax.drive_requirements(drive, *rates))
+    np.testing.assert_allclose(report.drive.rms_current, rms(req.current), rtol=1e-13)
+    np.testing.assert_array_equal(report.drive.peak_voltage, np.abs(req.voltage).max(0))
+    np.testing.assert_array_equal(report.drive.peak_electrical_power, req.electrical_power.max(0))
+    use = np.asarray(gsp_jax.servo_requirements(servo, *rates).line_use)
+    np.testing.assert_array_equal(report.servo.peak_line_use_time, t[use.argmax(0)])
+    one = gsp_jax.sizing_report(paper, t[:1], jax.tree_util.tree_map(lambda x: x[:1], analysis))
+    np.testing.assert_array_equal(one.rms_force, np.abs(Q[0]))  # a single sample: |Q| there

@@ -18,10 +18,22 @@ def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
     For batches too large for one call, or long enough to want a progress bar. Chunks follow
     `piece_rows` (the last shifted back over the one before), so every call has the same
     shape and ``call`` compiles once."""
-    chunk_size = check_count("chunk_size", chunk_size)
     n = arrays[0].shape[0]
     if n == 0:
         return jax.tree_util.tree_map(np.asarray, call(*arrays))
+    return map_ranges(
+        lambda start, size: call(*(x[start : start + size] for x in arrays)),
+        n,
+        chunk_size=chunk_size,
+        progress=progress,
+    )
+
+
+def map_ranges(call, n: int, *, chunk_size: int, progress: bool = False):
+    """``call(start, size)`` on the ranges ``start .. start + size - 1`` of `map_chunks`'s chunks
+    over ``n >= 1`` states, for a batch whose states ``call`` makes itself (a dense check's
+    times, from the knots), so that no array over all of them is held but the results."""
+    chunk_size = check_count("chunk_size", chunk_size)
     size = min(chunk_size, n)
     count = -(-n // size)
     starts = piece_starts(n, count, size)
@@ -32,7 +44,7 @@ def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
 
     for i in tqdm(range(count), disable=not progress, desc="states", unit="chunk"):
         start = int(starts[i])
-        out = call(*(x[start : start + size] for x in arrays))
+        out = call(start, size)
         joined = jax.tree_util.tree_map(allocate, out) if joined is None else joined
         skip = i * size - start  # states the chunk before already gave
 

@@ -2,6 +2,7 @@
 
 import ctypes
 import ctypes.util
+import gc
 from functools import cache
 
 
@@ -14,10 +15,17 @@ def _malloc_trim():
         return None
 
 
-def release_freed_memory() -> None:
+def release_freed_memory(collect: bool = False) -> None:
     """Hand the heap memory freed by a chunk's arrays back to the operating system: glibc keeps
     it in the arenas of the threads that freed it (XLA's), and over a long batch the process
-    grows by that (as Dask's workers do, we trim after each chunk)."""
+    grows by that (as Dask's workers do, we trim after each chunk).
+
+    ``collect``: first free what only reference cycles still hold (a traced or lowered program's
+    closures keep the arrays of its first call until the cycle collector runs, which a long log's
+    next phase may not wait for); a tenth of a second with JAX loaded, so once per phase of a
+    long computation rather than per chunk."""
+    if collect:
+        gc.collect()
     trim = _malloc_trim()
     if trim is not None:
         trim(0)

@@ -115,8 +115,11 @@ def plot(args, machine, times, result) -> None:
     """The forces and condition number (and with a drive, its torque, speed and current),
     saved to ``--plot``."""
     from .. import plotting
+    from ..plotting._style import envelope_rows
 
     analysis, check = result.analysis, result.check
+    # The dense curve's drawn points only: its times are computed there, never held whole.
+    drawn = envelope_rows(check.condition_number)
     drive = None  # with a drive, its torque, speed and current in panels of their own
     if machine.drive is not None:
         from .. import drive_requirements
@@ -127,8 +130,8 @@ def plot(args, machine, times, result) -> None:
     fig = plotting.plot_forces_and_condition(
         times,
         analysis.forces,
-        check.condition_number,
-        condition_x=check.times,
+        check.condition_number[drawn],
+        condition_x=check.times_at(drawn),
         marks=None,
         title=f"{Path(args.trajectory).name}: actuator forces and condition number",
         drive=drive,

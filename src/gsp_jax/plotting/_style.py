@@ -11,9 +11,18 @@ def envelope(x, y) -> tuple[np.ndarray, np.ndarray]:
     """``(x, y)`` reduced to at most `DRAWN_POINTS` points: the first, smallest, largest
     and last sample of each of equal buckets, in order (min-max decimation; NaN ignored).
     Bucket by bucket, so that a curve of millions of samples is never copied whole."""
-    n = len(x)
-    if n <= DRAWN_POINTS:
+    if len(x) <= DRAWN_POINTS:
         return x, y
+    rows = envelope_rows(y)
+    return x[rows], y[rows]
+
+
+def envelope_rows(y) -> np.ndarray:
+    """The indices `envelope` keeps of a curve ``y`` (all of them up to `DRAWN_POINTS`): for a
+    curve whose x is costly to hold whole (a dense check's times), to be computed there only."""
+    n = len(y)
+    if n <= DRAWN_POINTS:
+        return np.arange(n)
     edges = np.linspace(0, n, DRAWN_POINTS // 4 + 1).astype(int)
     rows = []
     for a, b in zip(edges[:-1], edges[1:], strict=True):
@@ -21,8 +30,7 @@ def envelope(x, y) -> tuple[np.ndarray, np.ndarray]:
         rows += [a, b - 1]
         if not np.isnan(bucket).all():
             rows += [a + int(np.nanargmin(bucket)), a + int(np.nanargmax(bucket))]
-    rows = np.unique(rows)
-    return x[rows], y[rows]
+    return np.unique(rows)
 
 
 #: Ratio of the largest magnitude on an axis to a typical one above which the axis is
@@ -74,12 +82,15 @@ def force_scale(values, span: float = LOG_SPAN) -> str:
     the ratio exceeds ``span``, ``"symlog"`` where it does and they touch or cross zero (or
     are all negative), ``"linear"`` otherwise and for no finite values.
     """
-    v = np.asarray(values, float).ravel()
-    v = v[np.isfinite(v)]
-    magnitude = np.abs(v[v != 0])
-    if magnitude.size == 0 or magnitude.max() <= span * np.percentile(magnitude, 25):
+    v = np.asarray(values, float)
+    finite = np.isfinite(v)
+    magnitude = v[finite & (v != 0)]  # the one copy: a long log's forces are large
+    np.abs(magnitude, out=magnitude)
+    if magnitude.size == 0 or magnitude.max() <= span * np.percentile(
+        magnitude, 25, overwrite_input=True
+    ):
         return "linear"
-    return "log" if v.min() > 0 else "symlog"
+    return "log" if np.min(v, where=finite, initial=np.inf) > 0 else "symlog"
 
 
 def condition_scale(values) -> str:

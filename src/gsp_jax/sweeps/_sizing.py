@@ -2,8 +2,8 @@
 analysis, and what a ball-screw drive's motor or a crank's servo must deliver."""
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -227,44 +227,125 @@ class SizingReport:
         return f"{joints}; least leg clearance {self.min_leg_clearance:.4g} m, {legs}"
 
 
-def _rms(x, t):
-    """Time-weighted RMS over axis 0 (trapezoidal); |x| at a single sample."""
+#: Rows per block of the sizing's reductions: a long log's report holds one block's
+#: temporaries beside the analysis, not copies of it.
+BLOCK_ROWS = 1 << 16
+
+
+class _ColumnStats(NamedTuple):
+    """Per column ``(6,)`` of one quantity along a trajectory: its largest and least value and
+    the rows where they first occur, and its time-weighted RMS (trapezoidal; |x| at a single
+    sample); `peak` and `peak_at` of |x|."""
+
+    high: np.ndarray
+    high_at: np.ndarray
+    low: np.ndarray
+    low_at: np.ndarray
+    rms: np.ndarray
+
+    @property
+    def peak(self) -> np.ndarray:
+        return np.maximum(self.high, -self.low)  # NaN propagates
+
+    @property
+    def peak_at(self) -> np.ndarray:
+        return np.where(self.high >= -self.low, self.high_at, self.low_at)
+
+
+def _row_blocks(n: int):
+    """Slices of at most `BLOCK_ROWS` rows covering ``range(n)``, each starting on the row the
+    one before ends on, so that the trapezoid rule's pieces add up to the whole."""
+    start = 0
+    while True:
+        stop = min(start + BLOCK_ROWS, n)
+        yield slice(start, stop)
+        if stop >= n:
+            return
+        start = stop - 1
+
+
+def _first_extreme(value, at, new, new_at, better):
+    """The running extreme and its row: the new block's where ``better`` (NaN wins, as in
+    ``np.max``), the earlier row on a tie (as ``np.argmax``)."""
+    take = better(new, value) | (np.isnan(new) & ~np.isnan(value))
+    return np.where(take, new, value), np.where(take, new_at, at)
+
+
+def _column_stats(t: np.ndarray, quantities) -> dict[str, _ColumnStats]:
+    """`_ColumnStats` of each quantity that ``quantities(rows)`` gives for a slice of rows (a
+    dict of ``(rows, 6)`` arrays), computed block by block (`_row_blocks`)."""
     duration = t[-1] - t[0]
-    return np.sqrt(np.trapezoid(x**2, t, axis=0) / duration) if duration > 0 else np.abs(x[0])
+    running = {}
+    for rows in _row_blocks(len(t)):
+        for name, x in quantities(rows).items():
+            x = np.asarray(x, float)
+            high, low = x.max(0), x.min(0)
+            high_at, low_at = rows.start + x.argmax(0), rows.start + x.argmin(0)
+            if duration > 0:
+                square = np.trapezoid(x**2, t[rows], axis=0)
+            else:  # a single sample: the RMS is |x| there
+                square = x[0] ** 2 if rows.start == 0 else np.zeros_like(x[0])
+            if name not in running:
+                running[name] = [high, high_at, low, low_at, square]
+                continue
+            r = running[name]
+            r[0], r[1] = _first_extreme(r[0], r[1], high, high_at, np.greater)
+            r[2], r[3] = _first_extreme(r[2], r[3], low, low_at, np.less)
+            r[4] = r[4] + square
+    return {
+        name: _ColumnStats(
+            high, high_at, low, low_at, np.sqrt(square / duration if duration > 0 else square)
+        )
+        for name, (high, high_at, low, low_at, square) in running.items()
+    }
 
 
 def _drive_sizing(drive: BallScrewDrive, t, analysis: ForceAnalysis) -> DriveSizing:
-    req = jax.tree_util.tree_map(
-        np.asarray,
-        drive_requirements(
-            drive, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
-        ),
-    )
+    def quantities(rows):
+        req = drive_requirements(
+            drive,
+            analysis.forces[rows],
+            analysis.leg_velocities[rows],
+            analysis.leg_accelerations[rows],
+        )
+        return {
+            "torque": req.torque,
+            "speed": req.speed,
+            "current": req.current,
+            "voltage": req.voltage,
+            "power": req.electrical_power,
+        }
+
+    stats = _column_stats(t, quantities)
     return DriveSizing(
-        peak_torque=np.abs(req.torque).max(0),
-        rms_torque=_rms(req.torque, t),
-        peak_speed=np.abs(req.speed).max(0),
-        peak_current=np.abs(req.current).max(0),
-        rms_current=_rms(req.current, t),
-        peak_voltage=np.abs(req.voltage).max(0),
-        peak_electrical_power=req.electrical_power.max(0),
+        peak_torque=stats["torque"].peak,
+        rms_torque=stats["torque"].rms,
+        peak_speed=stats["speed"].peak,
+        peak_current=stats["current"].peak,
+        rms_current=stats["current"].rms,
+        peak_voltage=stats["voltage"].peak,
+        peak_electrical_power=stats["power"].high,
     )
 
 
 def _servo_sizing(servo: Servo, t, analysis: ForceAnalysis) -> ServoSizing:
-    req = jax.tree_util.tree_map(
-        np.asarray,
-        servo_requirements(
-            servo, analysis.forces, analysis.leg_velocities, analysis.leg_accelerations
-        ),
-    )
-    use = req.line_use
+    def quantities(rows):
+        req = servo_requirements(
+            servo,
+            analysis.forces[rows],
+            analysis.leg_velocities[rows],
+            analysis.leg_accelerations[rows],
+        )
+        return {"torque": req.torque, "speed": req.speed, "use": req.line_use}
+
+    stats = _column_stats(t, quantities)
+    torque, speed, use = stats["torque"], stats["speed"], stats["use"]
     return ServoSizing(
-        peak_torque=np.abs(req.torque).max(0),
-        rms_torque=_rms(req.torque, t),
-        peak_speed=np.abs(req.speed).max(0),
-        peak_line_use=use.max(0),
-        peak_line_use_time=t[use.argmax(0)],
+        peak_torque=torque.peak,
+        rms_torque=torque.rms,
+        peak_speed=speed.peak,
+        peak_line_use=use.high,
+        peak_line_use_time=t[use.high_at],
         stall_torque=np.broadcast_to(np.asarray(servo.stall_torque, float), (6,)),
         no_load_speed=np.broadcast_to(np.asarray(servo.no_load_speed, float), (6,)),
     )
@@ -285,25 +366,31 @@ def sizing_report(
     differenced). Forces, speeds and strokes in the actuation's units."""
     t = np.asarray(times)
     Q = np.asarray(analysis.forces)
-    q = np.asarray(leg_readings(platform, jnp.asarray(analysis.leg_lengths)))  # readings
     if Q.ndim != 2 or Q.shape[0] != t.shape[0]:
         raise ValueError(
             f"analysis: expected one trajectory of shape ({t.shape[0]}, 6), got {Q.shape}"
         )
-    power, speed = np.abs(np.asarray(analysis.power)), np.abs(np.asarray(analysis.leg_velocities))
+    lengths, speed = np.asarray(analysis.leg_lengths), np.asarray(analysis.leg_velocities)
+    power = np.asarray(analysis.power)
+
+    def quantities(rows):  # block by block: a long log's arrays are large
+        readings = leg_readings(platform, jnp.asarray(lengths[rows]))
+        return {"Q": Q[rows], "power": power[rows], "speed": speed[rows], "q": readings}
+
+    stats = _column_stats(t, quantities)
+    force, q = stats["Q"], stats["q"]
     cond = np.asarray(analysis.condition_number)
     dt = np.gradient(t) if len(t) > 1 else np.zeros(1)
-    lo, hi = q.min(0), q.max(0)
+    lo, hi = q.low, q.high
     low, high = (np.asarray(x) for x in actuator_limits(platform))
     span = high - low
-    magnitude = np.abs(Q)  # once: a long log's arrays are large
     return SizingReport(
-        peak_force=magnitude.max(0),
-        peak_force_time=t[magnitude.argmax(0)],
-        rms_force=_rms(Q, t),
-        peak_power=power.max(0),
-        peak_power_time=t[power.argmax(0)],
-        peak_speed=speed.max(0),
+        peak_force=force.peak,
+        peak_force_time=t[force.peak_at],
+        rms_force=force.rms,
+        peak_power=stats["power"].peak,
+        peak_power_time=t[stats["power"].peak_at],
+        peak_speed=stats["speed"].peak,
         stroke_min=lo,
         stroke_max=hi,
         stroke_used=(hi - lo) / span,

@@ -12,9 +12,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._batching._chunks import map_chunks
+from .._batching._chunks import map_chunks, map_ranges
 from .._batching._map import Backend
-from .._checks import check_array
+from .._checks import check_array, check_count
 from ..forces._analysis import ForceAnalysis, analyse_batch, force_analysis
 from ..forces._loads import STANDARD_GRAVITY, Loads
 from ..forces._state_checks import as_array, batch_inputs, check_threshold
@@ -24,7 +24,13 @@ from ..legs._friction import JointFriction
 from ..legs._legs import Legs
 from ..platform._platform import Platform
 from ..poses._parametrisations import Parametrisation, pose_size
-from ..trajectories._splines import Spline, dense_times, sample_spline
+from ..trajectories._splines import (
+    Spline,
+    dense_count,
+    dense_time_range,
+    dense_times_at,
+    sample_spline,
+)
 from ._workspace_goal import DEFAULT_SOFTNESS, log_good_fraction, pose_margins, reach_margins
 
 
@@ -319,8 +325,10 @@ class TrajectoryCheck:
     """A trajectory sampled densely between its knots.
 
     Attributes:
-        times: the dense times, s, ``(M,)``.
-        condition_number: the condition number at those times (of the twist Jacobian,
+        knots: the trajectory's knots, s, ``(T,)``, and ``samples_per_interval``, the check's
+            density: they give the dense times, `times` ``(M,)``, computed when asked for (a
+            long log's are as large as its condition numbers, and rarely needed whole).
+        condition_number: the condition number at the dense times (of the twist Jacobian,
             homogenised), ``(M,)``.
         analysis: [`ForceAnalysis`][gsp_jax.ForceAnalysis] at those times, or None where it was not
             kept (``check_trajectory(keep_analysis=False)``: flags only, for long logs).
@@ -335,7 +343,8 @@ class TrajectoryCheck:
         min_leg_clearance: least distance between two leg axes along them, m.
     """
 
-    times: np.ndarray
+    knots: np.ndarray
+    samples_per_interval: int
     condition_number: np.ndarray
     analysis: ForceAnalysis | None
     near_singular_intervals: list
@@ -345,6 +354,18 @@ class TrajectoryCheck:
     max_base_joint_angle: float = float("nan")
     max_platform_joint_angle: float = float("nan")
     min_leg_clearance: float = float("nan")
+
+    @property
+    def times(self) -> np.ndarray:
+        """The dense times, s, ``(M,)``: every knot interval in ``samples_per_interval`` steps,
+        knots included ([`dense_times`][gsp_jax.dense_times])."""
+        return self.times_at(np.arange(dense_count(len(self.knots), self.samples_per_interval)))
+
+    def times_at(self, indices) -> np.ndarray:
+        """The dense times at ``indices`` (integers into the dense states), s: `times` there,
+        without the whole array."""
+        knots = jnp.asarray(self.knots)
+        return np.asarray(dense_times_at(knots, self.samples_per_interval, indices))
 
     @property
     def ok(self) -> bool:
@@ -429,9 +450,11 @@ def check_trajectory(
     condition number and the flags of each dense state (9 bytes each, against 360 for the
     whole [`ForceAnalysis`][gsp_jax.ForceAnalysis]; the joint angles' and the clearance's
     extremes are kept by chunk), for logs of millions of rows."""
-    times = np.asarray(dense_times(trajectory, samples_per_interval))
+    n = check_count("samples_per_interval", samples_per_interval)
+    knots = jnp.asarray(trajectory.knots)
 
-    def analyse(t):
+    def analyse(start, size):  # the chunk's times from the knots: the whole is never held
+        t = dense_time_range(knots, n, start, size)
         rho, rho_dot, rho_ddot = sample_spline(trajectory, t)
         analysis = force_analysis(
             platform,
@@ -452,21 +475,43 @@ def check_trajectory(
         return _dense_flags(analysis)
 
     extremes = []
-    mapped = map_chunks(analyse, [times], chunk_size=chunk_size, progress=progress)
+    count = dense_count(knots.shape[0], n)
+    mapped = map_ranges(analyse, count, chunk_size=chunk_size, progress=progress)
     analysis = mapped if keep_analysis else None
     dense = _dense_flags(mapped) if keep_analysis else mapped
     base_angle, platform_angle, clearance = np.max(
         [_extremes(mapped)] if keep_analysis else extremes, axis=0
     )
+    spans = {
+        "near_singular": runs(_flag(dense, "near_singular")),
+        "out_of_stroke": runs(~_flag(dense, "within_stroke")),
+        "joint_limit": runs(~_flag(dense, "joints_ok")),
+        "leg_clash": runs(~_flag(dense, "legs_clear")),
+    }
+    ends = iter(
+        _span_times(knots, n, [i for found in spans.values() for run in found for i in run])
+    )
+    named = {
+        f"{name}_intervals": [[next(ends), next(ends)] for _ in found]
+        for name, found in spans.items()
+    }
     return TrajectoryCheck(
-        times=times,
+        knots=np.asarray(knots),
+        samples_per_interval=n,
         condition_number=dense.condition_number,
         analysis=analysis,
-        near_singular_intervals=intervals(times, _flag(dense, "near_singular")),
-        out_of_stroke_intervals=intervals(times, ~_flag(dense, "within_stroke")),
-        joint_limit_intervals=intervals(times, ~_flag(dense, "joints_ok")),
-        leg_clash_intervals=intervals(times, ~_flag(dense, "legs_clear")),
         max_base_joint_angle=float(base_angle),
         max_platform_joint_angle=float(platform_angle),
         min_leg_clearance=float(-clearance),
+        **named,
     )
+
+
+def _span_times(knots, n: int, indices: list[int]) -> list[float]:
+    """The dense times at the stretches' first and last indices, in one call padded to a
+    power of two (a program per few sizes, not per count of stretches)."""
+    if not indices:
+        return []
+    padded = np.zeros(1 << (len(indices) - 1).bit_length(), int)
+    padded[: len(indices)] = indices
+    return [float(t) for t in np.asarray(dense_times_at(knots, n, padded))[: len(indices)]]

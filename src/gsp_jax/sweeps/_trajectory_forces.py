@@ -133,7 +133,7 @@ def trajectory_forces(
         # peak is then the larger of the two rather than their sum.
         first = poses[:CHUNK_STATES]
         sweep(platform, first, np.zeros_like(first), np.zeros_like(first), **options)
-        release_freed_memory()
+        release_freed_memory(collect=True)
     rho, rho_dot, rho_ddot = rates_from_samples(
         times,
         poses,
@@ -151,11 +151,11 @@ def trajectory_forces(
     spline = fit_spline(times, rho, boundary="natural")
     # The whole-log programs above leave their temporaries in the heap: hand them back
     # before the sweeps allocate their results (else the peak is their sum).
-    release_freed_memory()
+    release_freed_memory(collect=True)
     progress = len(times) > PROGRESS_ROWS if progress is None else progress
     analysis = sweep(platform, rho, rho_dot, rho_ddot, progress=progress, **options)
     del rho, rho_dot, rho_ddot  # the rows' rates: not needed by the dense check, and large
-    release_freed_memory()
+    release_freed_memory(collect=True)
     check = check_trajectory(
         platform,
         spline,

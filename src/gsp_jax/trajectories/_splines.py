@@ -159,15 +159,38 @@ def dense_times(spline: Spline, samples_per_interval: int = 50) -> Array:
     Raises ``ValueError`` unless ``samples_per_interval`` is an integer >= 1: with 0 or fewer
     only the last knot would be returned and a dense check would pass unseen trouble.
     """
-    return _dense_times(spline.knots, check_count("samples_per_interval", samples_per_interval))
+    n = check_count("samples_per_interval", samples_per_interval)
+    knots = jnp.asarray(spline.knots)
+    return dense_time_range(knots, n, 0, dense_count(knots.shape[0], n))
+
+
+def dense_count(knot_count: int, samples_per_interval: int) -> int:
+    """How many times [`dense_times`][gsp_jax.dense_times] gives for ``knot_count`` knots."""
+    return (knot_count - 1) * samples_per_interval + 1
+
+
+@partial(jax.jit, static_argnums=(1, 3))
+def dense_time_range(knots, samples_per_interval: int, start, size: int) -> Array:
+    """Dense times ``start .. start + size - 1`` of [`dense_times`][gsp_jax.dense_times]
+    (``start`` traced: one program for every chunk of a long log's), computed from the knots
+    rather than cut from the whole, which a long log need never hold."""
+    return _dense_time(knots, samples_per_interval, start + jnp.arange(size))
 
 
 @partial(jax.jit, static_argnums=1)
-def _dense_times(knots, n: int):
-    # Compiled, so that the times of a long log are written once, without temporaries.
-    frac = jnp.arange(n, dtype=knots.dtype) / n
-    inner = knots[:-1, None] + jnp.diff(knots)[:, None] * frac[None, :]
-    return jnp.concatenate([inner.ravel(), knots[-1:]])
+def dense_times_at(knots, samples_per_interval: int, indices) -> Array:
+    """The dense times of [`dense_times`][gsp_jax.dense_times] at ``indices`` (integers), the same
+    numbers as the whole array's there."""
+    return _dense_time(knots, samples_per_interval, jnp.asarray(indices))
+
+
+def _dense_time(knots, n: int, i):
+    # Dense time i is step i % n of interval i // n; the last is the last knot itself.
+    last = knots.shape[0] - 1
+    k = jnp.minimum(i // n, last - 1)
+    frac = (i - k * n).astype(knots.dtype) / n
+    t = knots[k] + (knots[k + 1] - knots[k]) * frac
+    return jnp.where(i >= last * n, knots[last], t)
 
 
 def paper_track(duration: float = 5.0, dtype=None) -> Spline:
