@@ -74,7 +74,7 @@ def test_text_output_on_a_user_platform(tmp_path, capsys):
     ("extra", "message"),
     [
         (["--steps", "0"], "must be >= 1"),
-        (["--base-radius", "2", "1"], "base_radius: expected"),
+        (["--base-radius", "2", "1"], "--base-radius: expected"),
         (["--platform", "missing.json"], "missing.json"),
     ],
 )

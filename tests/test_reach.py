@@ -209,6 +209,17 @@ def test_clamp_command_keeps_the_input_columns(tmp_path, capsys):
     np.testing.assert_array_equal(clamped, np.asarray(expected.status) == 1)
     poses[:, 3:] = np.deg2rad(poses[:, 3:])
     np.testing.assert_allclose(poses, np.asarray(expected.poses), atol=1e-12)
+    # The same log in mm with --units mm: the output in mm, kept rows exactly as given.
+    rows[:, 1:4] *= 1e3
+    fmt = ["%.3f", "%.1f", "%.1f", "%.1f", "%.4f", "%.4f", "%.4f"]
+    np.savetxt(traj, rows, delimiter=",", header="t,x,y,z,roll,pitch,yaw", comments="", fmt=fmt)
+    argv = ["clamp", str(traj), "--platform", str(path), "-o", str(out), "--degrees"]
+    assert cli.main([*argv, "--units", "mm"]) == 0, capsys.readouterr().err
+    in_mm = np.genfromtxt(out, delimiter=",", skip_header=1, usecols=range(1, 8))
+    np.testing.assert_array_equal(in_mm[:, 6] == 1, clamped)
+    np.testing.assert_array_equal(in_mm[~clamped, :3], np.round(rows[~clamped, 1:4], 1))
+    # 112.6 mm * 1e-3 and 0.1126 m differ by an ulp; the refinement's stopping leaves 1e-10 m
+    np.testing.assert_allclose(in_mm[:, :3] * 1e-3, poses[:, :3], atol=1e-9)
 
 
 def test_datasheet_travel_against_lengths_alone(prismatic, tmp_path, capsys):

@@ -185,3 +185,70 @@ def test_trajectory_noise_of_angles_printed_in_degrees():
     np.testing.assert_allclose(noise.resolution[4], np.deg2rad(1e-4), rtol=1e-9)
     # Measured 0.58 of the tilt's RMS acceleration: well above the warning's 0.1.
     assert noise.noisy and noise.fraction[4] > 3 * gsp_jax.NOISE_WARNING_FRACTION
+
+
+def _default_objective(platform, **lengths):
+    return gsp_jax.default_objective(platform, peak_force_weight=0.1, **lengths)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda p: gsp_jax.trajectory_forces(
+                p,
+                [0.0, 1.0],
+                [[0, 0, 2500, 0, 0, 0], [100, 0, 2500, 0, 0, 0]],
+                samples_per_interval=2,
+            ),
+            r"poses: the positions reach 2502 m, 313 times the platform's size \(8 m\): is the log "
+            r"in mm\?",
+        ),
+        (
+            lambda p: gsp_jax.tolerance_map(p, POSE, anchor_tol=50.0, leg_tol=1e-6),
+            r"anchor_tol: 50 m is more than 0.05 of the machine's size \(8 m\), .*typed in µm or mm",
+        ),
+        (
+            lambda p: gsp_jax.tolerance_map(
+                p, POSE, anchor_tol=1e-4, leg_tol=np.r_[0, 0, 0, 0, 0, 1.0]
+            ),
+            r"leg_tol: 1 m is more than 0.05 of the stroke \(4.5 m\)",
+        ),
+        (
+            lambda p: _default_objective(p, stroke_margin=3.0),
+            r"stroke_margin: 3 m leaves no reading of the least stroke \(4.5 m\) within both margins",
+        ),
+        (
+            lambda p: _default_objective(p, min_spacing=20.0),
+            r"min_spacing: 20 m is more than any two base anchors can be apart .*at most 5 m\)",
+        ),
+        (
+            lambda p: _default_objective(p, height_tolerance=100.0),
+            r"height_tolerance: 100 m is more than the machine's size \(8 m\)",
+        ),
+        (
+            lambda p: _default_objective(p, platform_radius=(1000.0, 2000.0)),
+            r"platform_radius: the bounds reach 2000 m, 250 times the platform's size",
+        ),
+    ],
+    ids=["log-in-mm", "anchor-tol", "leg-tol", "stroke-margin", "spacing", "height", "radius"],
+)
+def test_library_refuses_lengths_in_another_unit(paper, call, message):
+    """The library's entry points judge lengths against the machine as the command line does,
+    naming the argument (issue 43)."""
+    with pytest.raises(ValueError, match=message):
+        call(paper)
+
+
+def test_plausible_lengths_of_a_desktop_stage_pass():
+    """No false alarm at desktop scale: a 0.2 m stage's defaults and small real values pass."""
+    desk = gsp_jax.semi_regular_platform(0.12, 0.08, 0.15, 0.45, leg_min=0.17, leg_max=0.23)
+    objective = _default_objective(
+        desk, stroke_margin=0.004, min_spacing=0.02, height_tolerance=0.01
+    )
+    assert objective.stroke_margin == 0.004 and objective.min_spacing == 0.02
+    from gsp_jax.platform._plausible import reach_beyond, tolerance_beyond
+
+    assert tolerance_beyond(desk, 5e-4, "length") is None  # half a millimetre
+    assert tolerance_beyond(desk, 5e-3, "angle") is None
+    assert reach_beyond(desk, [0.25, 0.3]) is None

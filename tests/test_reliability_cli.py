@@ -338,12 +338,39 @@ CATALOGUE = [
     (
         "log-in-mm",
         ["forces", "{traj_mm}", *FORCES[2:]],
-        r"traj_mm.csv: its positions reach 2502 m .*is the log in mm\? give --units mm",
+        r"traj_mm.csv: its positions reach 2502 m, .*is the log in mm\? give --units mm",
     ),
     (
         "clamp-log-in-mm",
         ["clamp", "{traj_mm}", "--platform", "{platform}", "-o", "{out}/c.csv"],
-        r"traj_mm.csv: its positions reach .*convert its x, y, z to metres",
+        r"traj_mm.csv: its positions reach .*is the log in mm\? give --units mm",
+    ),
+    (
+        "optimise-log-in-mm",
+        [*OPTIMISE, "--trajectory", "{traj_mm}"],
+        r"traj_mm.csv: its positions reach 2502 m, .*give --units mm",
+    ),
+    (
+        "optimise-stroke-margin-in-mm",
+        [*OPTIMISE, "--stroke-margin", "100"],
+        r"--stroke-margin: 100 m leaves no reading of the least stroke \(4.5 m\) within both "
+        r"margins: was it typed in mm\?",
+    ),
+    (
+        "optimise-min-spacing-in-mm",
+        [*OPTIMISE, "--min-spacing", "500"],
+        r"--min-spacing: 500 m is more than any two base anchors can be apart within their "
+        r"bounds \(radius <= 2.5 m, .*was it typed in mm\?",
+    ),
+    (
+        "optimise-height-tolerance-in-mm",
+        [*OPTIMISE, "--height-tolerance", "50"],
+        r"--height-tolerance: 50 m is more than the machine's size \(8 m\): was it typed in mm",
+    ),
+    (
+        "optimise-radius-in-mm",
+        [*OPTIMISE, "--base-radius", "1500", "2500"],
+        r"--base-radius: the bounds reach 2500 m, .*are they in mm\?",
     ),
     (
         "calibrate-measurements-in-mm",
@@ -658,6 +685,26 @@ def test_rate_columns_used_as_given(log, capsys):
     np.testing.assert_allclose(_forces(out), ref.forces, rtol=1e-8)
 
 
+def test_forces_of_a_log_in_mm_with_units_mm(tmp_path, capsys):
+    """``--units mm``: the log's positions and their rates in mm give the metre log's forces."""
+    t = np.linspace(0.0, 1.0, 11)
+    poses = np.column_stack([0.1 * t, 0 * t, 2.5 + 0.05 * t**2, 0 * t, 0.2 * t, 0 * t])
+    rates = np.column_stack([0.1 + 0 * t, 0 * t, 0.1 * t, 0 * t, 0.2 + 0 * t, 0 * t])
+    platform = tmp_path / "paper.json"
+    gsp_jax.write_platform_json(platform, gsp_jax.paper_platform())
+    outputs = []
+    for unit, scale in (("m", 1.0), ("mm", 1e3)):
+        lengths = np.r_[np.full(3, scale), np.ones(3)]
+        traj = tmp_path / f"log_{unit}.csv"
+        _write_log(
+            traj, t, [(HEADER.split(",")[1:], poses * lengths), (RATES.split(","), rates * lengths)]
+        )
+        outputs.append(tmp_path / f"f_{unit}.csv")
+        argv = ["forces", str(traj), "--platform", str(platform), "-o", str(outputs[-1])]
+        assert cli.main([*argv, "--units", unit]) == 0, capsys.readouterr().err
+    np.testing.assert_allclose(_forces(outputs[1]), _forces(outputs[0]), rtol=1e-12)
+
+
 #: The catalogue's cases of issue 43 run again as real processes: the exit status and the one
 #: error line as a user sees them.
 AS_PROCESSES = (
@@ -666,6 +713,8 @@ AS_PROCESSES = (
     "log-in-mm",
     "calibrate-measurements-in-mm",
     "tolerance-anchor-tol-in-micrometres",
+    "optimise-log-in-mm",
+    "optimise-min-spacing-in-mm",
     "plan-rotation-in-degrees",
     "quaternion-scalar-last",
     "dense-absurd",

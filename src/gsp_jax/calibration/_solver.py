@@ -10,7 +10,8 @@ from ..kinematics._kinematics import (
     characteristic_length,
     forward_kinematics,
 )
-from ..platform._platform import PLAUSIBLE_REACH_RATIO, Platform, machine_size
+from ..platform._platform import Platform
+from ..platform._plausible import reach_beyond
 from ..poses._parametrisations import (
     Parametrisation,
     coordinates_from_rotation,
@@ -49,20 +50,17 @@ def _check_data(measured, readings, parametrisation):
 
 def _check_scale(platform: Platform, measured, readings) -> None:
     """``ValueError`` when the measured positions, or a prismatic platform's leg readings, are
-    powers of ten beyond the platform's size (`machine_size`):
+    powers of ten beyond the platform's size (`reach_beyond`):
     measurements in mm beside a platform in metres."""
-    size = machine_size(platform)
-    prismatic = platform.actuation.coordinate_unit == "m"
-    checks = [("measured_poses", "positions reach", np.abs(np.asarray(measured)[:, :3]))]
-    if prismatic:
-        checks.append(("leg_readings", "readings reach", np.abs(np.asarray(readings))))
+    checks = [("measured_poses", "positions", np.asarray(measured)[:, :3])]
+    if platform.actuation.coordinate_unit == "m":
+        checks.append(("leg_readings", "readings", np.asarray(readings)))
     for name, what, values in checks:
-        peak = float(np.max(values, initial=0.0))
-        if peak > PLAUSIBLE_REACH_RATIO * size:
+        beyond = reach_beyond(platform, values)
+        if beyond is not None:
             raise ValueError(
-                f"{name}: the {what} {peak:.4g} m, {peak / size:.0f} times the platform's "
-                f"size ({size:.3g} m): are they in mm? (lengths in metres; gsp-jax calibrate "
-                "--units mm converts the file's)"
+                f"{name}: the {what} {beyond}: are they in mm? (lengths in metres; gsp-jax "
+                "calibrate --units mm converts the file's)"
             )
 
 

@@ -49,6 +49,7 @@ from ..kinematics._kinematics import (
 )
 from ..legs._legs import Legs
 from ..platform._platform import Platform, actuator_limits, leg_readings
+from ..platform._plausible import tolerance_beyond
 from ..poses._parametrisations import Parametrisation, coordinates_from_rotation, pose_size
 from ._model import corrected_platform
 from ._plan import TRANSLATION_SHARE, mid_stroke_pose
@@ -249,9 +250,16 @@ def tolerance_map(
     anchors' and encoders' tolerances (see the module and `tolerances`), and the
     worst-case change of the leg forces at rest (gravity, ``external_wrench`` at P in the
     world frame, the ``legs``' weight). Poses whose condition number exceeds ``threshold``
-    are flagged ``near_singular``."""
+    are flagged ``near_singular``. Tolerances beyond 5 % of the machine's size (``anchor_tol``) or
+    of the stroke (``leg_tol``; 0.1 rad for cranks) are refused: a first-order model means
+    nothing there, and they were most likely typed in another unit."""
     check_array("poses", poses, (-1,) * (np.ndim(poses) - 1) + (pose_size(parametrisation),))
     tol = tolerances(anchor_tol, leg_tol)
+    judged = [("anchor_tol", anchor_tol, "length"), ("leg_tol", leg_tol, "reading")]
+    for name, value, kind in judged:
+        beyond = tolerance_beyond(platform, value, kind)
+        if beyond is not None:
+            raise ValueError(f"{name}: {beyond}")
     poses = np.asarray(poses)
     shape = poses.shape[:-1]
     dtype = jnp.asarray(platform.base_anchors).dtype

@@ -18,7 +18,7 @@ from ._inputs import (
     input_files,
     read_inputs,
 )
-from ._options import add_command, add_target_option
+from ._options import add_command, add_target_option, add_units_option
 
 
 def add_parser(subparsers) -> None:
@@ -45,13 +45,7 @@ def add_parser(subparsers) -> None:
     )
     calibration.add_argument("--json", action="store_true", help="print the results as JSON")
     calibration.add_argument("--degrees", action="store_true", help="angles in degrees")
-    calibration.add_argument(
-        "--units",
-        choices=("m", "mm"),
-        default=None,
-        help="the measurements' positions and (prismatic) leg readings: m (the default) or mm; "
-        "without it, values far beyond the platform's size are refused as likely mm",
-    )
+    add_units_option(calibration, "the measurements' positions and (prismatic) leg readings")
     calibration.add_argument(
         "--instrument",
         action="store_true",

@@ -16,7 +16,12 @@ from ._inputs import (
     log_in_metres,
     read_inputs,
 )
-from ._options import add_command, add_margin_option, add_quaternion_order_option
+from ._options import (
+    add_command,
+    add_margin_option,
+    add_quaternion_order_option,
+    add_units_option,
+)
 
 
 def add_parser(subparsers) -> None:
@@ -30,14 +35,16 @@ def add_parser(subparsers) -> None:
         "nearest reachable pose (in |dp|^2 + l^2 |dphi|^2, l the characteristic length: from "
         "the way back to the home pose, every reading mid-range, along the edge); "
         "reachable poses are kept as they are. The output has the input's t and pose columns "
-        "(the same parametrisation, degrees if --degrees), then clamped (0/1) and limited_by "
-        "(the check that binds: stroke, unreachable, joint, clearance, singular).",
+        "(the same parametrisation, degrees if --degrees, mm if --units mm), then clamped (0/1) "
+        "and limited_by (the check that binds: stroke, unreachable, joint, clearance, "
+        "singular).",
     )
     clamp.add_argument("trajectory", help="CSV with header t,x,y,z and the orientation columns")
     clamp.add_argument("--platform", required=True, help="platform file (.json or .toml)")
     clamp.add_argument("-o", "--output", required=True, help="output CSV")
     clamp.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
     add_quaternion_order_option(clamp)
+    add_units_option(clamp, "the log's positions (the output's are in the same unit)")
     add_margin_option(clamp)
     clamp.set_defaults(run=run)
 
@@ -56,6 +63,7 @@ def run(args) -> int:
         quaternion_order=args.quaternion_order,
     )
     machine, _ = load_command_machine(args, uses=())
+    given = log.poses  # in the file's length unit
     log = log_in_metres(args, machine.platform, log)
     if log.parametrisation == "quaternion" and args.degrees:
         raise InputError("--degrees: a quaternion has no angles")
@@ -70,6 +78,9 @@ def run(args) -> int:
     if args.degrees:
         poses[:, 3:] = np.rad2deg(poses[:, 3:])
     status = np.asarray(result.status)
+    if args.units == "mm":  # the input's own unit; poses kept as they are, as they were given
+        poses[:, :3] *= 1e3
+        poses[status == 0, :3] = given[status == 0, :3]
     if np.any(status == 2):
         raise InputError(
             f"{args.platform}: the home pose itself fails the checks: nothing to clamp towards"

@@ -19,7 +19,12 @@ from ._inputs import (
     log_in_metres,
     read_inputs,
 )
-from ._options import add_command, add_load_options, add_quaternion_order_option
+from ._options import (
+    add_command,
+    add_load_options,
+    add_quaternion_order_option,
+    add_units_option,
+)
 
 
 def add_parser(subparsers) -> None:
@@ -45,13 +50,7 @@ def add_parser(subparsers) -> None:
     )
     forces.add_argument("--degrees", action="store_true", help="angles in the CSV are degrees")
     add_quaternion_order_option(forces)
-    forces.add_argument(
-        "--units",
-        choices=("m", "mm"),
-        default=None,
-        help="the log's positions and their rates: m (the default) or mm; without it, "
-        "positions far beyond the platform's size are refused as likely mm",
-    )
+    add_units_option(forces)
     add_load_options(forces, "external wrench at P, world frame: force N, moment N m")
     add_section_options(forces)
     forces.add_argument(

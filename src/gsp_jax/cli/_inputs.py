@@ -342,7 +342,7 @@ def check_radians(option: str, tilt: float, *, refuse: bool = True) -> None:
 def log_in_metres(args, platform, log):
     """The log with its positions (and their rates) in metres: converted from mm with
     ``--units mm``; without it, refused when they reach beyond `PLAUSIBLE_REACH_RATIO` times
-    the platform's size (`machine_size`) from the base's origin."""
+    the platform's size from the base's origin (`reach_beyond`)."""
     if getattr(args, "units", None) == "mm":
         scale = np.r_[np.full(3, 1e-3), np.ones(log.poses.shape[1] - 3)]
         rates = {
@@ -350,14 +350,12 @@ def log_in_metres(args, platform, log):
             for k in ("velocities", "accelerations")
         }
         return log._replace(poses=log.poses * scale, **rates)
-    from ..platform._platform import PLAUSIBLE_REACH_RATIO, machine_size
+    from ..platform._plausible import reach_beyond
 
-    size = machine_size(platform)
-    reach = float(np.linalg.norm(log.poses[:, :3], axis=-1).max())
-    if reach > PLAUSIBLE_REACH_RATIO * size:
+    beyond = reach_beyond(platform, np.linalg.norm(log.poses[:, :3], axis=-1))
+    if beyond is not None:
         raise InputError(
-            f"{args.trajectory}: its positions reach {reach:.4g} m from the base's origin, "
-            f"{reach / size:.0f} times the platform's size ({size:.3g} m): is the log in mm? "
+            f"{args.trajectory}: its positions {beyond}: is the log in mm? "
             + (
                 "give --units mm (positions and their rates in mm; angles stay as they are)"
                 if hasattr(args, "units")
@@ -367,40 +365,19 @@ def log_in_metres(args, platform, log):
     return log
 
 
-#: Largest tolerance, noise or margin taken as a fraction of the machine's size (lengths) or
-#: in radians (angles): beyond them a first-order error model means nothing, and the value
-#: was most likely typed in another unit (µm or mm for m, degrees for rad).
-PLAUSIBLE_TOLERANCE = {"m": 0.05, "rad": 0.1}
-
-
 def check_tolerances(args, platform, lengths=(), angles=(), readings=()) -> None:
-    """Tolerance and noise options refused beyond `PLAUSIBLE_TOLERANCE`: ``lengths`` (m) against
-    the machine's size, ``angles`` (rad) as they are, ``readings`` in the actuation's unit (m
-    against the stroke's span, or rad); the message names the option and its unit."""
-    from ..platform._platform import actuator_limits, machine_size
+    """Tolerance, noise and margin options refused beyond the plausible
+    (`gsp_jax.platform._plausible.tolerance_beyond`): ``lengths`` (m) against the machine's
+    size, ``angles`` (rad) as they are, ``readings`` in the actuation's unit (m against the
+    stroke's span, or rad); the message names the option and its unit."""
+    from ..platform._plausible import tolerance_beyond
 
-    size = machine_size(platform)
-    if platform.actuation.coordinate_unit == "m":  # prismatic readings: against the stroke
-        low, high = (np.asarray(x, float) for x in actuator_limits(platform))
-        stroke = float(np.mean(high - low)) if np.all(high < 1e3) else size
-        reading = ("m", stroke, "the stroke")
-    else:
-        reading = ("rad", 1.0, "a radian")
-    checks = (
-        (lengths, ("m", size, f"the machine's size ({size:.3g} m)")),
-        (angles, ("rad", 1.0, "a radian")),
-        (readings, reading),
-    )
-    for names, (unit, scale, of) in checks:
-        fraction = PLAUSIBLE_TOLERANCE[unit]
+    for names, kind in ((lengths, "length"), (angles, "angle"), (readings, "reading")):
         for name in names:
             value = getattr(args, name, None)
-            if value is not None and value > fraction * scale:
-                raise InputError(
-                    f"{option_name(name)}: {value:g} {unit} is more than {fraction:g} of {of}, "
-                    "beyond what a first-order error model describes: the option is in "
-                    f"{unit} (was it typed in {'µm or mm' if unit == 'm' else 'degrees'}?)"
-                )
+            beyond = None if value is None else tolerance_beyond(platform, value, kind)
+            if beyond is not None:
+                raise InputError(f"{option_name(name)}: {beyond}")
 
 
 def terminate(signum, frame):

@@ -15,12 +15,18 @@ from ._optimise_setup import (
     default_wrench,
     print_objective,
     print_plan,
+    read_log,
     read_track,
     start_machine,
     start_objective,
     with_workspace_goal,
 )
-from ._options import add_command, add_load_options, add_quaternion_order_option
+from ._options import (
+    add_command,
+    add_load_options,
+    add_quaternion_order_option,
+    add_units_option,
+)
 
 
 def add_parser(subparsers) -> None:
@@ -66,6 +72,7 @@ def add_start_options(optimise) -> None:
         help="angles in the CSV and --workspace-tilt are degrees",
     )
     add_quaternion_order_option(optimise)
+    add_units_option(optimise, "the --trajectory log's positions")
     optimise.add_argument(
         "--smooth",
         type=float,
@@ -188,8 +195,9 @@ def run(args) -> int:
     check_options(args)
     machine, model = start_machine(args)
     platform = machine.platform
+    log = read_log(args, platform)
     objective = start_objective(args, platform)
-    track = read_track(args)
+    track = read_track(args, log)
     workspace = workspace_goal_poses(args, track.parametrisation)
     objective = with_workspace_goal(objective, args, workspace)
 

@@ -18,6 +18,8 @@ from ._inputs import (
     check_workspace_goal_options,
     input_files,
     load_command_machine,
+    log_in_metres,
+    option_name,
     read_inputs,
 )
 
@@ -84,26 +86,41 @@ def start_objective(args, platform):
             base_radius=args.base_radius,
             platform_radius=args.platform_radius,
         )
-    except ValueError as err:
-        raise InputError(str(err)) from None
+    except ValueError as err:  # named by the library's argument: the option's name instead
+        message = str(err)
+        name = message.split(":", 1)[0]
+        if name in vars(args):
+            message = option_name(name) + message[len(name) :]
+        raise InputError(message) from None
 
 
-def read_track(args) -> Track:
-    """The trajectory's spline: the paper's track, or ``--trajectory``'s poses in the log's own
-    coordinates (low-passed with ``--smooth``), a warning on stderr where printed decimals make
-    its accelerations noise."""
-    from .. import fit_spline, paper_track, read_trajectory
-    from ..sweeps._trajectory_forces import printed_noise
-    from ..trajectories._smoothing import spline_poses
+def read_log(args, platform):
+    """``--trajectory``'s log, positions in metres (judged against the start ``platform``'s size,
+    or converted with ``--units mm``), or None for the paper's track: read and judged before any
+    work, as the options are."""
+    from .. import read_trajectory
 
     if args.trajectory is None:
-        return Track(paper_track(), "the paper's track", "zxz")
+        return None
     log = read_inputs(
         read_trajectory,
         args.trajectory,
         degrees=args.degrees,
         quaternion_order=args.quaternion_order,
     )
+    return log_in_metres(args, platform, log)
+
+
+def read_track(args, log) -> Track:
+    """The trajectory's spline: the paper's track (``log`` None), or the log's poses in its own
+    coordinates (low-passed with ``--smooth``), a warning on stderr where printed decimals make
+    its accelerations noise."""
+    from .. import fit_spline, paper_track
+    from ..sweeps._trajectory_forces import printed_noise
+    from ..trajectories._smoothing import spline_poses
+
+    if log is None:
+        return Track(paper_track(), "the paper's track", "zxz")
     parametrisation, name = log.parametrisation, Path(args.trajectory).name
     # The poses' spline, in the log's own coordinates (smoothed if asked, angles
     # unwrapped, a quaternion's sign flips joined); logged rate columns are not used.

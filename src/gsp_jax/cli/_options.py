@@ -62,6 +62,17 @@ def add_margin_option(parser) -> None:
     )
 
 
+def add_units_option(parser, what: str = "the log's positions and their rates") -> None:
+    """``--units m|mm``: the length unit of ``what`` in the input files (default m)."""
+    parser.add_argument(
+        "--units",
+        choices=("m", "mm"),
+        default=None,
+        help=f"{what}: m (the default) or mm; without it, values far beyond the platform's size "
+        "are refused as likely mm",
+    )
+
+
 def add_quaternion_order_option(parser) -> None:
     """``--quaternion-order``: what a quaternion log's four columns hold, in file order."""
     parser.add_argument(

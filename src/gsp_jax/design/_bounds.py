@@ -9,6 +9,7 @@ import numpy as np
 from ..kinematics._buildability import anchor_turns, limits_given
 from ..kinematics._kinematics import characteristic_length
 from ..platform._platform import Platform, actuator_limits
+from ..platform._plausible import machine_size, reach_beyond
 from ._objective import DesignObjective
 from ._terms import pair_distances_sq
 
@@ -54,6 +55,58 @@ def _height_bounds(points, tolerance: float) -> tuple[float, float]:
     return (float(z.min()) - tolerance, float(z.max()) + tolerance)
 
 
+def _check_lengths(
+    platform, stroke_margin, min_spacing, height_tolerance, base_radius, platform_radius
+) -> None:
+    """``ValueError`` naming the argument for a length given that no design within the bounds
+    can meet, or that is most likely in mm (see `default_objective`). NumPy only: nothing is
+    compiled before the bounds are judged."""
+    size = machine_size(platform)
+    if height_tolerance is not None and height_tolerance > size:
+        raise ValueError(
+            f"height_tolerance: {height_tolerance:g} m is more than the machine's size "
+            f"({size:.3g} m): was it typed in mm?"
+        )
+    for name, given in (("base_radius", base_radius), ("platform_radius", platform_radius)):
+        beyond = None if given is None else reach_beyond(platform, given)
+        if beyond is not None:
+            raise ValueError(f"{name}: the bounds {beyond}: are they in mm?")
+    low, high = (np.asarray(x, float) for x in actuator_limits(platform))
+    stroke = float(np.min(high - low))
+    if stroke_margin is not None and np.isfinite(stroke) and stroke_margin >= stroke / 2:
+        unit = platform.actuation.coordinate_unit
+        raise ValueError(
+            f"stroke_margin: {stroke_margin:g} {unit} leaves no reading of the least stroke "
+            f"({stroke:.4g} {unit}) within both margins: was it typed in "
+            + ("mm?" if unit == "m" else "degrees?")
+        )
+    if min_spacing is None:
+        return
+    # No two points of a cylinder are farther apart than its diagonal. The default height
+    # tolerance is bounded by its fraction of the farthest platform anchor (the characteristic
+    # length is their RMS), so that the bound holds without computing it.
+    farthest_anchor = float(np.linalg.norm(np.asarray(platform.platform_anchors, float), -1).max())
+    tolerance = (
+        HEIGHT_TOLERANCE_FRACTION * farthest_anchor
+        if height_tolerance is None
+        else height_tolerance
+    )
+    bodies = (
+        ("base", platform.base_anchors, base_radius),
+        ("platform", platform.platform_anchors, platform_radius),
+    )
+    for body, anchors, given in bodies:
+        radius = float(np.max(_radius_bounds(anchors, given)))
+        z_low, z_high = _height_bounds(anchors, tolerance)
+        farthest = float(np.hypot(2 * radius, z_high - z_low))
+        if min_spacing > farthest:
+            raise ValueError(
+                f"min_spacing: {min_spacing:g} m is more than any two {body} anchors can be "
+                f"apart within their bounds (radius <= {radius:.4g} m, heights within "
+                f"{z_high - z_low:.4g} m: at most {farthest:.4g} m): was it typed in mm?"
+            )
+
+
 def default_objective(
     platform: Platform,
     *,
@@ -79,16 +132,30 @@ def default_objective(
     kept turning one way (``keep_polygons``) where they do so in ``platform``. The other
     fields keep the objective's defaults.
 
-    Raises ``ValueError`` for bounds the objective rejects (e.g. ``low >= high``).
+    Raises ``ValueError`` for bounds the objective rejects (e.g. ``low >= high``), and for
+    lengths that no design within the bounds can meet or that are most likely in mm: a stroke
+    margin of half the least stroke or more, a spacing beyond any two anchors' distance within
+    the bounds, a height tolerance beyond the machine's size, radius bounds beyond a hundred
+    times it.
     """
+    _check_lengths(
+        platform, stroke_margin, min_spacing, height_tolerance, base_radius, platform_radius
+    )
     if height_tolerance is None:
         height_tolerance = HEIGHT_TOLERANCE_FRACTION * float(characteristic_length(platform))
     if min_spacing is None:
         min_spacing = SPACING_FRACTION * least_spacing(platform)
     if stroke_margin is None:
-        low, high = (np.asarray(x) for x in actuator_limits(platform))
-        stroke = high - low
-        stroke_margin = STROKE_MARGIN_FRACTION * float(np.min(stroke))
+        low, high = (np.asarray(x, float) for x in actuator_limits(platform))
+        stroke_margin = STROKE_MARGIN_FRACTION * float(np.min(high - low))
+    radii = {
+        "base": _radius_bounds(platform.base_anchors, base_radius),
+        "platform": _radius_bounds(platform.platform_anchors, platform_radius),
+    }
+    heights = {
+        "base": _height_bounds(platform.base_anchors, height_tolerance),
+        "platform": _height_bounds(platform.platform_anchors, height_tolerance),
+    }
     return DesignObjective(
         peak_force_weight=peak_force_weight,
         joint_margin=JOINT_MARGIN,
@@ -97,10 +164,10 @@ def default_objective(
         and turns_one_way(platform.platform_anchors),
         stroke_margin=float(stroke_margin),
         min_spacing=float(min_spacing),
-        base_radius=_radius_bounds(platform.base_anchors, base_radius),
-        platform_radius=_radius_bounds(platform.platform_anchors, platform_radius),
-        base_height=_height_bounds(platform.base_anchors, height_tolerance),
-        platform_height=_height_bounds(platform.platform_anchors, height_tolerance),
+        base_radius=radii["base"],
+        platform_radius=radii["platform"],
+        base_height=heights["base"],
+        platform_height=heights["platform"],
     )
 
 

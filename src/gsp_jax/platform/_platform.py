@@ -292,23 +292,6 @@ def actuator_limits(platform: Platform) -> tuple[Array, Array]:
     return platform.actuation.limits(platform)
 
 
-#: Positions or lengths beyond this many times a platform's size (`machine_size`) are judged
-#: to be in another unit: mm beside a platform in metres puts them 1000 times too far.
-PLAUSIBLE_REACH_RATIO = 100.0
-
-
-def machine_size(platform: Platform) -> float:
-    """How far the machine reaches from the base's origin, m: its farthest base anchor plus
-    its longest stroke limit (prismatic legs), or plus the platform's farthest anchor (cranks,
-    or legs without a stroke limit). The yardstick of the unit checks on logs and
-    measurements (`PLAUSIBLE_REACH_RATIO`)."""
-    base = float(np.linalg.norm(np.asarray(platform.base_anchors, float), axis=-1).max())
-    longest = float(np.max(np.asarray(platform.leg_max, float)))  # NumPy: nothing compiled
-    if platform.actuation.coordinate_unit == "m" and longest < 1e3:
-        return base + longest
-    return base + float(np.linalg.norm(np.asarray(platform.platform_anchors, float), -1).max())
-
-
 def within_limits(platform: Platform, q: Array, reachable=True) -> Array:
     """Whether every reading at coordinates ``q`` (``(..., 6)``) lies within the actuation's
     limits and, with ``reachable`` (bool, from `Actuation.reachable`), every leg closes its

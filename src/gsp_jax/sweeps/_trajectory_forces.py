@@ -11,6 +11,7 @@ from ..forces._loads import STANDARD_GRAVITY
 from ..legs._friction import JointFriction
 from ..legs._legs import Legs
 from ..platform._platform import Platform
+from ..platform._plausible import reach_beyond
 from ..poses._parametrisations import Parametrisation
 from ..trajectories._csv import pose_columns
 from ..trajectories._derivative_noise import derivative_noise
@@ -117,9 +118,17 @@ def trajectory_forces(
     judged absent. The spline and the rates are in the log's own coordinates. ``progress`` (default:
     for more than `PROGRESS_ROWS` rows) shows a bar. The dense check keeps its condition numbers and
     flags, and its whole analysis only if ``keep_dense_analysis`` (memory: about 360 bytes per dense
-    state, against 17 with the dense times).
+    state, against 9 without). Positions beyond a hundred times the platform's size are refused
+    (``ValueError``: a log in mm beside a platform in metres).
     """
     times, poses = np.asarray(times, float), np.asarray(poses, float)
+    if poses.ndim == 2 and poses.shape[-1] >= 3:  # the shape itself is judged downstream
+        beyond = reach_beyond(platform, np.linalg.norm(poses[:, :3], axis=-1))
+        if beyond is not None:
+            raise ValueError(
+                f"poses: the positions {beyond}: is the log in mm? (positions in metres, "
+                "angles in radians)"
+            )
     options = dict(
         external_wrench=external_wrench,
         gravity=gravity,
