@@ -390,6 +390,23 @@ CATALOGUE = [
         r"--leg-tol: 5 m is more than 0.05 of the stroke",
     ),
     (
+        "datasheet-home-tilt-in-degrees",
+        ["datasheet", "--platform", "{platform}", "--home", "0", "0", "2.5", "0", "20", "0"],
+        r"--home theta: 20 rad is more than a half turn \(pi\): were they degrees\? the option "
+        r"takes radians",
+    ),
+    (
+        "datasheet-pivot-in-mm",
+        ["datasheet", "--platform", "{platform}", "--pivot", "0", "0", "1000"],
+        r"--pivot: its coordinates reach 1000 m, 125 times the platform's size",
+    ),
+    (
+        "export-pose-in-mm",
+        ["export", "--platform", "{platform}", "--mjcf", "{out}/m.xml"]
+        + ["--pose", "0", "0", "2500", "0", "0", "0"],
+        r"--pose: the position's coordinates reach 2500 m, .*are they in mm\?",
+    ),
+    (
         "plan-rotation-in-degrees",
         ["plan-calibration", "--platform", "{platform}", "-o", "{out}/p.csv", "--rotation", "20"],
         r"--rotation: 20 rad is more than a half turn \(pi\): were they degrees\?",
@@ -741,3 +758,18 @@ def test_catalogue_cases_as_real_processes(inputs, tmp_path):
         assert re.search(cases[name][1], err), (name, err)
         assert err.startswith("gsp-jax: error: ") and "Traceback" not in err, (name, err)
         assert not (tmp_path / name).exists(), name
+
+
+def test_pose_options_in_degrees_are_warned_of(capsys):
+    """A pose option's ψ beyond a full turn or θ beyond any real tilt (degrees typed for
+    radians) is warned of, naming the option, and the command goes on."""
+    from gsp_jax.cli._inputs import check_pose_options
+
+    args = SimpleNamespace(home=[0, 0, 2.5, 90, 0, 0], pose=[[0, 0, 2.5, 0, 1.7, 0]])
+    check_pose_options(args, gsp_jax.paper_platform(), "home", "pose")
+    err = capsys.readouterr().err
+    assert "--home psi 90 rad (5157 deg) is more than a full turn: were they degrees?" in err
+    assert "--pose theta 1.7 rad (97 deg) is beyond any real tilt" in err
+    quiet = SimpleNamespace(home=[0, 0, 2.5, 3.0, 0.3, -3.0], pose=None)
+    check_pose_options(quiet, gsp_jax.paper_platform(), "home", "pose")
+    assert capsys.readouterr().err == ""

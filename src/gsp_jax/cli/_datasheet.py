@@ -8,8 +8,10 @@ import json
 from pathlib import Path
 
 from ._inputs import (
+    InputError,
     check_option,
     check_output,
+    check_pose_options,
     input_files,
     load_command_machine,
     read_inputs,
@@ -61,6 +63,13 @@ def run(args) -> int:
         if path is not None:
             check_output(option, path, input_files(args), plot=option == "--plot")
     machine, _ = load_command_machine(args, uses=("legs", "drive", "servo"))
+    check_pose_options(args, machine.platform, "home")
+    if args.pivot is not None:
+        from ..platform._plausible import reach_beyond
+
+        beyond = reach_beyond(machine.platform, args.pivot)
+        if beyond is not None:
+            raise InputError(f"--pivot: its coordinates {beyond}: are they in mm?")
     sheet = read_inputs(
         datasheet,
         machine.platform,

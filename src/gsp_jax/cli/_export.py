@@ -4,7 +4,14 @@ its actuators ``leg1`` … ``leg6`` driven by force (the library's Q as ctrl) or
 
 from pathlib import Path
 
-from ._inputs import InputError, check_output, input_files, load_command_machine, read_inputs
+from ._inputs import (
+    InputError,
+    check_output,
+    check_pose_options,
+    input_files,
+    load_command_machine,
+    read_inputs,
+)
 from ._options import add_command, add_pose_option
 
 
@@ -62,6 +69,7 @@ def run(args) -> int:
         raise InputError("--kp: --actuators position needs the servos' stiffness")
     out = check_output("--mjcf", args.mjcf, input_files(args))
     machine, _ = load_command_machine(args, uses=("legs", "friction", "drive", "servo"))
+    check_pose_options(args, machine.platform, "home", "pose")
     gravity = STANDARD_GRAVITY if args.gravity is None else args.gravity
     path = read_inputs(
         write_mjcf,

@@ -319,24 +319,52 @@ def check_workspace_options(args) -> None:
                 check_radians(f"--orientation {n.upper()}", given[n], refuse=False)
 
 
-def check_radians(option: str, tilt: float, *, refuse: bool = True) -> None:
+def check_radians(
+    option: str, tilt: float, *, refuse: bool = True, advice: str = "use --degrees"
+) -> None:
     """A tilt given in radians that looks like degrees: beyond a half turn it is none (refused,
     or only warned of with ``refuse=False``), beyond any real tilt (`MAX_PLAUSIBLE_TILT`)
-    it is suspect (warned of); both name the option and ``--degrees``."""
+    it is suspect (warned of); both name the option and end in ``advice``."""
     from .. import MAX_PLAUSIBLE_TILT
 
     if refuse and abs(tilt) > math.pi:
         raise InputError(
-            f"{option}: {tilt:g} rad is more than a half turn (pi): were they degrees? "
-            "use --degrees"
+            f"{option}: {tilt:g} rad is more than a half turn (pi): were they degrees? {advice}"
         )
     if abs(tilt) > MAX_PLAUSIBLE_TILT:
         print(
             f"gsp-jax: warning: {option} {tilt:g} rad ({math.degrees(tilt):.0f} deg) is "
-            f"beyond any real tilt ({MAX_PLAUSIBLE_TILT:g} rad): were they degrees? use "
-            "--degrees",
+            f"beyond any real tilt ({MAX_PLAUSIBLE_TILT:g} rad): were they degrees? {advice}",
             file=sys.stderr,
         )
+
+
+def check_pose_options(args, platform, *names: str) -> None:
+    """The Z-X-Z pose options ``names`` (six numbers, m and rad; one pose or, repeated, a list)
+    judged before any work: positions in mm refused (`reach_beyond`), a tilt θ that looks like
+    degrees refused or warned (`check_radians`), ψ or φ beyond a full turn warned; each
+    message names the option."""
+    from ..platform._plausible import reach_beyond
+
+    for name in names:
+        given = getattr(args, name, None)
+        if given is None:
+            continue
+        option = option_name(name)
+        for pose in np.reshape(np.asarray(given, float), (-1, 6)):
+            beyond = reach_beyond(platform, pose[:3])
+            if beyond is not None:
+                raise InputError(f"{option}: the position's coordinates {beyond}: are they in mm?")
+            advice = "the option takes radians"
+            check_radians(f"{option} theta", float(pose[4]), advice=advice)
+            for k, angle in ((3, "psi"), (5, "phi")):
+                if abs(pose[k]) > 2 * math.pi:
+                    print(
+                        f"gsp-jax: warning: {option} {angle} {pose[k]:g} rad "
+                        f"({math.degrees(pose[k]):.0f} deg) is more than a full turn: were they "
+                        f"degrees? {advice}",
+                        file=sys.stderr,
+                    )
 
 
 def log_in_metres(args, platform, log):
