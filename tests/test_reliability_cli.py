@@ -37,6 +37,11 @@ FILES = {
         "x,y,z,psi,theta,phi,q1,q2,q3,q4,q5,q6\n"
         + "".join(f"{d},0,2500,0,0,0,{','.join(['2600'] * 6)}\n" for d in (0, 10, 20, 30)),
     ),
+    "mm_readings": (
+        "mm_readings.csv",
+        "x,y,z,psi,theta,phi,q1,q2,q3,q4,q5,q6\n"
+        + "".join(f"{d},0,2.5,0,0,0,{','.join(['2600'] * 6)}\n" for d in (0, 0.01, 0.02, 0.03)),
+    ),
     "dup": ("dup.csv", "t,x,y,z,psi,theta,phi,z\n0,0,0,2.5,0,0,0,1\n1,0,0,2.5,0,0,0,1\n"),
     "wide": ("wide.csv", f"{HEADER}\n0,0,0,2.5,0,0,0\n1,0,0,2.5,0,0,0,7\n"),
     "half_rates": (
@@ -378,6 +383,11 @@ CATALOGUE = [
         r"mm_measured.csv: measured_poses: the positions reach 2500 m, .*are they in mm\?",
     ),
     (
+        "calibrate-readings-alone-in-mm",
+        ["calibrate", "{mm_readings}", "--platform", "{platform}", "-o", "{out}/cal.json"],
+        r"mm_readings.csv: leg_readings: the readings reach 2600 m, .*are they in mm\?",
+    ),
+    (
         "tolerance-anchor-tol-in-micrometres",
         ["tolerance", "--platform", "{platform}", "-o", "{out}/t.csv", "--anchor-tol", "50"]
         + ["--leg-tol", "1e-6", *PLANE],
@@ -443,6 +453,11 @@ CATALOGUE = [
         ["plan-calibration", "--platform", "{platform}", "-o", "{out}/p.csv"]
         + ["--candidates", "100000000"],
         r"--candidates 100000000: 100,000,000 candidates, more than .*limit of 1,000,000",
+    ),
+    (
+        "plan-n-fewer-than-the-parameters",
+        ["plan-calibration", "--platform", "{platform}", "-o", "{out}/p.csv", "--n", "2"],
+        r"--n: 2 poses give 12 equations \(6 each\) for the 42 parameters identified: at least 7",
     ),
     (
         "plan-n-beyond-candidates",

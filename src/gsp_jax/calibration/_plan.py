@@ -192,6 +192,27 @@ def _index_of(information: np.ndarray, index: str, residuals: int) -> np.ndarray
         return 1 / np.sum(1 / s, axis=-1)
 
 
+def check_pose_count(
+    platform: Platform, n_poses, positions_only: bool, instrument: bool, target_platform=None
+) -> None:
+    """``ValueError`` naming ``n_poses`` unless that many measurements give at least as many
+    equations as the parameters they identify: a position gives 3, a pose 6 (the rows of its
+    identification Jacobian), the parameters are the gauge-fixed ones. NumPy only: judged
+    before any work."""
+    check_count("n_poses", n_poses)
+    kind = "position" if positions_only else "pose"
+    target = np.zeros(3) if target_platform is None else np.asarray(target_platform, float)
+    equations = 3 if positions_only else 6
+    parameters = gauge_basis(platform, kind, instrument, target)[0].shape[1]
+    if n_poses * equations < parameters:
+        raise ValueError(
+            f"n_poses: {n_poses} poses give {n_poses * equations} equations ({equations} each) "
+            f"for the {parameters} parameters identified: at least "
+            f"{-(-parameters // equations)} poses are needed, and several times that to "
+            "average the measurement noise"
+        )
+
+
 def plan_calibration(
     platform: Platform,
     n_poses: int,
@@ -232,7 +253,9 @@ def plan_calibration(
         condition_limit: the candidates' largest homogenised condition number.
         max_passes: exchange passes at most.
     """
-    check_count("n_poses", n_poses)
+    check_pose_count(platform, n_poses, positions_only, instrument, target_platform)
+    kind = "position" if positions_only else "pose"
+    target = np.zeros(3) if target_platform is None else np.asarray(target_platform, float)
     if index not in OBSERVABILITY_INDICES:
         raise ValueError(
             f"index: expected one of {', '.join(OBSERVABILITY_INDICES)}, got {index!r}"
@@ -272,17 +295,7 @@ def plan_calibration(
             f"±{translation:.3g} m and ±{rotation:.3g} rad about the centre "
             f"{np.round(center, 4).tolist()}: draw more, or move or shrink the box"
         )
-    kind = "position" if positions_only else "pose"
-    target = np.zeros(3) if target_platform is None else np.asarray(target_platform, float)
     J = _jacobians(platform, reachable, kind, instrument, target, parametrisation)
-    equations, parameters = J.shape[1], J.shape[2]
-    if n_poses * equations < parameters:
-        raise ValueError(
-            f"n_poses: {n_poses} poses give {n_poses * equations} equations ({equations} each) "
-            f"for the {parameters} parameters identified: at least "
-            f"{-(-parameters // equations)} poses are needed, and several times that to "
-            "average the measurement noise"
-        )
     info = np.einsum("kri,krj->kij", J, J)
     residuals = J.shape[1] * n_poses
     chosen = _greedy_start(info, n_poses)

@@ -202,6 +202,18 @@ def check_out_folder(option: str, folder, names, inputs) -> None:
         check_output(f"{option} (its {name})", folder / name, inputs)
 
 
+def as_input_error(err: ValueError, args, renamed: dict | None = None) -> InputError:
+    """A library function's complaint as bad input, the argument it names first (``"name:
+    ..."``) replaced by the command's option for it: the option of that name, or of
+    ``renamed[name]`` where the option's name differs."""
+    message = str(err)
+    name = message.split(":", 1)[0]
+    option = (renamed or {}).get(name, name)
+    if option in vars(args):
+        message = option_name(option) + message[len(name) :]
+    return InputError(message)
+
+
 def read_inputs(fn, *args, **kwargs):
     """Call a reader; its ValueErrors and warnings become input errors and printed warnings."""
     import warnings

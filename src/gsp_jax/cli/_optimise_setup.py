@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ._inputs import (
-    InputError,
+    as_input_error,
     check_budget,
     check_option,
     check_out_folder,
@@ -19,7 +19,6 @@ from ._inputs import (
     input_files,
     load_command_machine,
     log_in_metres,
-    option_name,
     read_inputs,
 )
 
@@ -86,12 +85,8 @@ def start_objective(args, platform):
             base_radius=args.base_radius,
             platform_radius=args.platform_radius,
         )
-    except ValueError as err:  # named by the library's argument: the option's name instead
-        message = str(err)
-        name = message.split(":", 1)[0]
-        if name in vars(args):
-            message = option_name(name) + message[len(name) :]
-        raise InputError(message) from None
+    except ValueError as err:
+        raise as_input_error(err, args) from None
 
 
 def read_log(args, platform):

@@ -8,6 +8,7 @@ import numpy as np
 
 from ._inputs import (
     InputError,
+    as_input_error,
     check_budget,
     check_option,
     check_output,
@@ -115,6 +116,13 @@ def plan(args, platform):
     import jax
 
     from .. import plan_calibration
+    from ..calibration._plan import check_pose_count
+
+    renamed = {"n_poses": "n", "num_candidates": "candidates"}
+    try:  # before the key is made (a compiled program)
+        check_pose_count(platform, args.n, args.positions_only, args.instrument, args.target)
+    except ValueError as err:
+        raise as_input_error(err, args, renamed) from None
 
     center, rotation = args.center, args.rotation
     if args.degrees and center is not None and args.parametrisation != "quaternion":
@@ -139,7 +147,7 @@ def plan(args, platform):
             **options,
         )
     except ValueError as err:
-        raise InputError(str(err)) from None
+        raise as_input_error(err, args, renamed) from None
 
 
 def run(args) -> int:
