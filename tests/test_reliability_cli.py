@@ -388,6 +388,13 @@ CATALOGUE = [
         r"mm_readings.csv: leg_readings: the readings reach 2600 m, .*are they in mm\?",
     ),
     (
+        "calibrate-instrument-guess-in-degrees",
+        ["calibrate", "{mm_measured}", "--platform", "{platform}", "-o", "{out}/cal.json"]
+        + ["--instrument", "--instrument-guess", "0", "0", "0", "0", "0", "90"],
+        r"--instrument-guess rotation: 90 rad is more than a half turn \(pi\): were they "
+        r"degrees\? use --degrees",
+    ),
+    (
         "tolerance-anchor-tol-in-micrometres",
         ["tolerance", "--platform", "{platform}", "-o", "{out}/t.csv", "--anchor-tol", "50"]
         + ["--leg-tol", "1e-6", *PLANE],

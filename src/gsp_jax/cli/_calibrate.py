@@ -14,6 +14,7 @@ from ._inputs import (
     InputError,
     check_option,
     check_output,
+    check_radians,
     check_tolerances,
     input_files,
     read_inputs,
@@ -179,6 +180,16 @@ def run(args) -> int:
         angles=() if args.degrees else ("orientation_std",),
         readings=("reading_std",),
     )
+    if args.instrument_guess is not None:  # judged before any work, as the files are
+        from ..platform._plausible import reach_beyond
+
+        beyond = reach_beyond(machine.platform, args.instrument_guess[:3])
+        if beyond is not None:
+            raise InputError(f"--instrument-guess: the translation's coordinates {beyond}: mm?")
+        if not args.degrees:
+            check_radians(
+                "--instrument-guess rotation", float(np.linalg.norm(args.instrument_guess[3:]))
+            )
     if args.units == "mm":  # positions and, for prismatic legs, readings: mm to m
         poses = data.poses.copy()
         poses[:, :3] *= 1e-3
