@@ -32,6 +32,9 @@ def test_chunked_summary_equals_the_whole_check(track_checks):
     np.testing.assert_array_equal(chunked.times, times)
     ends = {t for span in chunked.near_singular_intervals for t in span}
     assert ends <= set(times.tolist()) and len(ends) >= 4
+    np.testing.assert_array_equal(chunked.times_at([0, -1, 41]), times[[0, -1, 41]])
+    with pytest.raises(IndexError, match=f"the check has {len(times)} dense states"):
+        chunked.times_at([len(times)])
     # Other chunk sizes, other rounding: a singular value's relative error is about cond · eps.
     cond = whole.condition_number
     assert np.all(np.abs(chunked.condition_number - cond) <= 1e-14 * cond * np.maximum(cond, 1))
@@ -105,3 +108,10 @@ def test_long_curves_are_drawn_by_their_extremes():
     assert np.nanmax(ys) == 50.0 and np.nanmin(ys) == pytest.approx(-1.0, abs=1e-6)
     short = np.arange(10.0)
     assert internal.envelope(short, short)[0] is short
+    # A shaded stretch inside one bucket keeps its ends, hence its width, among the drawn rows.
+    from gsp_jax.plotting._style import envelope_rows
+
+    marked = np.zeros(n, bool)
+    marked[500_100:500_140] = True
+    rows = envelope_rows(y, marked=marked)
+    assert {500_100, 500_139} <= set(rows.tolist()) and len(rows) <= plotting.DRAWN_POINTS + 2

@@ -93,6 +93,8 @@ def test_bad_thresholds_are_refused(paper, kwargs, message):
 def test_bad_chunk_sizes_are_refused(paper, chunk_size):
     with pytest.raises(ValueError, match="chunk_size: expected an integer >= 1"):
         gsp_jax.sweep(paper, ZEROS + POSE, ZEROS, ZEROS, chunk_size=chunk_size)
+    with pytest.raises(ValueError, match="chunk_size: expected an integer >= 1"):  # even empty
+        gsp_jax.sweep(paper, ZEROS[:0], ZEROS[:0], ZEROS[:0], chunk_size=chunk_size)
 
 
 @pytest.mark.parametrize(

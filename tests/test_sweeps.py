@@ -200,3 +200,8 @@ def test_sizing_report_by_blocks_equals_the_whole_arrays(paper, monkeypatch):
     np.testing.assert_array_equal(report.servo.peak_line_use_time, t[use.argmax(0)])
     one = gsp_jax.sizing_report(paper, t[:1], jax.tree_util.tree_map(lambda x: x[:1], analysis))
     np.testing.assert_array_equal(one.rms_force, np.abs(Q[0]))  # a single sample: |Q| there
+    # A tie of the two ends (-2 before +2, in another block): the earlier row, as np.argmax.
+    x = np.zeros((300, 6))
+    x[70], x[200] = -2.0, 2.0
+    stats = _sizing._column_stats(t[:300], lambda rows: {"x": x[rows]})["x"]
+    np.testing.assert_array_equal(stats.peak_at, np.argmax(np.abs(x), 0))

@@ -18,6 +18,7 @@ def map_chunks(call, arrays: list, *, chunk_size: int, progress: bool = False):
     For batches too large for one call, or long enough to want a progress bar. Chunks follow
     `piece_rows` (the last shifted back over the one before), so every call has the same
     shape and ``call`` compiles once."""
+    chunk_size = check_count("chunk_size", chunk_size)
     n = arrays[0].shape[0]
     if n == 0:
         return jax.tree_util.tree_map(np.asarray, call(*arrays))

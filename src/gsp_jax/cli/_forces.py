@@ -113,12 +113,14 @@ def solve(args, machine, log):
 def plot(args, machine, times, result) -> None:
     """The forces and condition number (and with a drive, its torque, speed and current),
     saved to ``--plot``."""
-    from .. import plotting
+    from .. import NEAR_SINGULAR_CONDITION, plotting
     from ..plotting._style import envelope_rows
 
     analysis, check = result.analysis, result.check
-    # The dense curve's drawn points only: its times are computed there, never held whole.
-    drawn = envelope_rows(check.condition_number)
+    # The dense curve's drawn points only, with the ends of its near-singular stretches (which
+    # the plot shades): its times are computed there, never held whole.
+    cond = check.condition_number
+    drawn = envelope_rows(cond, marked=~(cond <= NEAR_SINGULAR_CONDITION))
     drive = None  # with a drive, its torque, speed and current in panels of their own
     if machine.drive is not None:
         from .. import drive_requirements
@@ -129,7 +131,7 @@ def plot(args, machine, times, result) -> None:
     fig = plotting.plot_forces_and_condition(
         times,
         analysis.forces,
-        check.condition_number[drawn],
+        cond[drawn],
         condition_x=check.times_at(drawn),
         marks=None,
         title=f"{Path(args.trajectory).name}: actuator forces and condition number",

@@ -17,12 +17,18 @@ def envelope(x, y) -> tuple[np.ndarray, np.ndarray]:
     return x[rows], y[rows]
 
 
-def envelope_rows(y) -> np.ndarray:
+def envelope_rows(y, marked=None) -> np.ndarray:
     """The indices `envelope` keeps of a curve ``y`` (all of them up to `DRAWN_POINTS`): for a
-    curve whose x is costly to hold whole (a dense check's times), to be computed there only."""
+    curve whose x is costly to hold whole (a dense check's times), to be computed there only.
+    ``marked``: a mask over ``y`` whose stretches are drawn too (shaded near-singular ones):
+    the first and last index of each are kept, so that a stretch inside one bucket keeps its
+    width."""
+    from ..sweeps._sweeps import runs
+
     n = len(y)
     if n <= DRAWN_POINTS:
         return np.arange(n)
+    ends = [] if marked is None else [i for run in runs(marked) for i in run]
     edges = np.linspace(0, n, DRAWN_POINTS // 4 + 1).astype(int)
     rows = []
     for a, b in zip(edges[:-1], edges[1:], strict=True):
@@ -30,7 +36,7 @@ def envelope_rows(y) -> np.ndarray:
         rows += [a, b - 1]
         if not np.isnan(bucket).all():
             rows += [a + int(np.nanargmin(bucket)), a + int(np.nanargmax(bucket))]
-    return np.unique(rows)
+    return np.unique(rows + ends)
 
 
 #: Ratio of the largest magnitude on an axis to a typical one above which the axis is

@@ -249,7 +249,11 @@ class _ColumnStats(NamedTuple):
 
     @property
     def peak_at(self) -> np.ndarray:
-        return np.where(self.high >= -self.low, self.high_at, self.low_at)
+        """The first row of the largest |x| (on a tie of the two ends, the earlier row, as
+        ``np.argmax(np.abs(x))``)."""
+        tie = self.high == -self.low
+        high = (self.high > -self.low) | (tie & (self.high_at < self.low_at))
+        return np.where(high, self.high_at, self.low_at)
 
 
 def _row_blocks(n: int):

@@ -362,10 +362,16 @@ class TrajectoryCheck:
         return self.times_at(np.arange(dense_count(len(self.knots), self.samples_per_interval)))
 
     def times_at(self, indices) -> np.ndarray:
-        """The dense times at ``indices`` (integers into the dense states), s: `times` there,
-        without the whole array."""
+        """The dense times at ``indices`` (integers into the dense states, negative from the
+        end), s: ``times[indices]`` without the whole array; ``IndexError`` beyond it."""
+        count = dense_count(len(self.knots), self.samples_per_interval)
+        indices = np.asarray(indices)
+        if indices.size and not np.issubdtype(indices.dtype, np.integer):
+            raise TypeError(f"indices: expected integers, got {indices.dtype}")
+        if np.any((indices < -count) | (indices >= count)):
+            raise IndexError(f"indices: the check has {count} dense states, got {indices}")
         knots = jnp.asarray(self.knots)
-        return np.asarray(dense_times_at(knots, self.samples_per_interval, indices))
+        return np.asarray(dense_times_at(knots, self.samples_per_interval, indices % count))
 
     @property
     def ok(self) -> bool:
