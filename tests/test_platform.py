@@ -119,6 +119,11 @@ def test_whole_numbers_are_floats_and_non_numbers_are_named():
     np.testing.assert_array_equal(
         gsp_jax.leg_lengths(whole, pose), gsp_jax.leg_lengths(floats, pose)
     )
+    # Whole-number joint axes beside float32 anchors: float32 unit rows, like the anchors.
+    axes = np.tile([0, 0, 2], (6, 1))
+    single = gsp_jax.Platform(base.astype(np.float32), top.astype(np.float32), base_joint_axes=axes)
+    assert single.base_joint_axes.dtype == np.float32
+    np.testing.assert_array_equal(single.base_joint_axes, np.tile([0, 0, 1], (6, 1)))
     with pytest.raises(ValueError, match=r"Platform.base_anchors: not a numeric array \(strings"):
         gsp_jax.Platform(base.astype(str), top)
     with pytest.raises(ValueError, match=r"Platform.leg_max: not a numeric array \(booleans"):

@@ -200,21 +200,19 @@ def _field(name: str, value, dtype):
         return value
     _check_array(name, value)
     value = np.asarray(value)
-    if name in _AXES:
-        value = _unit_rows(name, value)
     if not np.issubdtype(value.dtype, np.floating):
         value = value.astype(dtype)
+    if name in _AXES:
+        value = _unit_rows(name, value)
     return jax.device_put(value)
 
 
 def _unit_rows(name: str, value):
-    """``value`` (NumPy) with each row scaled to unit length, in its own dtype; a zero row
-    refused."""
+    """``value`` (NumPy, floating) with each row scaled to unit length, in its own dtype; a
+    zero row refused."""
     norms = np.linalg.norm(np.asarray(value, dtype=float), axis=-1)
     if np.any(norms < 1e-9):
         raise ValueError(f"Platform.{name}: axis {int(np.argmin(norms)) + 1} has zero length")
-    if not np.issubdtype(value.dtype, np.floating):
-        return value / norms[:, None]
     return value / np.linalg.norm(value, axis=-1, keepdims=True)
 
 
