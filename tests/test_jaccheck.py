@@ -264,3 +264,4 @@ def test_nonfinite_samples_fail_by_index(platform, poses):
     assert np.isinf(report.max_abs_error)
     every = gsp_jax.check_jacobian(lambda r: np.full((6, 6), np.nan), platform, poses[:2])
     assert every.nonfinite == (0, 1) and "no sample is finite" in every.diagnosis
+    assert every.convention is None and not every.passed  # no convention judged, none named

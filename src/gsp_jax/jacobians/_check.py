@@ -386,11 +386,12 @@ def _check_against_platform(
             f"(twist conventions are (6, 6); 'pose' ones (6, {size}))"
         )
     nonfinite = _nonfinite(hand, poses)
-    if len(nonfinite) == len(poses):
-        name = candidates[0][0]
+    if len(nonfinite) == len(poses):  # nothing to judge a convention on: none is named
+        first = candidates[0][0]
         diagnosis = f"no sample is finite (hand Jacobian or pose NaN or inf at all {len(poses)})"
+        name = None if convention == "auto" else first
         named = dict(convention=name, diagnosis=diagnosis, evaluation=how, nonfinite=nonfinite)
-        return _report(hand, refs[name], poses, rtol, atol, **named)
+        return _report(hand, refs[first], poses, rtol, atol, **named)
     # Judge the convention on the finite samples; they fail by index in the report.
     keep = np.setdiff1d(np.arange(len(poses)), nonfinite)
     scored = [_score(hand[keep], J[keep], rtol, atol) for _, _, J in candidates]
