@@ -371,7 +371,7 @@ class TrajectoryCheck:
         if np.any((indices < -count) | (indices >= count)):
             raise IndexError(f"indices: the check has {count} dense states, got {indices}")
         knots = jnp.asarray(self.knots)
-        return np.asarray(dense_times_at(knots, self.samples_per_interval, indices % count))
+        return dense_times_at(knots, self.samples_per_interval, indices % count)
 
     @property
     def ok(self) -> bool:
@@ -494,9 +494,8 @@ def check_trajectory(
         "joint_limit": runs(~_flag(dense, "joints_ok")),
         "leg_clash": runs(~_flag(dense, "legs_clear")),
     }
-    ends = iter(
-        _span_times(knots, n, [i for found in spans.values() for run in found for i in run])
-    )
+    flat = [i for found in spans.values() for run in found for i in run]
+    ends = iter(dense_times_at(knots, n, flat).tolist())
     named = {
         f"{name}_intervals": [[next(ends), next(ends)] for _ in found]
         for name, found in spans.items()
@@ -511,13 +510,3 @@ def check_trajectory(
         min_leg_clearance=float(-clearance),
         **named,
     )
-
-
-def _span_times(knots, n: int, indices: list[int]) -> list[float]:
-    """The dense times at the stretches' first and last indices, in one call padded to a
-    power of two (a program per few sizes, not per count of stretches)."""
-    if not indices:
-        return []
-    padded = np.zeros(1 << (len(indices) - 1).bit_length(), int)
-    padded[: len(indices)] = indices
-    return [float(t) for t in np.asarray(dense_times_at(knots, n, padded))[: len(indices)]]

@@ -177,10 +177,20 @@ def dense_time_range(knots, samples_per_interval: int, start, size: int) -> Arra
     return _dense_time(knots, samples_per_interval, start + jnp.arange(size))
 
 
+def dense_times_at(knots, samples_per_interval: int, indices) -> np.ndarray:
+    """The dense times of [`dense_times`][gsp_jax.dense_times] at ``indices`` (integers in
+    ``0 .. count - 1``, any shape), the same numbers as the whole array's there; NumPy. One
+    call padded to a power of two: a program per few sizes, not per count of indices."""
+    indices = np.asarray(indices, int)
+    flat = indices.ravel()
+    padded = np.zeros(1 << max(flat.size - 1, 0).bit_length(), int)
+    padded[: flat.size] = flat
+    times = np.asarray(_dense_times_at(knots, samples_per_interval, padded))
+    return times[: flat.size].reshape(indices.shape)
+
+
 @partial(jax.jit, static_argnums=1)
-def dense_times_at(knots, samples_per_interval: int, indices) -> Array:
-    """The dense times of [`dense_times`][gsp_jax.dense_times] at ``indices`` (integers), the same
-    numbers as the whole array's there."""
+def _dense_times_at(knots, samples_per_interval: int, indices) -> Array:
     return _dense_time(knots, samples_per_interval, jnp.asarray(indices))
 
 
